@@ -1,0 +1,66 @@
+"""The current ω = ∇f_θ + α_Γ and its (possibly data-dependent) mass norm E|B_x ω| (eqs. 14, 16, 20, 21).
+
+Everything here is the straightforward autograd formulation: ∇f by `torch.autograd.grad` with
+``create_graph`` while training, so that the parameter gradient of the mass flows through ∇f.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import torch
+
+from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE
+
+
+@dataclass
+class CurrentSample:
+    """f, ∇f, α and ω = ∇f + α at a set of points. Shapes: f (..., N); grad_f, alpha, omega (..., N, 3)."""
+
+    f: torch.Tensor
+    grad_f: torch.Tensor
+    alpha: torch.Tensor
+    omega: torch.Tensor
+
+
+def evaluate_current(field, x: torch.Tensor, alpha: torch.Tensor, condition: torch.Tensor | None = None,
+                     create_graph: bool = True) -> CurrentSample:
+    """ω = ∇_x f_θ(x) + α(x) by autograd.
+
+    Args:
+        field: callable (x, condition) → f with f of shape x.shape[:-1].
+        x: (..., N, 3) points (need not require grad; a detached copy is made).
+        alpha: (..., N, 3) α♯(x) (precomputed: it does not depend on θ).
+        create_graph: keep the graph of ∇f (needed to train through ∇f; off for evaluation).
+    """
+    with torch.enable_grad():
+        x = x.detach().requires_grad_(True)
+        f = field(x, condition)
+        (grad_f,) = torch.autograd.grad(f.sum(), x, create_graph=create_graph)
+    if not create_graph:
+        f, grad_f = f.detach(), grad_f.detach()
+    return CurrentSample(f, grad_f, alpha, grad_f + alpha)
+
+
+class EuclideanMetric:
+    """B_x = I: the mass density is |ω(x)| (minimal surfaces, §5.1)."""
+
+    def __call__(self, omega: torch.Tensor, batch: dict | None = None) -> torch.Tensor:
+        """omega (..., N, 3) → pointwise density (..., N)."""
+        return omega.norm(dim=-1)
+
+
+def mass_density(omega: torch.Tensor, metric=None, batch: dict | None = None) -> torch.Tensor:
+    """|B_x ω(x)| per point, (..., N)."""
+    return (metric or EuclideanMetric())(omega, batch)
+
+
+def mass_to_area(mean_density: float, domain_volume: float, scale: float = BIOT_SAVART_SCALE) -> float:
+    """Area of the surface a current represents: A = vol(U)·E|ω| / (4π·scale).
+
+    A converged current is ω = 4π·scale·n δ_Σ (the jump of the solid angle across Σ is 4π), so its
+    mass ∫|ω| = 4π·scale·area(Σ). Before convergence this is an upper bound on the area of the
+    minimal surface.
+    """
+    return domain_volume * mean_density / (4 * math.pi * scale)

@@ -1,0 +1,214 @@
+"""Boundary curves: the paper's parametric loops, circles, and validated polyline files.
+
+A boundary is a list of closed loops, each a (V, 3) float tensor whose last vertex connects back to the
+first (no repeated closing vertex in memory). Orientation matters: it fixes the sign of α and the
+orientation of the learned surface (right-hand rule).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import torch
+
+from deepcurrents.geometry.biot_savart import loops_to_segments
+
+# The paper samples each analytic loop at t = 2πk/100, k = 0..99 (§5.1).
+PAPER_VERTICES_PER_LOOP = 100
+
+
+class BoundaryError(ValueError):
+    """A boundary curve (name, file or array) that cannot be used; the message names the problem."""
+
+
+def _t(n: int) -> torch.Tensor:
+    return torch.arange(n, dtype=torch.float64) * (2 * math.pi / n)
+
+
+def circle(n: int = PAPER_VERTICES_PER_LOOP, radius: float = 0.5, z: float = 0.0,
+           clockwise: bool = False) -> list[torch.Tensor]:
+    """One circle in the plane z = const, counter-clockwise seen from +z unless ``clockwise``."""
+    t = _t(n)
+    if clockwise:
+        t = -t
+    return [torch.stack([radius * torch.cos(t), radius * torch.sin(t), torch.full_like(t, z)], -1)]
+
+
+def coaxial_circles(n: int = PAPER_VERTICES_PER_LOOP, radius: float = 0.5, half_height: float = 0.25
+                    ) -> list[torch.Tensor]:
+    """Two circles at z = ±half_height, oppositely oriented, so that they bound a catenoid (or two disks)."""
+    return circle(n, radius, -half_height) + circle(n, radius, half_height, clockwise=True)
+
+
+def trefoil(n: int = PAPER_VERTICES_PER_LOOP) -> list[torch.Tensor]:
+    """(1/6)(sin t + 2 sin 2t, cos t − 2 cos 2t, −sin 3t) (§5.1)."""
+    t = _t(n)
+    return [torch.stack([torch.sin(t) + 2 * torch.sin(2 * t), torch.cos(t) - 2 * torch.cos(2 * t),
+                         -torch.sin(3 * t)], -1) / 6]
+
+
+def hopf_link(n: int = PAPER_VERTICES_PER_LOOP) -> list[torch.Tensor]:
+    """(0.6 cos t − 0.3, 0.6 sin t, 0) and (0.6 cos t + 0.3, 0, 0.6 sin t) (§5.1)."""
+    t = _t(n)
+    z = torch.zeros_like(t)
+    return [torch.stack([0.6 * torch.cos(t) - 0.3, 0.6 * torch.sin(t), z], -1),
+            torch.stack([0.6 * torch.cos(t) + 0.3, z, 0.6 * torch.sin(t)], -1)]
+
+
+def borromean_rings(n: int = PAPER_VERTICES_PER_LOOP) -> list[torch.Tensor]:
+    """Three orthogonal ellipses with semi-axes 0.6 and 0.3 (§5.1)."""
+    t = _t(n)
+    z = torch.zeros_like(t)
+    c, s = torch.cos(t), torch.sin(t)
+    return [torch.stack([z, 0.6 * c, 0.3 * s], -1),
+            torch.stack([0.3 * c, z, 0.6 * s], -1),
+            torch.stack([0.6 * c, 0.3 * s, z], -1)]
+
+
+NAMED_BOUNDARIES: dict[str, Callable[..., list[torch.Tensor]]] = {
+    "circle": circle,
+    "coaxial_circles": coaxial_circles,
+    "trefoil": trefoil,
+    "hopf": hopf_link,
+    "borromean": borromean_rings,
+}
+
+
+def named_boundary(name: str, **kwargs) -> list[torch.Tensor]:
+    """A boundary from `NAMED_BOUNDARIES` by name; unknown names list the known ones."""
+    if name not in NAMED_BOUNDARIES:
+        raise BoundaryError(f"unknown boundary {name!r}; known: {', '.join(sorted(NAMED_BOUNDARIES))}, "
+                            f"or a polyline file (boundary=file boundary.path=...)")
+    return NAMED_BOUNDARIES[name](**kwargs)
+
+
+# Two consecutive vertices closer than this (relative to the loop's bounding-box diagonal) are "repeated".
+_REPEAT_TOL = 1e-9
+
+
+def validate_loop(v: np.ndarray, where: str, close: bool = False) -> np.ndarray:
+    """Check one loop read from a file and return it as (V, 3) float64 without the closing vertex.
+
+    A loop in a file must be *explicitly closed*: its last vertex repeats its first. With ``close=True`` an
+    open loop is closed by the segment from its last vertex back to its first.
+    """
+    if v.ndim != 2 or v.shape[1] != 3:
+        raise BoundaryError(f"{where}: expected rows of 3 coordinates (x y z), got an array of shape {v.shape}")
+    if not np.isfinite(v).all():
+        bad = int(np.argwhere(~np.isfinite(v).all(1))[0, 0])
+        raise BoundaryError(f"{where}: vertex {bad} has a NaN or infinite coordinate: {v[bad].tolist()}")
+    diag = float(np.linalg.norm(v.max(0) - v.min(0))) if len(v) else 0.0
+    tol = _REPEAT_TOL * max(diag, 1.0)
+    if len(v) >= 2 and np.linalg.norm(v[-1] - v[0]) <= tol:
+        v = v[:-1]
+    elif not close:
+        raise BoundaryError(f"{where}: the loop is not closed (its last vertex {v[-1].tolist()} differs from "
+                            f"its first {v[0].tolist()}); repeat the first vertex at the end, or set "
+                            f"boundary.close_loops=true to close it with a straight segment")
+    if len(v) < 3:
+        raise BoundaryError(f"{where}: a closed loop needs at least 3 distinct vertices, got {len(v)}")
+    step = np.linalg.norm(np.diff(np.concatenate([v, v[:1]]), axis=0), axis=1)
+    if (step <= tol).any():
+        i = int(np.argmax(step <= tol))
+        raise BoundaryError(f"{where}: vertices {i} and {(i + 1) % len(v)} are repeated (identical "
+                            f"consecutive vertices make a zero-length segment)")
+    return v
+
+
+def _read_txt(path: Path) -> list[np.ndarray]:
+    """Whitespace-separated x y z rows; blank lines separate loops; '#' starts a comment."""
+    loops, cur = [], []
+    for lineno, line in enumerate(path.read_text().splitlines(), 1):
+        line = line.split("#", 1)[0].strip()
+        if not line:
+            if cur:
+                loops.append(cur)
+                cur = []
+            continue
+        parts = line.replace(",", " ").split()
+        try:
+            row = [float(p) for p in parts]
+        except ValueError:
+            raise BoundaryError(f"{path}:{lineno}: not a row of numbers: {line!r}") from None
+        if len(row) != 3:
+            raise BoundaryError(f"{path}:{lineno}: expected 3 coordinates, got {len(row)}: {line!r}")
+        cur.append(row)
+    if cur:
+        loops.append(cur)
+    return [np.asarray(lp, dtype=np.float64) for lp in loops]
+
+
+def load_polyline_file(path: str | Path, close: bool = False) -> list[torch.Tensor]:
+    """Read closed loops from a .txt (rows x y z, blank line between loops) or .npy file.
+
+    A .npy file holds one loop (V, 3) or several loops of equal length (L, V, 3). Each loop repeats its
+    first vertex at the end unless ``close`` is set. Raises `BoundaryError` naming the file and the problem.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise BoundaryError(f"boundary file {path} does not exist")
+    if path.suffix == ".txt":
+        raw = _read_txt(path)
+    elif path.suffix == ".npy":
+        try:
+            arr = np.load(path, allow_pickle=False)
+        except Exception as e:  # noqa: BLE001 - any unreadable file becomes one clear error
+            raise BoundaryError(f"{path}: not a readable .npy array ({e})") from None
+        if not np.issubdtype(arr.dtype, np.number):
+            raise BoundaryError(f"{path}: expected a numeric array, got dtype {arr.dtype}")
+        arr = arr.astype(np.float64)
+        raw = [arr] if arr.ndim == 2 else list(arr) if arr.ndim == 3 else [arr]
+    else:
+        raise BoundaryError(f"{path}: unsupported boundary file type {path.suffix!r} (use .txt or .npy)")
+    if not raw:
+        raise BoundaryError(f"{path}: no vertices found")
+    return [torch.from_numpy(validate_loop(v, f"{path} (loop {i})", close)) for i, v in enumerate(raw)]
+
+
+def save_polyline_txt(loops: list[torch.Tensor], path: str | Path) -> None:
+    """Write loops in the .txt format `load_polyline_file` reads (explicitly closed)."""
+    with open(path, "w") as fh:
+        for i, v in enumerate(loops):
+            if i:
+                fh.write("\n")
+            for p in torch.cat([v, v[:1]]).tolist():
+                fh.write(f"{p[0]:.9g} {p[1]:.9g} {p[2]:.9g}\n")
+
+
+class Boundary:
+    """A set of closed, oriented loops Γ = ∪ Γ_i (a boundary of a surface).
+
+    Attributes:
+        loops: list of (V_i, 3) float64 tensors.
+    """
+
+    def __init__(self, loops: list[torch.Tensor]):
+        if not loops:
+            raise BoundaryError("a boundary needs at least one loop")
+        self.loops = [torch.as_tensor(v, dtype=torch.float64) for v in loops]
+
+    @classmethod
+    def from_config(cls, name: str, path: str | None = None, close_loops: bool = False, **kwargs) -> Boundary:
+        if name == "file":
+            if not path:
+                raise BoundaryError("boundary=file needs boundary.path=<file.txt|file.npy>")
+            return cls(load_polyline_file(path, close=close_loops))
+        return cls(named_boundary(name, **kwargs))
+
+    def segments(self, dtype: torch.dtype = torch.float32) -> torch.Tensor:
+        """(S, 2, 3) segment endpoints of all loops."""
+        return loops_to_segments(self.loops).to(dtype)
+
+    def vertices(self) -> torch.Tensor:
+        """(ΣV_i, 3) all loop vertices."""
+        return torch.cat(self.loops, 0)
+
+    def total_length(self) -> float:
+        seg = self.segments(torch.float64)
+        return float((seg[:, 1] - seg[:, 0]).norm(dim=-1).sum())
+
+    def __len__(self) -> int:
+        return len(self.loops)

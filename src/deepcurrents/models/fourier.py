@@ -1,0 +1,46 @@
+"""Random Fourier features (Tancik et al. 2020), as DeepCurrents uses them (§4.4)."""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import nn
+
+# Paper: 2048 features = sin and cos of 1024 projections, entries N(0, σ²) with σ = 2.
+PAPER_NUM_FREQUENCIES = 1024
+PAPER_SIGMA = 2.0
+
+
+class RandomFourierFeatures(nn.Module):
+    """γ(x) = [sin(2π xB), cos(2π xB)] with a fixed random B ∈ R^{d×m}, B_ij ~ N(0, σ²).
+
+    Args:
+        in_dim: d, the dimension of x (3 for surfaces, 2 for the planar case).
+        num_frequencies: m; the output has 2m features.
+        sigma: standard deviation of B's entries (bandwidth of the encoding).
+        seed: B is drawn from its own generator so that it does not depend on the global RNG state.
+    Shapes: x (..., d) → (..., 2m).
+    """
+
+    def __init__(self, in_dim: int = 3, num_frequencies: int = PAPER_NUM_FREQUENCIES,
+                 sigma: float = PAPER_SIGMA, seed: int = 0):
+        super().__init__()
+        g = torch.Generator().manual_seed(seed)
+        self.register_buffer("B", torch.randn(in_dim, num_frequencies, generator=g) * sigma)
+        self.in_dim, self.out_dim = in_dim, 2 * num_frequencies
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        p = (2 * math.pi) * (x @ self.B)
+        return torch.cat([torch.sin(p), torch.cos(p)], dim=-1)
+
+
+class IdentityEncoding(nn.Module):
+    """No encoding (the "no random Fourier features" ablation, §5.4). Shapes: x (..., d) → (..., d)."""
+
+    def __init__(self, in_dim: int = 3):
+        super().__init__()
+        self.in_dim = self.out_dim = in_dim
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return x

@@ -1,0 +1,46 @@
+"""The MLP decoder h_θ of DeepCurrents (§4.4)."""
+
+from __future__ import annotations
+
+from torch import nn
+
+ACTIVATIONS = {"softplus": nn.Softplus, "relu": nn.ReLU, "silu": nn.SiLU, "tanh": nn.Tanh}
+
+# Paper network: 2048 → 256 → 256 → 256 → 256 → 1 with softplus; with the 3×1024 RFF matrix that is the
+# 725,249 weights quoted in §5.1.
+PAPER_WIDTH = 256
+PAPER_HIDDEN_LAYERS = 4
+
+
+def make_activation(name: str) -> nn.Module:
+    if name not in ACTIVATIONS:
+        raise ValueError(f"unknown activation {name!r}; known: {', '.join(ACTIVATIONS)}")
+    return ACTIVATIONS[name]()
+
+
+class MLP(nn.Module):
+    """A plain MLP: `hidden_layers` Linear+activation blocks of size `width`, then a Linear to `out_dim`.
+
+    Shapes: (..., in_dim) → (..., out_dim).
+    """
+
+    def __init__(self, in_dim: int, width: int = PAPER_WIDTH, hidden_layers: int = PAPER_HIDDEN_LAYERS,
+                 out_dim: int = 1, activation: str = "softplus"):
+        super().__init__()
+        if hidden_layers < 1 or width < 1:
+            raise ValueError(f"MLP needs hidden_layers >= 1 and width >= 1, got {hidden_layers}, {width}")
+        layers: list[nn.Module] = []
+        d = in_dim
+        for _ in range(hidden_layers):
+            layers += [nn.Linear(d, width), make_activation(activation)]
+            d = width
+        layers.append(nn.Linear(d, out_dim))
+        self.net = nn.Sequential(*layers)
+        self.activation = activation
+
+    def forward(self, x):
+        return self.net(x)
+
+    @property
+    def linears(self) -> list[nn.Linear]:
+        return [m for m in self.net if isinstance(m, nn.Linear)]
