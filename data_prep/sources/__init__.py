@@ -1,0 +1,1 @@
+"""Sources of raw categories: anny (default, from PyPI), faust (SIG17 layout), generic (folder)."""

@@ -1,0 +1,228 @@
+"""Anny source (the default, installable from PyPI): seeded random bodies, identity × pose, like FAUST.
+
+One full-body Anny model is built once; ``n_meshes`` bodies are sampled (phenotypes uniform in configured
+ranges, joint rotations uniform within plausible limits), posed in batched forward passes, and every
+category is cut out of the same bodies, as FAUST's categories all come from the same scans. Every face
+gets one label: Anny's texture segmentation (head, hand.R, foot.R, ...) and, for the ``body`` label, the
+group of the bones that skin it most (torso, arm.R, forearm.R, ...). The result is a RawCategory per
+category, prepared by the same pipeline as the generic and FAUST sources.
+
+Pose axes (checked by rendering, Anny 0.6 ``local-bone`` parameterization, legacy full-body rig):
+finger and thumb bones flex about local +x and spread about z; the jaw opens about +x; the elbow
+(lowerarm01) flexes about +x; upperarm01/upperleg01 swing about x and z; forearm twist is about y.
+"""
+
+from __future__ import annotations
+
+import re
+import warnings
+
+import numpy as np
+import torch
+
+from data_prep.errors import DataPrepError
+from data_prep.pipeline import RawCategory, SourceMesh
+
+# Segmentation labels (anny/data/segmentation) forming each category; "{s}" is the side (R or L).
+# Heads keep the mouth and eye cavities: together with them the head is one surface with one (neck) loop.
+CATEGORY_LABELS = {
+    "hands": ["hand.{s}"],
+    "heads": ["head", "mouth_cavity", "eye_cavity.L", "eye_cavity.R"],
+    "feet": ["foot.{s}"],
+    "torsos": ["torso"],
+    "arms": ["arm.{s}"],
+    "forearms": ["forearm.{s}"],
+}
+
+# The ``body`` label (trunk and limbs) is split by bone groups: a face goes to the group with the largest
+# skinning weight summed over the four vertices of its quad (see quad_scores).
+BONE_GROUPS = [
+    ("torso", r"root|spine\d+|pelvis\.[LR]|breast\.[LR]|clavicle\.[LR]|neck\d+"),
+    ("arm.{s}", r"(shoulder01|upperarm0\d)\.{s}"),
+    ("forearm.{s}", r"(lowerarm0\d|wrist)\.{s}"),
+    ("thigh.{s}", r"upperleg0\d\.{s}"),
+    ("shin.{s}", r"(lowerleg0\d|foot)\.{s}"),
+]
+
+# Contact sheet view direction per category (Anny's front faces -y; None: the part's thinnest side).
+CATEGORY_VIEWS = {"heads": (0.6, 1.0, 0.0), "torsos": (0.0, 1.0, 0.0)}
+
+# Joint rotation limits in radians, (bone, local axis) -> (low, high), sampled uniformly and scaled by
+# ``pose_scale``. "{s}" is expanded to both sides for the torso's shoulders and hips, else to ``side``.
+POSE_LIMITS = {
+    # hands: wrist, thumb, finger spread (the flexion of fingers 2-5 is FINGER_CURL below)
+    ("wrist.{s}", "x"): (-0.5, 0.5),
+    ("wrist.{s}", "z"): (-0.3, 0.3),
+    ("finger1-1.{s}", "x"): (-0.1, 0.5),
+    ("finger1-1.{s}", "z"): (-0.15, 0.3),
+    ("finger1-2.{s}", "x"): (-0.1, 0.6),
+    ("finger1-3.{s}", "x"): (-0.1, 0.6),
+    **{(f"finger{k}-1.{{s}}", "z"): (-0.15, 0.15) for k in range(2, 6)},
+    # feet: ankle and toes
+    ("foot.{s}", "x"): (-0.4, 0.4),
+    ("foot.{s}", "z"): (-0.2, 0.2),
+    **{(f"toe{k}-1.{{s}}", "x"): (-0.4, 0.4) for k in range(1, 6)},
+    # heads: neck, head, jaw (opens for positive x only)
+    **{(f"neck0{k}", a): (-0.15, 0.15) for k in (1, 2, 3) for a in "xyz"},
+    **{("head", a): (-0.25, 0.25) for a in "xyz"},
+    ("jaw", "x"): (0.0, 0.25),
+    # torsos: spine, clavicles, shoulders and hips on both sides
+    **{(f"spine0{k}", a): (-0.08, 0.08) for k in range(1, 6) for a in "xyz"},
+    **{(f"clavicle.{t}", "z"): (-0.1, 0.1) for t in "LR"},
+    **{(f"upperarm01.{t}", a): (-0.5, 0.5) for t in "LR" for a in "xz"},
+    **{(f"upperleg01.{t}", "x"): (-0.5, 0.5) for t in "LR"},
+    **{(f"upperleg01.{t}", "z"): (-0.25, 0.25) for t in "LR"},
+    # arms and forearms: upper-arm twist, elbow flexion, forearm twist
+    ("upperarm02.{s}", "y"): (-0.5, 0.5),
+    ("lowerarm01.{s}", "x"): (0.0, 1.3),
+    ("lowerarm02.{s}", "y"): (-0.7, 0.7),
+}
+# Fingers 2-5: one curl per finger, shared by its three joints with a small jitter each (fingers curl as
+# a whole; independent joints give implausible zig-zags).
+FINGER_CURL = (-0.1, 1.1)
+FINGER_JITTER = 0.15
+
+_AXES = {"x": 0, "y": 1, "z": 2}
+
+
+def _rotation(axis: str, angle: torch.Tensor) -> torch.Tensor:
+    """(B, 3, 3) rotations about a coordinate axis."""
+    c, s = torch.cos(angle), torch.sin(angle)
+    R = torch.eye(3, dtype=angle.dtype).repeat(len(angle), 1, 1)
+    i, j = [(1, 2), (2, 0), (0, 1)][_AXES[axis]]
+    R[:, i, i], R[:, i, j], R[:, j, i], R[:, j, j] = c, -s, s, c
+    return R
+
+
+def sample_parameters(n: int, seed: int, side: str, phenotype_ranges: dict, pose_scale: float):
+    """Seeded phenotypes {label: (n,)} and local bone rotations {bone: (n, 3, 3)}."""
+    g = torch.Generator().manual_seed(int(seed))
+
+    def uniform(lo, hi):
+        return lo + (hi - lo) * torch.rand(n, generator=g, dtype=torch.float64)
+
+    phenotypes = {k: uniform(float(lo), float(hi)) for k, (lo, hi) in phenotype_ranges.items()}
+    rotations: dict[str, torch.Tensor] = {}
+
+    def rotate(bone: str, axis: str, angle: torch.Tensor):
+        R = _rotation(axis, angle * pose_scale)
+        rotations[bone] = rotations[bone] @ R if bone in rotations else R
+
+    for (bone, axis), (lo, hi) in POSE_LIMITS.items():
+        rotate(bone.format(s=side), axis, uniform(lo, hi))
+    for k in range(2, 6):
+        curl = uniform(*FINGER_CURL)
+        for j in (1, 2, 3):
+            rotate(f"finger{k}-{j}.{side}", "x", curl + uniform(-FINGER_JITTER, FINGER_JITTER))
+    return phenotypes, rotations
+
+
+def quad_scores(F: np.ndarray, per_vertex: np.ndarray) -> np.ndarray:
+    """Per-face scores summed over the face's vertices, or over its quad's four vertices when the faces
+    come in quad pairs (Anny's triangulation: faces 2i and 2i+1 split quad i). Deciding per quad keeps
+    cut lines on quad edges: straight loops instead of zig-zags along the quads' diagonals."""
+    score = per_vertex[F].sum(axis=1)
+    if len(F) % 2:
+        return score
+    a, b = F[0::2], F[1::2]
+    in_a = (b[:, :, None] == a[:, None, :]).any(axis=2)  # (quads, 3): vertex of b already in a
+    if not (in_a.sum(axis=1) == 2).all():
+        return score  # not quad pairs
+    extra = b[np.arange(len(b)), np.argmin(in_a, axis=1)]  # the one vertex of b not in a
+    quad = per_vertex[a].sum(axis=1) + per_vertex[extra]
+    return np.repeat(quad, 2, axis=0)
+
+
+def face_labels(model, side: str) -> np.ndarray:
+    """One string label per face of the full-body model (see module docstring)."""
+    from anny.face_segmentation import get_face_segmentation_mask
+    import yaml
+    from anny.paths import get_anny_root_dir
+
+    names = yaml.safe_load(open(get_anny_root_dir() / "data/segmentation/body_parts_segmentation.yaml"))["colors"]
+    F = model.faces.cpu().numpy()
+    labels = np.full(len(F), "", dtype=object)
+    for name in names:
+        labels[get_face_segmentation_mask(model, [name]).cpu().numpy()] = name
+    # split "body" by the dominant bone group of each face
+    bone_group = np.full(len(model.bone_labels), -1)
+    groups = [g.format(s=side) for g, _ in BONE_GROUPS]
+    for gi, (_, pattern) in enumerate(BONE_GROUPS):
+        rx = re.compile(pattern.replace("{s}", side))
+        for bi, bone in enumerate(model.bone_labels):
+            if rx.fullmatch(bone):
+                bone_group[bi] = gi
+    idx = model.vertex_bone_indices.cpu().numpy()
+    w = model.vertex_bone_weights.cpu().numpy()
+    per_vertex = np.zeros((len(idx), len(groups) + 1))  # last column: bones of no group
+    np.add.at(per_vertex, (np.arange(len(idx))[:, None].repeat(idx.shape[1], 1), bone_group[idx]), w)
+    per_face = quad_scores(F, per_vertex).argmax(axis=1)
+    body = labels == "body"
+    split = np.array(groups + ["body.other"], dtype=object)[per_face]
+    labels[body] = split[body]
+    if (labels == "").any():
+        labels[labels == ""] = "unlabeled"
+    return labels.astype(str)
+
+
+def build_model():
+    import anny
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the legacy constructor warns that Anny(...) is the newer API
+        return anny.create_fullbody_model(triangulate_faces=True)
+
+
+def load_anny(
+    categories: list[str],
+    n_meshes: int,
+    seed: int,
+    side: str,
+    phenotype_ranges: dict,
+    pose_scale: float,
+    batch_size: int,
+    progress=None,
+) -> list[RawCategory]:
+    """Sample, pose and label ``n_meshes`` bodies; one RawCategory per requested category."""
+    unknown = [c for c in categories if c not in CATEGORY_LABELS]
+    if unknown:
+        raise DataPrepError("anny", f"unknown categories {unknown}; known: {sorted(CATEGORY_LABELS)}")
+    if side not in ("L", "R"):
+        raise DataPrepError("anny", f"side must be 'L' or 'R', got {side!r}")
+    model = build_model()
+    phenotypes, rotations = sample_parameters(n_meshes, seed, side, phenotype_ranges, pose_scale)
+    bad = [b for b in rotations if b not in model.bone_labels]
+    if bad:
+        raise DataPrepError("anny", f"bones {bad} are not in this Anny rig")
+    vertices = []
+    with torch.no_grad():
+        for start in range(0, n_meshes, batch_size):
+            sl = slice(start, min(start + batch_size, n_meshes))
+            pose = {}
+            for bone, R in rotations.items():
+                T = torch.eye(4, dtype=torch.float64).repeat(sl.stop - sl.start, 1, 1)
+                T[:, :3, :3] = R[sl]
+                pose[bone] = T
+            out = model(pose_parameters=pose, phenotype_kwargs={k: v[sl] for k, v in phenotypes.items()})
+            vertices.append(out["vertices"].cpu().numpy())
+            if progress is not None:
+                progress(sl.stop - sl.start)
+    vertices = np.concatenate(vertices)
+    F = model.faces.cpu().numpy().astype(np.int64)
+    labels = face_labels(model, side)
+    meshes = [SourceMesh(f"anny_{i:04d}", vertices[i], f"anny body {i} (seed {seed})") for i in range(n_meshes)]
+    per_mesh = [{k: round(float(v[i]), 6) for k, v in phenotypes.items()} for i in range(n_meshes)]
+    return [
+        RawCategory(
+            name=c,
+            faces=F,
+            face_labels=labels,
+            labels=[lab.format(s=side) for lab in CATEGORY_LABELS[c]],
+            meshes=meshes,
+            component=0,
+            up=(0.0, 0.0, 1.0),  # Anny is z-up
+            view=CATEGORY_VIEWS.get(c),
+            info={"phenotypes": per_mesh},
+        )
+        for c in categories
+    ]
