@@ -13,9 +13,9 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.collections import PolyCollection  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.collections import PolyCollection
 
 FRONT_RGB = np.array([0.62, 0.70, 0.86])  # outside of the surface
 BACK_RGB = np.array([0.95, 0.62, 0.30])  # inside of the surface, visible through the openings
@@ -66,7 +66,7 @@ def draw_mesh(ax, V: np.ndarray, F: np.ndarray, loops: list[np.ndarray], R: np.n
         ax.plot(q[0, 0], q[0, 1], "o", color=c, ms=4, mec="k", mew=0.5, zorder=4)
         k = max(1, len(loop) // 8)
         ax.annotate("", xy=q[k, :2], xytext=q[0, :2], zorder=4,
-                    arrowprops=dict(arrowstyle="->", color=c, lw=1.2))
+                    arrowprops={"arrowstyle": "->", "color": c, "lw": 1.2})
     ax.set_xlim(-half, half)
     ax.set_ylim(-half, half)
     ax.set_aspect("equal")

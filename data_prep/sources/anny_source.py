@@ -135,11 +135,12 @@ def quad_scores(F: np.ndarray, per_vertex: np.ndarray) -> np.ndarray:
 
 def face_labels(model, side: str) -> np.ndarray:
     """One string label per face of the full-body model (see module docstring)."""
-    from anny.face_segmentation import get_face_segmentation_mask
     import yaml
+    from anny.face_segmentation import get_face_segmentation_mask
     from anny.paths import get_anny_root_dir
 
-    names = yaml.safe_load(open(get_anny_root_dir() / "data/segmentation/body_parts_segmentation.yaml"))["colors"]
+    with open(get_anny_root_dir() / "data/segmentation/body_parts_segmentation.yaml") as f:
+        names = yaml.safe_load(f)["colors"]
     F = model.faces.cpu().numpy()
     labels = np.full(len(F), "", dtype=object)
     for name in names:

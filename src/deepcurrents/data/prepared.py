@@ -155,7 +155,7 @@ class PreparedDataModule(pl.LightningDataModule):
         self.dataset = PreparedCategory(self.root, self.category, in_memory=self.in_memory)
         n = len(self.dataset)
         perm = torch.randperm(n, generator=torch.Generator().manual_seed(self.seed)).tolist()
-        n_val = int(round(self.val_fraction * n))
+        n_val = round(self.val_fraction * n)
         self.val_set = Subset(self.dataset, sorted(perm[:n_val])) if n_val else None
         self.train_set = Subset(self.dataset, sorted(perm[n_val:]))
 
