@@ -76,6 +76,7 @@ def load_source(cfg: DictConfig, names: list[str]):
         from data_prep.sources.anny_source import load_anny
 
         t = time.time()
+        logging.getLogger("anny").setLevel(logging.WARNING)  # its cache-building chatter
         log.info("anny: building the full-body model (the first build on a machine fills a cache, ~1 min)")
         with _bar(int(src.n_meshes), "anny: posing bodies", cfg.progress) as bar:
             raws = load_anny(

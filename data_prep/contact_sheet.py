@@ -2,8 +2,9 @@
 
 The renderer is a painter's algorithm over a 2D PolyCollection (orthographic camera), which is far faster
 than mplot3d for thousands of triangles. Front faces are shaded gray-blue, back faces (the inside, seen
-through the boundary openings) orange. Loop i has the same color in every panel, and a dot marks its start
-vertex and an arrow its direction, so consistent loop indexing and orientation can be checked by eye.
+through the boundary openings) orange. Loops are thick where visible and dotted where the surface hides
+them. Loop i has the same color in every panel, and a dot marks its start vertex and an arrow its
+direction, so consistent loop indexing and orientation can be checked by eye.
 """
 
 from __future__ import annotations
@@ -21,6 +22,8 @@ FRONT_RGB = np.array([0.62, 0.70, 0.86])  # outside of the surface
 BACK_RGB = np.array([0.95, 0.62, 0.30])  # inside of the surface, visible through the openings
 AMBIENT = 0.35  # shading floor so faces at grazing angles stay visible
 LOOP_COLORS = plt.get_cmap("tab10").colors
+LOOP_HALF_WIDTH = 0.005  # half width of a drawn loop, in box units (the box is 1 wide)
+LOOP_DEPTH_BIAS = 0.01  # loops are drawn over faces this much behind them (the faces they bound)
 TILT_DEG = 20.0  # camera looks down this much from the horizontal, for some depth cue
 
 
@@ -56,13 +59,25 @@ def draw_mesh(ax, V: np.ndarray, F: np.ndarray, loops: list[np.ndarray], R: np.n
     facing = -(n @ R[2])  # > 0: the face normal points toward the camera
     light = AMBIENT + (1 - AMBIENT) * np.abs(facing)
     colors = np.where(facing[:, None] > 0, FRONT_RGB, BACK_RGB) * light[:, None]
-    order = np.argsort(-tri[:, :, 2].mean(axis=1))  # far to near
+    tri4 = tri[:, [0, 1, 2, 2], :2]  # as (degenerate) quads, to share one collection with the loop quads
+    polys, depth, fill = [tri4], [tri[:, :, 2].mean(axis=1)], [colors]
+    # loop segments as thin quads sorted with the faces, so the surface hides their far side
+    for i, loop in enumerate(loops):
+        a, b = P[loop], P[np.roll(loop, -1)]
+        d = b[:, :2] - a[:, :2]
+        nrm = np.c_[-d[:, 1], d[:, 0]] / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
+        w = LOOP_HALF_WIDTH * nrm
+        polys.append(np.stack([a[:, :2] - w, b[:, :2] - w, b[:, :2] + w, a[:, :2] + w], axis=1))
+        depth.append(np.minimum(a[:, 2], b[:, 2]) - LOOP_DEPTH_BIAS)
+        fill.append(np.tile(LOOP_COLORS[i % len(LOOP_COLORS)], (len(loop), 1)))
+    polys, depth, fill = np.concatenate(polys), np.concatenate(depth), np.concatenate(fill)
+    order = np.argsort(-depth, kind="stable")  # far to near
     # edges in the face color: no antialiasing seams between neighboring triangles
-    ax.add_collection(PolyCollection(tri[order, :, :2], facecolors=colors[order], edgecolors=colors[order], linewidths=0.3))
+    ax.add_collection(PolyCollection(polys[order], facecolors=fill[order], edgecolors=fill[order], linewidths=0.3))
     for i, loop in enumerate(loops):
         c = LOOP_COLORS[i % len(LOOP_COLORS)]
         q = P[np.append(loop, loop[0])]
-        ax.plot(q[:, 0], q[:, 1], color=c, lw=1.6, zorder=3)
+        ax.plot(q[:, 0], q[:, 1], color=c, lw=0.8, ls=(0, (1, 2)), zorder=3)  # hidden parts: dotted
         ax.plot(q[0, 0], q[0, 1], "o", color=c, ms=4, mec="k", mew=0.5, zorder=4)
         k = max(1, len(loop) // 8)
         ax.annotate("", xy=q[k, :2], xytext=q[0, :2], zorder=4,

@@ -35,7 +35,7 @@ from data_prep.harmonic import harmonic_weights
 # inside it so no vertex lies on the box faces (sampling boxes and grids stay strictly around the data).
 FIT_HALF_EXTENT = 0.49
 # Bumped whenever the output format or the pipeline's maths change: part of the no-op rerun hash.
-PIPELINE_VERSION = 1
+PIPELINE_VERSION = 2
 MANIFEST = "manifest.json"
 CONTACT_SHEET = "contact_sheet.png"
 
@@ -225,6 +225,11 @@ def write_category(
             "n_boundary_vertices": int(sum(len(loop) for loop in cat.loops)),
             "scale": cat.scale,
             "component_sizes": cat.component_sizes,
+            # cotangent weights are negative on obtuse triangles, so harmonic weights can leave [0, 1]
+            "harmonic_weight_range": [
+                float(min(m.harmonic_weights.min() for m in cat.meshes)),
+                float(max(m.harmonic_weights.max() for m in cat.meshes)),
+            ],
             "fit_half_extent": FIT_HALF_EXTENT,
             "pipeline_version": PIPELINE_VERSION,
             "library_versions": library_versions(),

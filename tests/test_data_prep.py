@@ -276,6 +276,24 @@ def test_generic_end_to_end_outputs_and_noop_rerun(prepared):
     assert run(generic_cfg(src, out)) == {"lower": "prepared", "upper": "prepared"}
 
 
+def test_faust_source_reads_the_sig17_layout(tmp_path):
+    """source=faust: meshes/train/faust/*.ply + segs/train/faust/faust_corrected.txt, labels by number."""
+    flat = write_dataset(tmp_path / "flat")
+    root = tmp_path / "sig17"
+    (root / "meshes/train/faust").mkdir(parents=True)
+    (root / "segs/train/faust").mkdir(parents=True)
+    for p in flat.glob("*.ply"):
+        p.rename(root / "meshes/train/faust" / p.name.replace("shape", "tr_reg"))
+    (flat / "labels.txt").rename(root / "segs/train/faust/faust_corrected.txt")
+    with initialize_config_dir(PREP_CONF, version_base="1.3"):
+        cfg = compose("prep", overrides=["source=faust", f"source.root={root}", f"out_dir={tmp_path / 'out'}",
+                                         "progress=false", "categories=[heads,hands]"])
+    assert run(cfg) == {"heads": "prepared", "hands": "prepared"}  # labels 1 and 2 of the paper's code
+    manifest = json.loads((tmp_path / "out/hands/manifest.json").read_text())
+    assert manifest["source"] == "faust" and manifest["labels"] == ["2"] and manifest["count"] == 3
+    assert manifest["meshes"] == ["tr_reg_00", "tr_reg_01", "tr_reg_02"]
+
+
 def test_dataset_and_datamodule_over_prepared_data(prepared):
     _, out = prepared
     ds = PreparedCategory(out, "lower")
