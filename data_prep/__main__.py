@@ -47,6 +47,7 @@ def category_configs(cfg: DictConfig) -> dict[str, dict]:
     common = {k: v for k, v in src.items() if k not in ("categories", "components")}
     common["fit_half_extent"] = FIT_HALF_EXTENT
     common["contact_sheet_meshes"] = int(cfg.contact_sheet_meshes)
+    common["laplacian"] = str(cfg.laplacian)
     if src["name"] == "anny":
         from importlib.metadata import version
 
@@ -126,7 +127,7 @@ def run(cfg: DictConfig) -> dict[str, str]:
     for raw in load_source(cfg, todo):
         t = time.time()
         with _bar(len(raw.meshes), f"{raw.name}: weights", cfg.progress) as bar:
-            cat = prepare(raw, progress=bar.update)
+            cat = prepare(raw, progress=bar.update, laplacian=str(cfg.laplacian))
         manifest = {
             "source": cfg.source.name,
             "seed": int(cfg.source.seed) if "seed" in cfg.source else None,

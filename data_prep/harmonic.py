@@ -8,9 +8,18 @@ import scipy.sparse.linalg as spla
 
 from data_prep.errors import DataPrepError
 
+LAPLACIANS = ("cotangent", "intrinsic_delaunay")
 
-def harmonic_weights(V: np.ndarray, F: np.ndarray, boundary: np.ndarray, where: str = "mesh") -> np.ndarray:
+
+def harmonic_weights(
+    V: np.ndarray, F: np.ndarray, boundary: np.ndarray, where: str = "mesh", laplacian: str = "cotangent"
+) -> np.ndarray:
     """Harmonic extension of boundary indicators with the cotangent Laplacian.
+
+    ``laplacian``: "cotangent" (``igl.cotmatrix``; its weights are negative across obtuse angles, so W
+    can leave [0, 1] on meshes with very obtuse triangles) or "intrinsic_delaunay" (the cotangent
+    Laplacian of the intrinsic Delaunay triangulation, ``igl.intrinsic_delaunay_cotmatrix``: non-negative
+    edge weights, hence a discrete maximum principle, W in [0, 1]; same surface, same linear precision).
 
     Args:
         V: (n, 3) vertices; F: (m, 3) faces; boundary: (b,) vertex indices (all loops concatenated).
@@ -24,7 +33,12 @@ def harmonic_weights(V: np.ndarray, F: np.ndarray, boundary: np.ndarray, where: 
     F = np.ascontiguousarray(F, dtype=np.int64)
     boundary = np.asarray(boundary, dtype=np.int64)
     n, b = len(V), len(boundary)
-    L = igl.cotmatrix(V, F).tocsr()
+    if laplacian == "cotangent":
+        L = igl.cotmatrix(V, F).tocsr()
+    elif laplacian == "intrinsic_delaunay":
+        L = igl.intrinsic_delaunay_cotmatrix(V, F)[0].tocsr()
+    else:
+        raise DataPrepError(where, f"unknown laplacian {laplacian!r}; choose from {LAPLACIANS}")
     if not np.isfinite(L.data).all():
         raise DataPrepError(where, "cotangent Laplacian is not finite (degenerate, zero-area triangles)")
     interior = np.setdiff1d(np.arange(n), boundary)

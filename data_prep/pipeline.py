@@ -97,9 +97,10 @@ def select_part(raw: RawCategory) -> tuple[np.ndarray, np.ndarray]:
     return part_faces[comps[raw.component]], [int(c.sum()) for c in comps]
 
 
-def prepare(raw: RawCategory, progress=None) -> PreparedCategory:
+def prepare(raw: RawCategory, progress=None, laplacian: str = "cotangent") -> PreparedCategory:
     """Run the whole pipeline on one category, in memory. Raises DataPrepError on bad input.
 
+    ``laplacian``: for the harmonic weights, see :func:`data_prep.harmonic.harmonic_weights`.
     ``progress(n)`` is called after each mesh's harmonic weights (for a progress bar)."""
     if not raw.meshes:
         raise DataPrepError(raw.name, "category has no meshes")
@@ -127,7 +128,7 @@ def prepare(raw: RawCategory, progress=None) -> PreparedCategory:
     meshes = []
     for m, P, R, c in zip(raw.meshes, aligned, rotations, centers):
         V = P * scale
-        meshes.append(PreparedMesh(m.name, V, harmonic_weights(V, F, boundary, m.where), R, c))
+        meshes.append(PreparedMesh(m.name, V, harmonic_weights(V, F, boundary, m.where, laplacian), R, c))
         if progress is not None:
             progress(1)
     return PreparedCategory(raw.name, F, loops, kept, face_index, scale, meshes, raw.up, raw.view, component_sizes)

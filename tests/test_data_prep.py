@@ -126,6 +126,21 @@ def test_harmonic_weights_reproduce_affine_boundary_map_on_planar_mesh():
     assert np.abs(W @ bent[b] - bent).max() > 1e-3
 
 
+def test_intrinsic_delaunay_weights_obey_maximum_principle_and_keep_linear_precision():
+    V, F = grid(8, 6)
+    V[:, 0] += 2.0 * V[:, 1]  # sheared grid: very obtuse triangles, negative cotangent weights
+    b = np.concatenate(boundary_loops(V, F, "grid"))
+    W_cot = harmonic_weights(V, F, b, laplacian="cotangent")
+    W_idt = harmonic_weights(V, F, b, laplacian="intrinsic_delaunay")
+    assert W_cot.min() < -1e-3  # the case is not vacuous
+    assert W_idt.min() >= -1e-12 and W_idt.max() <= 1 + 1e-12
+    np.testing.assert_allclose(W_idt.sum(axis=1), 1.0, atol=1e-12)
+    A = np.random.default_rng(5).normal(size=(3, 3))
+    np.testing.assert_allclose(W_idt @ (V[b] @ A.T), V @ A.T, atol=1e-12)
+    with pytest.raises(DataPrepError, match="unknown laplacian"):
+        harmonic_weights(V, F, b, laplacian="uniform")
+
+
 # ---------------------------------------------------------------- alignment
 
 

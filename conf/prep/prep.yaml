@@ -9,6 +9,7 @@ defaults:
 out_dir: data/prepared      # each category goes to <out_dir>/<category>/ (data/ is gitignored)
 categories: null            # null: every category the source defines; or a subset, e.g. [hands, heads]
 force: false                # true: re-prepare even when a category's manifest has the same config hash
+laplacian: cotangent        # harmonic weights: cotangent (igl.cotmatrix) or intrinsic_delaunay (weights in [0, 1])
 contact_sheet_meshes: 16    # meshes drawn in each category's contact_sheet.png (first ones, in file order)
 progress: true              # tqdm progress bars
 
