@@ -14,13 +14,14 @@ from typing import Callable
 import numpy as np
 import torch
 
+from deepcurrents.errors import DeepCurrentsError
 from deepcurrents.geometry.biot_savart import loops_to_segments
 
 # The paper samples each analytic loop at t = 2πk/100, k = 0..99 (§5.1).
 PAPER_VERTICES_PER_LOOP = 100
 
 
-class BoundaryError(ValueError):
+class BoundaryError(DeepCurrentsError, ValueError):
     """A boundary curve (name, file or array) that cannot be used; the message names the problem."""
 
 

@@ -1,0 +1,41 @@
+# deepcurrents: common tasks. `make help` lists them.
+PY ?= python
+# CPU build of torch from this machine's local disk; GPU users install their CUDA torch first and
+# run `make install TORCH_SPEC=` to keep it.
+TORCH_SPEC ?= torch==2.13.0
+
+.PHONY: help install install-data prep demo train test test-full bench lint clean
+
+help:  ## list the targets
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-12s %s\n", $$1, $$2}'
+
+install:  ## install torch (CPU build), the package and the test tools
+	$(PY) -m pip install -q $(TORCH_SPEC)
+	$(PY) -m pip install -q -e ".[dev]"
+
+install-data: install  ## also install the default dataset source (anny)
+	$(PY) -m pip install -q -e ".[data]"
+
+prep: install-data  ## prepare the default body-part datasets into data/prepared
+	$(PY) -m data_prep
+
+demo: install  ## a short minimal-surface run: checkpoint, mesh.ply and surface.png in outputs/demo/
+	$(PY) src/train.py +exp=demo
+
+train: install  ## python src/train.py with ARGS, e.g. make train ARGS="+exp=minimal_trefoil"
+	$(PY) src/train.py $(ARGS)
+
+test: install  ## the test suite (CPU, a few minutes)
+	$(PY) -m pytest -q -m "not slow"
+
+test-full: install  ## every test, slow ones included
+	$(PY) -m pytest -q
+
+bench: install  ## benchmarks; results in bench_results/*.json and a table on stdout
+	$(PY) src/bench.py
+
+lint:  ## ruff
+	$(PY) -m ruff check src tests data_prep
+
+clean:  ## remove outputs and caches (not data/)
+	rm -rf outputs multirun .pytest_cache

@@ -1,0 +1,17 @@
+checkpoint:
+  _target_: pytorch_lightning.callbacks.ModelCheckpoint
+  dirpath: ${paths.output_dir}/checkpoints
+  save_last: true
+  every_n_train_steps: 1000
+  save_top_k: 0
+lr_monitor:
+  _target_: pytorch_lightning.callbacks.LearningRateMonitor
+  logging_interval: step
+surface:
+  _target_: deepcurrents.callbacks.SurfaceExport
+  out_dir: ${paths.output_dir}
+  resolution: ${mesh.resolution}
+  prune_delta: ${mesh.prune_delta}
+  trim_outside_boundary: ${mesh.trim_outside_boundary}
+  mass_samples: ${mesh.mass_samples}
+  every_n_steps: 0          # > 0: also mesh every n steps

@@ -1,0 +1,29 @@
+# The one training config of every application. Pick parts by group, e.g.
+#   python src/train.py boundary=trefoil trainer.max_steps=2000
+#   python src/train.py +exp=minimal_trefoil          (a published experiment: conf/exp/*.yaml)
+defaults:
+  - paths: default
+  - model: paper            # f_θ: random Fourier features + MLP (§4.4)
+  - boundary: circle        # Γ: a named curve or a polyline file
+  - data: minimal           # samplers feeding the objective
+  - objective: minimal      # loss terms (current loss, later metric / surface loss)
+  - optimizer: adam
+  - scheduler: step
+  - trainer: default
+  - logger: wandb           # offline by default; logger=csv for plain CSV files
+  - callbacks: default
+  - hydra: default
+  - _self_
+
+task_name: train            # names the output folder outputs/<task_name>/<time>
+seed: 0                     # seeds torch, numpy, python and the sample stream
+ckpt_path: null             # resume from this Lightning checkpoint
+optimized_metric: null      # metric returned to a sweeper (e.g. surface/mean_distance)
+matmul_precision: highest   # torch.set_float32_matmul_precision: highest | high (TF32) | medium
+loss_weights: {}            # weight per loss term name (default 1)
+
+mesh:
+  resolution: 128           # marching-cubes grid per axis over the domain
+  prune_delta: 5.0e-3       # δ: drop vertices with |ω| < δ (paper §5.2)
+  trim_outside_boundary: true  # also drop the level set's rim outside Γ (off = the paper's rule only)
+  mass_samples: 262144      # Sobol samples for the mass-derived area (0 skips it)

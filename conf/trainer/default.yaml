@@ -1,0 +1,10 @@
+_target_: pytorch_lightning.Trainer
+max_steps: 100000
+max_epochs: -1
+accelerator: auto
+devices: 1
+precision: 32-true
+log_every_n_steps: 50
+enable_checkpointing: true
+enable_progress_bar: true
+default_root_dir: ${paths.output_dir}

@@ -1,0 +1,49 @@
+"""Lightning callbacks of the framework."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import pytorch_lightning as pl
+
+from deepcurrents.evaluation import evaluate_surface
+from deepcurrents.geometry.exact import exact_surface_for
+
+log = logging.getLogger(__name__)
+
+
+class SurfaceExport(pl.Callback):
+    """At the end of training (and every `every_n_steps` if > 0) mesh the current and write a PNG of it.
+
+    Writes <out_dir>/surface[_step<k>]/{mesh.ply, surface.png, metrics.json}; logs the metrics.
+    """
+
+    def __init__(self, out_dir: str, resolution: int = 128, prune_delta: float = 5e-3,
+                 trim_outside_boundary: bool = True, mass_samples: int = 2**18, every_n_steps: int = 0):
+        self.out_dir = Path(out_dir)
+        self.kw = dict(resolution=resolution, prune_delta=prune_delta,
+                       trim_outside_boundary=trim_outside_boundary, mass_samples=mass_samples)
+        self.every_n_steps = every_n_steps
+        self.metrics: dict = {}
+
+    def _export(self, trainer, pl_module, name: str) -> dict:
+        dm = trainer.datamodule
+        exact = exact_surface_for(dm.boundary_cfg)
+        metrics = evaluate_surface(pl_module.field, dm.boundary, dm.domain, exact, self.out_dir / name,
+                                   title=f"step {trainer.global_step}", **self.kw)
+        for lg in trainer.loggers:
+            lg.log_metrics({f"surface/{k}": v for k, v in metrics.items() if isinstance(v, (int, float))},
+                           step=trainer.global_step)
+        log.info("surface at step %d: %s -> %s", trainer.global_step,
+                 {k: round(v, 6) for k, v in metrics.items()}, self.out_dir / name)
+        return metrics
+
+    def on_train_batch_end(self, trainer, pl_module, outputs, batch, batch_idx):
+        step = trainer.global_step
+        if self.every_n_steps and step % self.every_n_steps == 0 and step < trainer.max_steps:
+            self._export(trainer, pl_module, f"surface_step{step}")
+
+    def on_train_end(self, trainer, pl_module):
+        if trainer.is_global_zero:
+            self.metrics = self._export(trainer, pl_module, "surface")

@@ -1,0 +1,64 @@
+"""Data for minimal surfaces (§5.1): a fixed boundary Γ and fresh uniform samples of U every step."""
+
+from __future__ import annotations
+
+import pytorch_lightning as pl
+import torch
+from torch.utils.data import DataLoader, IterableDataset
+
+from deepcurrents.data.sampling import uniform_box
+from deepcurrents.geometry.curves import Boundary
+
+
+class UniformBoxStream(IterableDataset):
+    """An endless stream of batches {points (1, N, 3), segments (1, S, 2, 3)} from a seeded generator.
+
+    The generator state is part of `state_dict` so that a resumed run draws the same samples.
+    """
+
+    def __init__(self, segments: torch.Tensor, points_per_step: int, domain=(-1.0, 1.0), seed: int = 0):
+        self.segments, self.n, self.domain = segments, points_per_step, tuple(domain)
+        self.generator = torch.Generator().manual_seed(seed)
+
+    def __iter__(self):
+        while True:
+            pts = uniform_box(self.n, *self.domain, generator=self.generator, batch=1)
+            yield {"points": pts, "segments": self.segments[None]}
+
+    def state_dict(self) -> dict:
+        return {"generator": self.generator.get_state()}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.generator.set_state(state["generator"])
+
+
+class MinimalSurfaceData(pl.LightningDataModule):
+    """Boundary + uniform sampler.
+
+    Args:
+        boundary: config of `Boundary.from_config` (name, and its parameters or a file path).
+        points_per_step: samples of U per step (paper: 4096).
+        domain: U = [lo, hi]³ (paper: [-1, 1]³).
+        seed: seed of the sample stream.
+    """
+
+    def __init__(self, boundary: dict, points_per_step: int = 4096, domain=(-1.0, 1.0), seed: int = 0):
+        super().__init__()
+        self.boundary_cfg = dict(boundary)
+        self.boundary = Boundary.from_config(**self.boundary_cfg)
+        self.points_per_step, self.domain, self.seed = points_per_step, tuple(domain), seed
+        self.stream = UniformBoxStream(self.boundary.segments(), points_per_step, self.domain, seed)
+
+    @property
+    def domain_volume(self) -> float:
+        lo, hi = self.domain
+        return (hi - lo) ** 3
+
+    def train_dataloader(self) -> DataLoader:
+        return DataLoader(self.stream, batch_size=None, num_workers=0)
+
+    def state_dict(self) -> dict:
+        return self.stream.state_dict()
+
+    def load_state_dict(self, state: dict) -> None:
+        self.stream.load_state_dict(state)

@@ -1,0 +1,98 @@
+"""Evaluate a learned current: mass-derived area, extracted mesh, distances to an exact surface."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from deepcurrents.current import evaluate_current, mass_to_area
+from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE, biot_savart
+from deepcurrents.meshing import PAPER_PRUNE_DELTA, extract_surface
+from deepcurrents.render import render_surface
+
+# Quasi-random samples for E|ω| in the mass-derived area: 2**18 Sobol points give a relative quadrature
+# error far below the 0.5% quality margins (4096, a training batch, gives about 2-5%).
+DEFAULT_MASS_SAMPLES = 2**18
+# Points of each extracted mesh used for mean/max distance to an exact surface.
+DISTANCE_SAMPLES = 100_000
+
+
+def _device_dtype(field):
+    p = next(iter(field.parameters()), None) if hasattr(field, "parameters") else None
+    return (p.device, p.dtype) if p is not None else (torch.device("cpu"), torch.float32)
+
+
+def estimate_mean_density(field, alpha_fn, domain=(-1.0, 1.0), n: int = DEFAULT_MASS_SAMPLES,
+                          chunk: int = 16384, seed: int = 0, condition=None) -> float:
+    """E_{x∼U}|∇f(x) + α(x)| by scrambled Sobol quadrature (Euclidean metric).
+
+    Args:
+        field: f_θ, (x (n,3), condition) → (n,) (a conditioned field gets x as (1, n, 3)).
+        alpha_fn: x (n, 3) → α♯(x) (n, 3), e.g. ``lambda x: biot_savart(x, segments)``.
+    """
+    device, dtype = _device_dtype(field)
+    lo, hi = domain
+    sobol = torch.quasirandom.SobolEngine(3, scramble=True, seed=seed)
+    x = (lo + (hi - lo) * sobol.draw(n, dtype=torch.float64)).to(device, dtype)
+    fn = field if condition is None else (lambda p, c: field(p[None], c)[0])
+    total = 0.0
+    for xc in x.split(chunk):
+        cs = evaluate_current(fn, xc, alpha_fn(xc), condition, create_graph=False)
+        total += float(cs.omega.double().norm(dim=-1).sum())
+    return total / n
+
+
+def _sample_mesh(mesh, n: int, seed: int = 0) -> np.ndarray:
+    if len(mesh.faces) == 0:
+        return np.zeros((0, 3))
+    pts, _ = __import__("trimesh").sample.sample_surface(mesh, n, seed=seed)
+    return np.asarray(pts)
+
+
+def evaluate_surface(field, boundary, domain=(-1.0, 1.0), exact=None, out_dir: str | Path | None = None,
+                     resolution: int = 128, prune_delta: float = PAPER_PRUNE_DELTA,
+                     trim_outside_boundary: bool = True, mass_samples: int = DEFAULT_MASS_SAMPLES,
+                     title: str = "", scale: float = BIOT_SAVART_SCALE) -> dict:
+    """Metrics of a current with boundary `boundary`; writes mesh.ply, surface.png, metrics.json to out_dir.
+
+    Returns a dict: mass_area (vol(U)·E|ω|/(4π·scale)), mesh_area, level_set_faces, mesh_faces, and with an
+    exact surface: exact_area, mesh_area_rel_error, mass_area_rel_error, mean/max distance to it.
+    """
+    was_training = field.training
+    field.eval()
+    seg = boundary.segments()
+    lo, hi = domain
+    metrics: dict = {}
+    if mass_samples:
+        seg_d = seg.to(*_device_dtype(field))
+        e = estimate_mean_density(field, lambda x: biot_savart(x, seg_d), domain, mass_samples)
+        metrics["mean_density"] = e
+        metrics["mass_area"] = mass_to_area(e, (hi - lo) ** 3, scale)
+    surf = extract_surface(field, seg, resolution, domain, prune_delta, trim_outside_boundary)
+    mesh = surf.mesh
+    metrics.update(level=surf.level, level_set_faces=surf.level_set_faces, mesh_faces=int(len(mesh.faces)),
+                   mesh_area=float(mesh.area))
+    if exact is not None:
+        pts = _sample_mesh(mesh, DISTANCE_SAMPLES)
+        d = exact.distance(pts) if len(pts) else np.array([math.inf])
+        metrics.update(exact_area=exact.area, mesh_area_rel_error=mesh.area / exact.area - 1,
+                       mean_distance=float(d.mean()), max_distance=float(d.max()))
+        if "mass_area" in metrics:
+            metrics["mass_area_rel_error"] = metrics["mass_area"] / exact.area - 1
+    if out_dir is not None:
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        mesh.export(out / "mesh.ply")
+        loops = [lp.numpy() for lp in boundary.loops]
+        caption = title or "extracted surface"
+        if "mesh_area" in metrics:
+            caption += f"  (area {metrics['mesh_area']:.4f}"
+            caption += f", exact {exact.area:.4f})" if exact is not None else ")"
+        render_surface(out / "surface.png", mesh.vertices, mesh.faces, loops, caption)
+        (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    field.train(was_training)
+    return metrics

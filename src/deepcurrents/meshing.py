@@ -1,0 +1,156 @@
+"""Mesh extraction of a learned current (§5.2): marching cubes of f at s = mean f over Γ, pruned by |ω|.
+
+The level set f⁻¹(s) is generically a closed surface that contains the represented surface Σ*; the paper
+keeps the part where |∇f + α| ≥ δ. Near the wire α ~ 2·scale/r is too singular for the network to
+cancel, so that rule alone keeps a rim of the level set *outside* Γ (measured in shared/FINDINGS.md: about
+0.05 wide on the disk). Since Γ is known exactly we also trim, near Γ, the part of the level set that lies
+on the outer side of the curve (`trim_outside_boundary`, on by default; off reproduces the paper's rule).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+import trimesh
+from skimage.measure import marching_cubes
+
+from deepcurrents.current import evaluate_current
+from deepcurrents.errors import DeepCurrentsError
+from deepcurrents.geometry.biot_savart import biot_savart
+from deepcurrents.geometry.polyline_distance import closest_point_on_segments
+
+# The paper's pruning threshold δ on |ω| (§5.2).
+PAPER_PRUNE_DELTA = 5e-3
+# Points per forward pass when evaluating f on a grid: bounds memory at about chunk × (RFF width) floats.
+DEFAULT_CHUNK = 32768
+# Vertices closer to Γ than this are tested for lying outside the curve (trimming); farther ones are not.
+DEFAULT_TRIM_RADIUS = 0.1
+
+
+class MeshingError(DeepCurrentsError, RuntimeError):
+    """Mesh extraction could not produce a surface (e.g. the level lies outside the range of f)."""
+
+
+@dataclass
+class ExtractedSurface:
+    """The extracted open surface and what it was cut from.
+
+    mesh: the pruned surface. level: s. omega_norm: |ω| at the pruned mesh's vertices.
+    """
+
+    mesh: trimesh.Trimesh
+    level: float
+    omega_norm: np.ndarray
+    level_set_faces: int
+
+
+def estimate_grid_bytes(resolution: int) -> int:
+    """Memory of the f grid (float32) plus marching-cubes work arrays, roughly 4 arrays of the grid."""
+    return 4 * 4 * resolution**3
+
+
+@torch.no_grad()
+def evaluate_on_grid(fn, resolution: int, lo: float = -1.0, hi: float = 1.0, chunk: int = DEFAULT_CHUNK,
+                     device: torch.device | str = "cpu") -> np.ndarray:
+    """fn on a resolution³ grid of [lo, hi]³ (corners included), in chunks. fn: (n, 3) → (n,)."""
+    axis = torch.linspace(lo, hi, resolution, device=device)
+    out = np.empty(resolution**3, dtype=np.float32)
+    yz = torch.stack(torch.meshgrid(axis, axis, indexing="ij"), -1).reshape(-1, 2)
+    rows_per_chunk = max(1, chunk // yz.shape[0])
+    for i0 in range(0, resolution, rows_per_chunk):
+        xs = axis[i0 : i0 + rows_per_chunk]
+        pts = torch.cat([xs.repeat_interleave(yz.shape[0])[:, None], yz.repeat(len(xs), 1)], 1)
+        vals = torch.cat([fn(p) for p in pts.split(chunk)])
+        out[i0 * yz.shape[0] : (i0 + len(xs)) * yz.shape[0]] = vals.float().cpu().numpy()
+    return out.reshape(resolution, resolution, resolution)
+
+
+def _current_at(field, x, segments, condition, chunk):
+    """f, ∇f and ω at x (n, 3), evaluated in chunks without a training graph."""
+    fs, grads, omegas = [], [], []
+    for xc in x.split(chunk):
+        alpha = biot_savart(xc, segments)
+        cs = evaluate_current(field, xc, alpha, condition, create_graph=False)
+        fs.append(cs.f)
+        grads.append(cs.grad_f)
+        omegas.append(cs.omega)
+    return torch.cat(fs), torch.cat(grads), torch.cat(omegas)
+
+
+def outside_boundary_mask(vertices: torch.Tensor, normals: torch.Tensor, segments: torch.Tensor,
+                          radius: float) -> torch.Tensor:
+    """Vertices within `radius` of Γ that lie on the outer side of the curve.
+
+    With t̂ the tangent of the closest segment, q the closest point and n the level set's normal ∇f/|∇f|,
+    the surface bounded by Γ leaves the curve along t̂ × n (right-hand rule with α's orientation; checked on
+    the disk in the tests). Vertices with (p − q)·(t̂ × n) < 0 are on the far side: the rim.
+    Shapes: vertices, normals (V, 3); segments (S, 2, 3) → (V,) bool.
+    """
+    dist, q, j = closest_point_on_segments(vertices, segments)
+    seg = segments.to(vertices.dtype)[j]
+    t = seg[:, 1] - seg[:, 0]
+    t = t / t.norm(dim=-1, keepdim=True).clamp_min(1e-30)
+    inward = torch.linalg.cross(t, normals, dim=-1)
+    return (dist < radius) & (((vertices - q) * inward).sum(-1) < 0)
+
+
+def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds: tuple[float, float] = (-1, 1),
+                    prune_delta: float = PAPER_PRUNE_DELTA, trim_outside_boundary: bool = True,
+                    trim_radius: float = DEFAULT_TRIM_RADIUS, condition: torch.Tensor | None = None,
+                    boundary_vertices: torch.Tensor | None = None, chunk: int = DEFAULT_CHUNK
+                    ) -> ExtractedSurface:
+    """Mesh the surface a current ∇f + α_Γ represents.
+
+    Args:
+        field: f_θ, callable (x (n,3) or (1,n,3), condition) → f.
+        segments: (S, 2, 3) segments of Γ.
+        resolution: marching-cubes grid size per axis over `bounds`³.
+        prune_delta: δ; vertices with |ω| < δ are removed (0 keeps the whole level set).
+        condition: (1, C) code for conditioned fields (shape spaces), else None.
+        boundary_vertices: where to average f for the level s (default: the segments' start points).
+    Returns:
+        `ExtractedSurface`; raises `MeshingError` when f has no level set at s inside the box.
+    """
+    param = next(field.parameters())
+    device, dtype = param.device, param.dtype
+    segments = segments.to(device=device, dtype=dtype)
+    batched = condition is not None
+
+    def f_only(p):
+        p = p.to(dtype)
+        return field(p[None], condition)[0] if batched else field(p, None)
+
+    def current(p):
+        if batched:
+            f, g, w = _current_at(lambda x, c: field(x[None], c)[0], p, segments, condition, chunk)
+        else:
+            f, g, w = _current_at(field, p, segments, None, chunk)
+        return f, g, w
+
+    bverts = segments[:, 0] if boundary_vertices is None else boundary_vertices.to(device, dtype)
+    with torch.no_grad():
+        level = float(f_only(bverts).mean())
+    lo, hi = bounds
+    grid = evaluate_on_grid(f_only, resolution, lo, hi, chunk, device)
+    if not (grid.min() < level < grid.max()):
+        raise MeshingError(f"the level s = {level:.4g} (mean f over Γ) is outside the range of f on the grid "
+                           f"[{grid.min():.4g}, {grid.max():.4g}]: the current has no surface here")
+    spacing = (hi - lo) / (resolution - 1)
+    verts, faces, _, _ = marching_cubes(grid, level, spacing=(spacing,) * 3)
+    verts = verts + lo
+    v = torch.as_tensor(verts, dtype=dtype, device=device)
+    _, grad_f, omega = current(v)
+    omega_norm = omega.norm(dim=-1)
+    keep = omega_norm >= prune_delta
+    if trim_outside_boundary:
+        normals = grad_f / grad_f.norm(dim=-1, keepdim=True).clamp_min(1e-30)
+        keep &= ~outside_boundary_mask(v, normals, segments, trim_radius)
+    keep_np = keep.cpu().numpy()
+    face_keep = keep_np[faces].all(1)
+    mesh = trimesh.Trimesh(verts, faces[face_keep], process=False)
+    used = np.unique(mesh.faces)
+    mesh.update_faces(np.ones(len(mesh.faces), bool))
+    mesh.remove_unreferenced_vertices()
+    return ExtractedSurface(mesh, level, omega_norm.cpu().numpy()[used], len(faces))

@@ -1,0 +1,81 @@
+"""Headless PNG renders of extracted surfaces and their boundary curves (matplotlib, Agg backend).
+
+Faces are coloured by their oriented normal (RGB = (1 + n)/2), as the paper colours currents by local
+orientation, and shaded by a headlight so that the shape reads in a still image.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
+
+# Views (elevation, azimuth) in degrees: an oblique view, a side view and a top view.
+DEFAULT_VIEWS = ((25, -60), (0, 0), (90, -90))
+# matplotlib sorts polygons per draw; beyond this many faces a render takes tens of seconds.
+MAX_RENDER_FACES = 60000
+
+
+def _face_colors(vertices: np.ndarray, faces: np.ndarray, view_dir: np.ndarray) -> np.ndarray:
+    tri = vertices[faces]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    n /= np.linalg.norm(n, axis=1, keepdims=True).clip(1e-12)
+    base = 0.5 * (1 + n)
+    shade = 0.35 + 0.65 * np.abs(n @ view_dir)[:, None]
+    return np.concatenate([np.clip(base * shade, 0, 1), np.ones((len(n), 1))], 1)
+
+
+def _view_dir(elev: float, azim: float) -> np.ndarray:
+    e, a = np.radians(elev), np.radians(azim)
+    return np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
+
+
+def draw_surface(ax, vertices: np.ndarray, faces: np.ndarray, loops=(), view=(25, -60), lim: float = 1.0,
+                 title: str | None = None) -> None:
+    """Draw one mesh with its boundary loops into a 3-D matplotlib axis."""
+    if len(faces) > MAX_RENDER_FACES:
+        faces = faces[np.random.default_rng(0).choice(len(faces), MAX_RENDER_FACES, replace=False)]
+    if len(faces):
+        coll = Poly3DCollection(vertices[faces], facecolors=_face_colors(vertices, faces, _view_dir(*view)),
+                                edgecolors="none", linewidths=0)
+        ax.add_collection3d(coll)
+    for loop in loops:
+        lp = np.asarray(loop)
+        lp = np.concatenate([lp, lp[:1]])
+        ax.plot(lp[:, 0], lp[:, 1], lp[:, 2], color="black", lw=1.6)
+    ax.set_xlim(-lim, lim)
+    ax.set_ylim(-lim, lim)
+    ax.set_zlim(-lim, lim)
+    ax.set_box_aspect((1, 1, 1))
+    ax.view_init(*view)
+    ax.set_axis_off()
+    if title:
+        ax.set_title(title, fontsize=9)
+
+
+def render_surface(path: str | Path, vertices: np.ndarray, faces: np.ndarray, loops=(), title: str = "",
+                   views=DEFAULT_VIEWS, lim: float | None = None, size: float = 4.0) -> Path:
+    """Write a PNG with one panel per view of the surface (and its boundary curve). Returns the path."""
+    vertices = np.asarray(vertices, dtype=np.float64)
+    faces = np.asarray(faces, dtype=np.int64)
+    if lim is None:
+        pts = [vertices] + [np.asarray(lp) for lp in loops]
+        pts = np.concatenate([p for p in pts if len(p)]) if any(len(p) for p in pts) else np.zeros((1, 3))
+        lim = float(np.abs(pts).max()) * 1.05 + 1e-3
+    fig = plt.figure(figsize=(size * len(views), size + 0.4), dpi=110)
+    for i, view in enumerate(views):
+        ax = fig.add_subplot(1, len(views), i + 1, projection="3d")
+        draw_surface(ax, vertices, faces, loops, view, lim, f"elev {view[0]}°, azim {view[1]}°")
+    if title:
+        fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return path

@@ -1,0 +1,58 @@
+"""One LightningModule for every application: a field, an objective, an optimiser and a schedule."""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import pytorch_lightning as pl
+import torch
+from torch import nn
+
+
+class CurrentModule(pl.LightningModule):
+    """Trains f_θ (and any codes/encoders the field owns) by SGD on a weighted sum of loss terms.
+
+    Args:
+        field: the network (a `NeuralField`, or a conditioned field owning latent codes and encoders).
+        objective: callable (field, batch) → {name: scalar}; see `deepcurrents.objectives`.
+        optimizer: partial taking `params` (Hydra `_partial_: true`), e.g. Adam(lr=5e-4).
+        scheduler: partial taking `optimizer`, stepped every training step, or None.
+        loss_weights: weight per term name (missing names weigh 1).
+        run_config: the full resolved run config, written into every checkpoint under "config".
+    """
+
+    def __init__(self, field: nn.Module, objective: Callable, optimizer: Callable,
+                 scheduler: Callable | None = None, loss_weights: dict | None = None,
+                 run_config: dict | None = None):
+        super().__init__()
+        self.field = field
+        self.objective = objective
+        self._optimizer, self._scheduler = optimizer, scheduler
+        self.loss_weights = dict(loss_weights or {})
+        self.run_config = run_config
+
+    def forward(self, x: torch.Tensor, condition: torch.Tensor | None = None) -> torch.Tensor:
+        return self.field(x, condition)
+
+    def total_loss(self, batch: dict) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        terms = self.objective(self.field, batch)
+        loss = sum(self.loss_weights.get(k, 1.0) * v for k, v in terms.items())
+        return loss, terms
+
+    def training_step(self, batch: dict, batch_idx: int) -> torch.Tensor:
+        loss, terms = self.total_loss(batch)
+        batch_size = batch["points"].shape[0] * batch["points"].shape[1]
+        self.log("train/loss", loss, prog_bar=True, batch_size=batch_size)
+        for k, v in terms.items():
+            self.log(f"train/{k}", v, batch_size=batch_size)
+        return loss
+
+    def configure_optimizers(self):
+        opt = self._optimizer(params=self.parameters())
+        if self._scheduler is None:
+            return opt
+        return {"optimizer": opt, "lr_scheduler": {"scheduler": self._scheduler(optimizer=opt),
+                                                    "interval": "step", "frequency": 1}}
+
+    def on_save_checkpoint(self, checkpoint: dict) -> None:
+        checkpoint["config"] = self.run_config

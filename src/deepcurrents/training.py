@@ -1,0 +1,64 @@
+"""Build every part of a run from its Hydra config and train it (the one training entry of all applications)."""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+import hydra
+import pytorch_lightning as pl
+import torch
+from omegaconf import DictConfig, OmegaConf
+
+from deepcurrents.systems.current_module import CurrentModule
+
+log = logging.getLogger(__name__)
+
+
+def _instantiate_dict(group: DictConfig | None) -> list:
+    """A config group holding several named `_target_` entries (callbacks, loggers) → list of objects."""
+    if not group:
+        return []
+    return [hydra.utils.instantiate(c) for c in group.values() if c is not None and "_target_" in c]
+
+
+def build(cfg: DictConfig):
+    """(datamodule, module, trainer) from a composed config."""
+    torch.set_float32_matmul_precision(cfg.get("matmul_precision", "highest"))
+    datamodule = hydra.utils.instantiate(cfg.data)
+    field = hydra.utils.instantiate(cfg.model)
+    objective = hydra.utils.instantiate(cfg.objective)
+    module = CurrentModule(
+        field=field,
+        objective=objective,
+        optimizer=hydra.utils.instantiate(cfg.optimizer),
+        scheduler=hydra.utils.instantiate(cfg.scheduler) if cfg.get("scheduler") else None,
+        loss_weights=dict(cfg.get("loss_weights") or {}),
+        run_config=OmegaConf.to_container(cfg, resolve=True),
+    )
+    callbacks = _instantiate_dict(cfg.get("callbacks"))
+    loggers = _instantiate_dict(cfg.get("logger"))
+    if not loggers:  # Lightning refuses a learning-rate monitor without a logger (logger=none)
+        callbacks = [c for c in callbacks if not isinstance(c, pl.callbacks.LearningRateMonitor)]
+    trainer = hydra.utils.instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False)
+    return datamodule, module, trainer
+
+
+def train(cfg: DictConfig) -> dict:
+    """Train, export the surface, and return the final metrics (also written to metrics.json)."""
+    pl.seed_everything(cfg.seed, workers=True)
+    out = Path(cfg.paths.output_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
+    datamodule, module, trainer = build(cfg)
+    log.info("f_θ has %d trainable parameters; output in %s",
+             sum(p.numel() for p in module.parameters() if p.requires_grad), out)
+    trainer.fit(module, datamodule=datamodule, ckpt_path=cfg.get("ckpt_path"))
+    metrics = {k: float(v) for k, v in trainer.callback_metrics.items() if v.numel() == 1}
+    for cb in trainer.callbacks:
+        metrics.update(getattr(cb, "metrics", {}) or {})
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    for lg in trainer.loggers:
+        lg.finalize("success")
+    return metrics

@@ -1,0 +1,22 @@
+"""Train a neural current: `python src/train.py +exp=minimal_trefoil` (see conf/ and the README)."""
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives beside this script
+
+import hydra  # noqa: E402
+from omegaconf import DictConfig  # noqa: E402
+
+from deepcurrents.cli import run_reporting_errors  # noqa: E402
+from deepcurrents.training import train  # noqa: E402
+
+
+@hydra.main(version_base="1.3", config_path="../conf", config_name="train")
+def main(cfg: DictConfig):
+    metrics = run_reporting_errors(train, cfg)
+    return metrics.get(cfg.get("optimized_metric")) if cfg.get("optimized_metric") else None
+
+
+if __name__ == "__main__":
+    main()

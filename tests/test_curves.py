@@ -1,0 +1,79 @@
+"""Boundary curves: the paper's loops, file round trips, and clear errors for bad polylines."""
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from deepcurrents.geometry.biot_savart import biot_savart, loops_to_segments
+from deepcurrents.geometry.curves import (Boundary, BoundaryError, borromean_rings, hopf_link, load_polyline_file,
+                                          save_polyline_txt, trefoil)
+
+
+def test_paper_loops_have_100_vertices_and_the_published_first_point():
+    assert [lp.shape for lp in trefoil()] == [(100, 3)]
+    assert torch.allclose(trefoil()[0][0], torch.tensor([0.0, -1 / 6, 0.0], dtype=torch.float64))
+    assert torch.allclose(hopf_link()[1][0], torch.tensor([0.9, 0.0, 0.0], dtype=torch.float64))
+    assert len(borromean_rings()) == 3
+
+
+def test_alpha_has_the_papers_scale_at_the_center_of_a_circle():
+    # ∫ dℓ × (y − x)/|y − x|³ at the centre of a counter-clockwise unit circle is −2π ẑ; the paper scales by 1e-3.
+    b = Boundary.from_config("circle", n=2000, radius=1.0)
+    a = biot_savart(torch.zeros(1, 3, dtype=torch.float64), b.segments(torch.float64))[0]
+    assert torch.allclose(a, torch.tensor([0, 0, -2 * math.pi * 1e-3], dtype=torch.float64), rtol=1e-5)
+
+
+def test_txt_and_npy_round_trip(tmp_path):
+    loops = hopf_link(20)
+    save_polyline_txt(loops, tmp_path / "hopf.txt")
+    back = load_polyline_file(tmp_path / "hopf.txt")
+    assert len(back) == 2 and all(torch.allclose(a, b) for a, b in zip(loops, back))
+    closed = np.stack([np.concatenate([lp.numpy(), lp.numpy()[:1]]) for lp in loops])
+    np.save(tmp_path / "hopf.npy", closed)
+    back = load_polyline_file(tmp_path / "hopf.npy")
+    assert torch.allclose(loops_to_segments(back), loops_to_segments(loops))
+
+
+def _write(tmp_path, rows, name="c.txt"):
+    p = tmp_path / name
+    p.write_text("\n".join(" ".join(str(v) for v in r) if r is not None else "" for r in rows) + "\n")
+    return p
+
+
+SQUARE = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]
+
+
+@pytest.mark.parametrize("rows,message", [
+    (SQUARE, "not closed"),
+    ([(0, 0, 0), (1, 0, 0), (0, 0, 0)], "at least 3"),
+    (SQUARE[:2] + [("nan", 0, 0)] + SQUARE[3:] + SQUARE[:1], "NaN"),
+    (SQUARE[:2] + [SQUARE[1]] + SQUARE[2:] + SQUARE[:1], "repeated"),
+    ([(0, 0), (1, 0), (0, 0)], "3 coordinates"),
+    ([("a", "b", "c")], "not a row of numbers"),
+], ids=["open", "too-few", "nan", "repeated", "2d", "text"])
+def test_bad_polyline_files_give_clear_errors(tmp_path, rows, message):
+    p = _write(tmp_path, rows)
+    with pytest.raises(BoundaryError, match=message) as e:
+        load_polyline_file(p)
+    assert str(p) in str(e.value)
+
+
+def test_open_loop_can_be_closed_on_request(tmp_path):
+    p = _write(tmp_path, SQUARE)
+    (loop,) = load_polyline_file(p, close=True)
+    assert loop.shape == (4, 3)
+
+
+def test_unknown_name_missing_file_and_bad_type(tmp_path):
+    with pytest.raises(BoundaryError, match="unknown boundary 'trefoyl'.*trefoil"):
+        Boundary.from_config("trefoyl")
+    with pytest.raises(BoundaryError, match="does not exist"):
+        load_polyline_file(tmp_path / "nope.txt")
+    (tmp_path / "c.obj").write_text("v 0 0 0\n")
+    with pytest.raises(BoundaryError, match="unsupported"):
+        load_polyline_file(tmp_path / "c.obj")
+    (tmp_path / "bad.npy").write_bytes(b"not numpy")
+    with pytest.raises(BoundaryError, match="not a readable"):
+        load_polyline_file(tmp_path / "bad.npy")
