@@ -7,8 +7,6 @@ from pathlib import Path
 
 import pytorch_lightning as pl
 
-from deepcurrents.evaluation import evaluate_surface
-from deepcurrents.geometry.exact import exact_surface_for
 
 log = logging.getLogger(__name__)
 
@@ -16,7 +14,11 @@ log = logging.getLogger(__name__)
 class SurfaceExport(pl.Callback):
     """At the end of training (and every `every_n_steps` if > 0) mesh the current and write a PNG of it.
 
-    Writes <out_dir>/surface[_step<k>]/{mesh.ply, surface.png, metrics.json}; logs the metrics.
+    The datamodule knows what its data says about a surface: it provides
+    ``evaluate(field, out_dir, title=..., resolution=..., prune_delta=..., trim_outside_boundary=...,
+    mass_samples=...) -> dict`` (minimal surfaces compare with an exact solution where one is known,
+    reconstruction with the target mesh). Writes <out_dir>/surface[_step<k>]/{mesh.ply, surface.png,
+    metrics.json}; logs the metrics.
     """
 
     def __init__(self, out_dir: str, resolution: int = 128, prune_delta: float = 5e-3,
@@ -28,10 +30,8 @@ class SurfaceExport(pl.Callback):
         self.metrics: dict = {}
 
     def _export(self, trainer, pl_module, name: str) -> dict:
-        dm = trainer.datamodule
-        exact = exact_surface_for(dm.boundary_cfg)
-        metrics = evaluate_surface(pl_module.field, dm.boundary, dm.domain, exact, self.out_dir / name,
-                                   title=f"step {trainer.global_step}", **self.kw)
+        metrics = trainer.datamodule.evaluate(pl_module.field, self.out_dir / name,
+                                              title=f"step {trainer.global_step}", **self.kw)
         for lg in trainer.loggers:
             lg.log_metrics({f"surface/{k}": v for k, v in metrics.items() if isinstance(v, (int, float))},
                            step=trainer.global_step)

@@ -7,6 +7,8 @@ import torch
 from torch.utils.data import DataLoader, IterableDataset
 
 from deepcurrents.data.sampling import uniform_box
+from deepcurrents.evaluation import evaluate_surface
+from deepcurrents.geometry.exact import exact_surface_for
 from deepcurrents.geometry.curves import Boundary
 
 
@@ -53,6 +55,11 @@ class MinimalSurfaceData(pl.LightningDataModule):
     def domain_volume(self) -> float:
         lo, hi = self.domain
         return (hi - lo) ** 3
+
+    def evaluate(self, field, out_dir, title: str = "", **mesh_kw) -> dict:
+        """Mesh the current, compare with the exact minimal surface where one is known (disk, catenoid)."""
+        return evaluate_surface(field, self.boundary, self.domain, exact_surface_for(self.boundary_cfg),
+                                out_dir, title=title, **mesh_kw)
 
     def train_dataloader(self) -> DataLoader:
         return DataLoader(self.stream, batch_size=None, num_workers=0)
