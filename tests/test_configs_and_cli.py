@@ -1,0 +1,88 @@
+"""Every experiment config composes and builds; the entry script reports bad input clearly (issue 2)."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import hydra
+import pytest
+import torch
+
+from deepcurrents.geometry.curves import save_polyline_txt, trefoil
+from deepcurrents.training import build, train
+
+ROOT = Path(__file__).resolve().parents[1]
+EXPERIMENTS = sorted(p.stem for p in (ROOT / "conf" / "exp").glob("*.yaml"))
+MINIMAL_EXPERIMENTS = [e for e in EXPERIMENTS if e.startswith("minimal_") or e == "demo"]
+TINY = ["model=tiny", "trainer.max_steps=3", "data.points_per_step=256", "mesh.resolution=24",
+        "mesh.mass_samples=1024"]
+
+
+def test_the_published_minimal_experiments_exist():
+    assert {"minimal_trefoil", "minimal_hopf", "minimal_borromean"} <= set(EXPERIMENTS)
+
+
+@pytest.mark.parametrize("exp", ["minimal_trefoil", "minimal_hopf", "minimal_borromean"])
+def test_minimal_experiments_follow_the_paper(make_config, exp):
+    cfg = make_config([f"+exp={exp}"])
+    assert cfg.trainer.max_steps == 100_000
+    assert cfg.optimizer.lr == 5e-4 and cfg.scheduler.step_size == 10_000 and cfg.scheduler.gamma == 0.6
+    assert cfg.data.points_per_step == 4096 and list(cfg.data.domain) == [-1.0, 1.0]
+    datamodule, module, _ = build(cfg)
+    n_loops = {"minimal_trefoil": 1, "minimal_hopf": 2, "minimal_borromean": 3}[exp]
+    assert len(datamodule.boundary) == n_loops and all(len(lp) == 100 for lp in datamodule.boundary.loops)
+    # The paper's network: 725,249 weights counting the 3×1024 RFF matrix (§5.1).
+    n = sum(p.numel() for p in module.parameters()) + sum(b.numel() for b in module.buffers())
+    assert n == 725_249
+
+
+@pytest.mark.parametrize("exp", MINIMAL_EXPERIMENTS)
+def test_every_minimal_experiment_runs_a_few_steps(make_config, tmp_path, exp):
+    cfg = make_config([f"+exp={exp}", *TINY])
+    metrics = train(cfg)
+    assert (tmp_path / "surface" / "surface.png").is_file() and metrics["mesh_faces"] > 0
+    ckpt = torch.load(tmp_path / "checkpoints" / "last.ckpt", weights_only=True)
+    assert ckpt["config"]["boundary"]["name"] == cfg.boundary.name  # the full config is in the checkpoint
+    assert ckpt["global_step"] == 3
+
+
+def _run(*args):
+    return subprocess.run([sys.executable, str(ROOT / "src" / "train.py"), *args], capture_output=True,
+                          text=True, cwd=ROOT, timeout=300)
+
+
+def test_unknown_experiment_lists_the_available_ones():
+    r = _run("+exp=does_not_exist")
+    assert r.returncode != 0
+    assert "Could not find 'exp/does_not_exist'" in r.stderr and "minimal_trefoil" in r.stderr
+    assert "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("case", ["open", "nan", "unknown-name"])
+def test_bad_boundary_input_is_one_clear_line(tmp_path, case):
+    if case == "unknown-name":
+        args = ["boundary.name=trefoyl"]
+        expect = "unknown boundary 'trefoyl'"
+    else:
+        p = tmp_path / "loop.txt"
+        rows = ["0 0 0", "1 0 0", "1 1 0"] + (["nan 1 0", "0 0 0"] if case == "nan" else [])
+        p.write_text("\n".join(rows) + "\n")
+        args = ["boundary=file", f"boundary.path={p}"]
+        expect = "not closed" if case == "open" else "NaN"
+    r = _run(*args, "logger=none", f"hydra.run.dir={tmp_path / 'run'}")
+    assert r.returncode == 2, r.stderr
+    assert "error:" in r.stderr and expect in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_polyline_file_trains_like_the_named_curve(make_config, tmp_path):
+    p = tmp_path / "trefoil.txt"
+    save_polyline_txt(trefoil(), p)
+    from_file = build(make_config(["boundary=file", f"boundary.path={p}", *TINY]))[0]
+    named = build(make_config(["boundary=trefoil", *TINY]))[0]
+    assert torch.allclose(from_file.boundary.segments(), named.boundary.segments(), atol=1e-7)
+
+
+def test_default_wandb_logger_runs_offline(tmp_path):
+    r = _run(*TINY, "logger=wandb", f"hydra.run.dir={tmp_path}", "trainer.enable_progress_bar=false")
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert list((tmp_path / "wandb").glob("offline-run-*")), "no offline wandb run folder"
