@@ -41,3 +41,58 @@ class CurrentObjective:
         cs = evaluate_current(field, x, alpha, condition_of(field, batch), create_graph=True)
         density = mass_density(cs.omega, self.metric, batch)
         return {"current": density.mean()}
+
+
+# The surface loss of eq. 24: the margin δ that f must drop by across Σ, and the range of the offset ε.
+# A converged current jumps by 4π·scale ≈ 0.0126 across Σ (scale 1e-3), so δ = 0.01 is reachable.
+PAPER_SURFACE_MARGIN = 0.01
+PAPER_SURFACE_EPS_RANGE = (0.0199, 0.0201)
+
+
+def surface_hinge(field, points: torch.Tensor, normals: torch.Tensor, eps: torch.Tensor,
+                  margin: float = PAPER_SURFACE_MARGIN, condition: torch.Tensor | None = None) -> torch.Tensor:
+    """(δ − f(x − εn) + f(x + εn))⁺ per point (eq. 24): zero where f drops by at least δ along n.
+
+    Orientation: with α of eq. 15 (r from x to the vertices) a loop gives a current ω pointing *against* the
+    right-hand (Stokes) normal of the loop, i.e. f decreases along the normal of faces oriented like the
+    loops (data_prep's convention). So n here is the face normal as stored, unflipped
+    (`tests/test_reconstruction.py` checks this against the exact current of a disk).
+    Shapes: points, normals (B, M, 3); eps (B, M) → (B, M).
+    """
+    offset = eps[..., None] * normals
+    x = torch.cat([points - offset, points + offset], dim=-2)
+    f = field(x, condition)
+    m = points.shape[-2]
+    f_minus, f_plus = f[..., :m], f[..., m:]
+    return torch.relu(margin - f_minus + f_plus)
+
+
+class ReconstructionObjective(CurrentObjective):
+    """Surface reconstruction (§4.3): L_curr with the anisotropic metric B_x (eq. 22) + L_surf (eq. 24).
+
+    The current term is `CurrentObjective`'s, with the metric reading per-point normals and boundary weights
+    from the batch (`deepcurrents.riemannian_metric.AnisotropicMetric`; the datamodule computes them).
+
+    Args:
+        metric: pointwise metric; the anisotropic metric by default.
+        surface_loss: add the ``surface`` term (off for the "no surface loss" ablation of §5.4).
+        margin: δ of eq. 24.
+    Extra batch keys: surface_points (B, M, 3), surface_normals (B, M, 3) oriented like the loops,
+    surface_eps (B, M) (ε ~ U[0.0199, 0.0201], drawn by the datamodule).
+    """
+
+    def __init__(self, metric=None, surface_loss: bool = True, margin: float = PAPER_SURFACE_MARGIN):
+        if metric is None:
+            from deepcurrents.riemannian_metric import AnisotropicMetric
+
+            metric = AnisotropicMetric()
+        super().__init__(metric)
+        self.surface_loss, self.margin = surface_loss, margin
+
+    def __call__(self, field, batch: dict) -> dict[str, torch.Tensor]:
+        terms = super().__call__(field, batch)
+        if self.surface_loss:
+            hinge = surface_hinge(field, batch["surface_points"], batch["surface_normals"], batch["surface_eps"],
+                                  self.margin, condition_of(field, batch))
+            terms["surface"] = hinge.mean()
+        return terms

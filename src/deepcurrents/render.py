@@ -79,3 +79,31 @@ def render_surface(path: str | Path, vertices: np.ndarray, faces: np.ndarray, lo
     fig.savefig(path)
     plt.close(fig)
     return path
+
+
+def render_comparison(path: str | Path, target: tuple, reconstruction: tuple, loops=(), title: str = "",
+                      views=DEFAULT_VIEWS, lim: float | None = None, size: float = 3.6) -> Path:
+    """A PNG with the target (top row) above a reconstruction (bottom row), one column per view.
+
+    target, reconstruction: (vertices (V, 3), faces (F, 3)); both rows share the axis limits and Γ.
+    """
+    rows = [("target", *target), ("reconstruction", *reconstruction)]
+    rows = [(name, np.asarray(v, dtype=np.float64).reshape(-1, 3), np.asarray(f, dtype=np.int64).reshape(-1, 3))
+            for name, v, f in rows]
+    if lim is None:
+        pts = [v for _, v, _ in rows if len(v)] + [np.asarray(lp) for lp in loops if len(lp)]
+        lim = float(np.abs(np.concatenate(pts)).max()) * 1.05 + 1e-3 if pts else 0.5
+    fig = plt.figure(figsize=(size * len(views), 2 * size + 0.6), dpi=110)
+    for r, (name, v, f) in enumerate(rows):
+        for i, view in enumerate(views):
+            ax = fig.add_subplot(2, len(views), r * len(views) + i + 1, projection="3d")
+            label = f"{name} ({len(f)} faces)" if i == 0 else None
+            draw_surface(ax, v, f, loops, view, lim, label)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return path

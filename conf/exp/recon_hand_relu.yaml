@@ -1,0 +1,8 @@
+# @package _global_
+# §5.4 ablation on the hand: ReLU instead of softplus in the MLP.
+defaults:
+  - recon_hand
+  - _self_
+task_name: recon_hand_relu
+model:
+  activation: relu

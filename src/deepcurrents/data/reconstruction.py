@@ -1,0 +1,338 @@
+"""Data for single-surface reconstruction (§5.2): one target mesh Σ with boundary Γ, fresh samples every step.
+
+Each batch (leading batch dimension 1) carries what the reconstruction objective needs, all computed here on
+the CPU so that the training step only evaluates the network:
+
+    points          (1, N, 3)     uniform in U (the current loss)
+    segments        (1, S, 2, 3)  Γ, the border of Σ (α and the boundary weights)
+    metric_normals  (1, N, 3)     n of eq. 22 at the closest point of Σ; 0 where that point is on Γ (Euclidean)
+    metric_weights  (1, N)        w of eq. 23: Gaussian in d_Γ for the first half of the points, 1 for the rest
+    surface_points  (1, M, 3)     uniform by area on Σ (the surface loss, eq. 24)
+    surface_normals (1, M, 3)     their face normals, oriented like the faces and loops
+    surface_eps     (1, M)        ε ~ U[0.0199, 0.0201]
+
+The target is a prepared mesh (``category`` + ``index`` under ``root``) or any mesh file (``mesh_path``).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import logging
+from dataclasses import dataclass
+from dataclasses import field as dc_field
+from pathlib import Path
+
+import numpy as np
+import pytorch_lightning as pl
+import torch
+from torch.utils.data import DataLoader, IterableDataset, get_worker_info
+
+from deepcurrents.current import evaluate_current
+from deepcurrents.data.sampling import uniform_box
+from deepcurrents.errors import DeepCurrentsError
+from deepcurrents.geometry.biot_savart import biot_savart, loops_to_segments
+from deepcurrents.mesh_comparison import (
+    DEFAULT_FSCORE_TAU,
+    DEFAULT_SAMPLES,
+    boundary_error,
+    compare_meshes,
+    sample_surface,
+)
+from deepcurrents.meshing import PAPER_PRUNE_DELTA, MeshingError, extract_surface
+from deepcurrents.objectives import PAPER_SURFACE_EPS_RANGE
+from deepcurrents.riemannian_metric import (
+    PAPER_BOUNDARY_SIGMA,
+    PAPER_BOUNDARY_WEIGHTED_FRACTION,
+    closest_points_on_mesh,
+    metric_normals,
+    sample_weights,
+)
+
+log = logging.getLogger(__name__)
+
+# Targets live in [-0.5, 0.5]³ (§5.2); a mesh outside it is an error (or rescaled with fit_to_box).
+TARGET_HALF_EXTENT = 0.5
+# Half extent a mesh is rescaled to with fit_to_box (as data_prep does: a margin inside the box).
+FIT_HALF_EXTENT = 0.49
+# Marching-cubes box: the target box plus a margin, so that a reconstruction overshooting the target by up to
+# 0.1 is meshed, not clipped, and the voxels are 2.2/1.1 ≈ 1.8× finer than over U = [-1, 1]³.
+DEFAULT_MESH_BOUNDS = (-0.6, 0.6)
+# Target points at which the orientation of ω is checked against the target normal (oriented consistency).
+ORIENTATION_SAMPLES = 20_000
+
+
+class ReconstructionDataError(DeepCurrentsError, ValueError):
+    """A target mesh that cannot be reconstructed as an open surface in the box."""
+
+
+@dataclass
+class TargetSurface:
+    """An open triangle mesh with its boundary loops oriented like its faces.
+
+    vertices (V, 3) float32, faces (F, 3) int64, face_normals (F, 3) float32 unit and right-handed with the face
+    order, loops: vertex indices of each border loop, traversed with the surface on the left (Stokes).
+    """
+
+    name: str
+    vertices: torch.Tensor
+    faces: torch.Tensor
+    face_normals: torch.Tensor
+    loops: list[torch.Tensor] = dc_field(default_factory=list)
+
+    def segments(self) -> torch.Tensor:
+        """Γ as (S, 2, 3) float32 segments."""
+        return loops_to_segments([self.vertices[lp] for lp in self.loops])
+
+    def loop_points(self) -> list[np.ndarray]:
+        return [self.vertices[lp].numpy() for lp in self.loops]
+
+    @property
+    def face_areas(self) -> torch.Tensor:
+        tri = self.vertices.double()[self.faces]
+        return 0.5 * torch.linalg.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0], dim=-1).norm(dim=-1)
+
+
+def _face_normals(v: np.ndarray, f: np.ndarray) -> np.ndarray:
+    tri = v[f]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    return n / np.linalg.norm(n, axis=1, keepdims=True).clip(1e-300)
+
+
+def oriented_loops(faces: np.ndarray) -> list[np.ndarray]:
+    """Border loops of a mesh, each traversed like the directed edges of its faces (surface on the left)."""
+    import igl
+
+    f = np.ascontiguousarray(faces, dtype=np.int64)
+    directed = {(int(a), int(b)) for tri in f for a, b in ((tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0]))}
+    loops = []
+    for lp in igl.boundary_loop_all(f):
+        lp = np.asarray(lp, dtype=np.int64)
+        if len(lp) and (int(lp[0]), int(lp[1])) not in directed:
+            lp = lp[::-1].copy()
+        loops.append(lp)
+    return loops
+
+
+def check_target(target: TargetSurface, half_extent: float = TARGET_HALF_EXTENT) -> None:
+    """Refuse a closed mesh (no Γ: nothing to reconstruct as a current with boundary) or one outside the box."""
+    if not target.loops:
+        raise ReconstructionDataError(f"{target.name}: the target mesh is closed (no boundary loop); DeepCurrents "
+                                      "represents surfaces with boundary: cut it open first")
+    extent = float(target.vertices.abs().max())
+    if extent > half_extent:
+        raise ReconstructionDataError(f"{target.name}: the target reaches |x|∞ = {extent:.4f} > {half_extent}: it does "
+                                      f"not fit [-{half_extent}, {half_extent}]³ (set data.fit_to_box=true to rescale "
+                                      "it, or rescale the file)")
+
+
+def load_target(root: str | Path = "data/prepared", category: str | None = "hands", index: int = 0,
+                mesh_path: str | Path | None = None, fit_to_box: bool = False) -> TargetSurface:
+    """The target: a mesh file if `mesh_path` is given, else prepared mesh `index` of `category` under `root`."""
+    if mesh_path:
+        import trimesh
+
+        path = Path(mesh_path)
+        if not path.is_file():
+            raise ReconstructionDataError(f"target mesh {path} does not exist")
+        mesh = trimesh.load(path, force="mesh", process=False)
+        v = np.asarray(mesh.vertices, dtype=np.float64)
+        f = np.asarray(mesh.faces, dtype=np.int64)
+        if fit_to_box:
+            lo, hi = v.min(0), v.max(0)
+            v = (v - 0.5 * (lo + hi)) * (2 * FIT_HALF_EXTENT / float((hi - lo).max()))
+        name = path.stem
+        loops = oriented_loops(f)
+        fn = _face_normals(v, f)
+    else:
+        from deepcurrents.data.prepared import PreparedCategory
+
+        item = PreparedCategory(root, category)[index]
+        v, f = item["vertices"].double().numpy(), item["faces"].numpy()
+        fn = item["face_normals"].double().numpy()
+        loops = [lp.numpy() for lp in item["loops"]]
+        name = f"{category}/{item['name']}"
+        if fit_to_box:
+            raise ReconstructionDataError("fit_to_box applies to mesh files; prepared meshes are already scaled")
+    target = TargetSurface(name, torch.from_numpy(v).float(), torch.from_numpy(f).long(),
+                           torch.from_numpy(fn).float(), [torch.from_numpy(np.asarray(lp)).long() for lp in loops])
+    check_target(target)
+    return target
+
+
+class ReconstructionStream(IterableDataset):
+    """Endless batches for one target (see the module docstring), from a seeded generator.
+
+    With DataLoader workers each worker gets its own seed (seed + worker id); the generator state in
+    `state_dict` makes a resumed run draw the same samples only with 0 workers.
+    """
+
+    def __init__(self, target: TargetSurface, points_per_step: int = 4000, surface_points_per_step: int = 4000,
+                 domain=(-1.0, 1.0), boundary_weighted_fraction: float = PAPER_BOUNDARY_WEIGHTED_FRACTION,
+                 boundary_sigma: float = PAPER_BOUNDARY_SIGMA, surface_eps=PAPER_SURFACE_EPS_RANGE, seed: int = 0):
+        self.target = target
+        self.segments = target.segments()
+        self.n, self.m = points_per_step, surface_points_per_step
+        self.domain, self.eps = tuple(domain), tuple(surface_eps)
+        self.fraction, self.sigma = boundary_weighted_fraction, boundary_sigma
+        self.seed = seed
+        self.generator = torch.Generator().manual_seed(seed)
+        self._areas = target.face_areas
+
+    def sample(self, generator: torch.Generator) -> dict:
+        t, seg = self.target, self.segments
+        pts = uniform_box(self.n, *self.domain, generator=generator)
+        weights = sample_weights(pts, seg, self.fraction, self.sigma)
+        normals, _ = metric_normals(pts, t.vertices, t.faces, t.face_normals, seg)
+        face = torch.multinomial(self._areas, self.m, replacement=True, generator=generator)
+        uv = torch.rand(self.m, 2, generator=generator, dtype=torch.float64)
+        flip = uv.sum(1) > 1
+        uv[flip] = 1 - uv[flip]
+        tri = t.vertices.double()[t.faces[face]]
+        surf = tri[:, 0] + uv[:, :1] * (tri[:, 1] - tri[:, 0]) + uv[:, 1:] * (tri[:, 2] - tri[:, 0])
+        lo, hi = self.eps
+        eps = lo + (hi - lo) * torch.rand(self.m, generator=generator)
+        batch = {"points": pts, "segments": seg, "metric_normals": normals, "metric_weights": weights.float(),
+                 "surface_points": surf.float(), "surface_normals": t.face_normals[face], "surface_eps": eps}
+        return {k: v[None] for k, v in batch.items()}
+
+    def __iter__(self):
+        info = get_worker_info()
+        g = self.generator if info is None else torch.Generator().manual_seed(self.seed + 1 + info.id)
+        while True:
+            yield self.sample(g)
+
+    def state_dict(self) -> dict:
+        return {"generator": self.generator.get_state()}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.generator.set_state(state["generator"])
+
+
+def _device_dtype(field):
+    p = next(field.parameters())
+    return p.device, p.dtype
+
+
+def oriented_normal_consistency(field, target: TargetSurface, recon_vertices: np.ndarray, recon_faces: np.ndarray,
+                                n: int = ORIENTATION_SAMPLES, seed: int = 0, chunk: int = 8192) -> float:
+    """E_{y∼U(Σ)} ⟨−ω̂(c(y)), n(y)⟩ with c(y) the closest point of Σ* (1: ω points against the target normal,
+    as α's convention makes it for loops oriented like the faces; −1: the current is reversed)."""
+    if len(recon_faces) == 0:
+        return 0.0
+    y, face = sample_surface(target.vertices.numpy(), target.faces.numpy(), n, seed)
+    _, _, c = closest_points_on_mesh(y, recon_vertices, recon_faces)
+    device, dtype = _device_dtype(field)
+    seg = target.segments().to(device, dtype)
+    x = torch.as_tensor(c, device=device, dtype=dtype)
+    omegas = []
+    for xc in x.split(chunk):
+        omegas.append(evaluate_current(field, xc, biot_savart(xc, seg), None, create_graph=False).omega)
+    w = torch.cat(omegas).double().cpu()
+    w = w / w.norm(dim=-1, keepdim=True).clamp_min(1e-30)
+    return float((-(w * target.face_normals.double()[torch.from_numpy(face)]).sum(-1)).mean())
+
+
+class ReconstructionData(pl.LightningDataModule):
+    """One target surface and its per-step samples; `evaluate` meshes a current and compares it with the target.
+
+    Args:
+        root, category, index: a prepared mesh (``data/prepared/<category>``, position `index`).
+        mesh_path: any mesh file instead (overrides category/index); fit_to_box rescales it into the box.
+        points_per_step: N uniform samples of U per step (paper: 4000).
+        surface_points_per_step: M samples on Σ per step for the surface loss (paper: 4000).
+        domain: U = [lo, hi]³ (paper: [-1, 1]³).
+        boundary_weighted_fraction: share of the N samples with the Gaussian weight of eq. 23 (paper: ½; 0: off).
+        boundary_sigma: σ of eq. 23 (paper: 0.1).
+        surface_eps: range of ε in eq. 24 (paper: [0.0199, 0.0201]).
+        mesh_bounds: box over which the current is meshed for evaluation.
+        eval_samples: points per mesh for the distances; fscore_tau: F-score threshold.
+        seed: seed of the sample stream. num_workers: DataLoader workers (0: samples in the main process).
+    """
+
+    def __init__(self, root: str = "data/prepared", category: str | None = "hands", index: int = 0,
+                 mesh_path: str | None = None, fit_to_box: bool = False, points_per_step: int = 4000,
+                 surface_points_per_step: int = 4000, domain=(-1.0, 1.0),
+                 boundary_weighted_fraction: float = PAPER_BOUNDARY_WEIGHTED_FRACTION,
+                 boundary_sigma: float = PAPER_BOUNDARY_SIGMA, surface_eps=PAPER_SURFACE_EPS_RANGE,
+                 mesh_bounds=DEFAULT_MESH_BOUNDS, eval_samples: int = DEFAULT_SAMPLES,
+                 fscore_tau: float = DEFAULT_FSCORE_TAU, seed: int = 0, num_workers: int = 0):
+        super().__init__()
+        self.target = load_target(root, category, index, mesh_path, fit_to_box)
+        self.domain, self.mesh_bounds = tuple(domain), tuple(mesh_bounds)
+        if min(self.domain) > -TARGET_HALF_EXTENT or max(self.domain) < TARGET_HALF_EXTENT:
+            raise ReconstructionDataError(f"data.domain {list(self.domain)} must contain the target box "
+                                          f"[-{TARGET_HALF_EXTENT}, {TARGET_HALF_EXTENT}]³")
+        self.eval_samples, self.fscore_tau, self.num_workers = eval_samples, fscore_tau, num_workers
+        self.stream = ReconstructionStream(self.target, points_per_step, surface_points_per_step, self.domain,
+                                           boundary_weighted_fraction, boundary_sigma, surface_eps, seed)
+
+    def train_dataloader(self) -> DataLoader:
+        return DataLoader(self.stream, batch_size=None, num_workers=self.num_workers,
+                          persistent_workers=self.num_workers > 0)
+
+    def state_dict(self) -> dict:
+        return self.stream.state_dict()
+
+    def load_state_dict(self, state: dict) -> None:
+        self.stream.load_state_dict(state)
+
+    def evaluate(self, field, out_dir=None, title: str = "", resolution: int = 128,
+                 prune_delta: float = PAPER_PRUNE_DELTA, trim_outside_boundary: bool = True, mass_samples: int = 0
+                 ) -> dict:
+        """Mesh the current over `mesh_bounds`³ and compare it with the target (see `deepcurrents.mesh_comparison`).
+
+        Writes to out_dir: mesh.ply (the reconstruction), comparison.png (target beside reconstruction),
+        metrics.json and metrics.csv. `mass_samples` is accepted for the common protocol and unused (the area
+        of a reconstruction is measured on its mesh). A current without a level set in the box gives an empty
+        mesh and infinite distances, not an exception.
+        """
+        from deepcurrents.render import render_comparison
+
+        was_training = field.training
+        field.eval()
+        t = self.target
+        seg = t.segments()
+        metrics: dict = {}  # numbers only: SurfaceExport logs every value
+        try:
+            surf = extract_surface(field, seg, resolution, self.mesh_bounds, prune_delta, trim_outside_boundary,
+                                   boundary_vertices=t.vertices[torch.cat(t.loops)])
+            rv, rf = np.asarray(surf.mesh.vertices), np.asarray(surf.mesh.faces)
+            metrics.update(level=surf.level, level_set_faces=surf.level_set_faces)
+        except MeshingError as e:
+            log.warning("no surface extracted: %s", e)
+            rv, rf = np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+            metrics.update(level=float("nan"), level_set_faces=0)
+        tv, tf = t.vertices.numpy(), t.faces.numpy()
+        metrics.update(compare_meshes(tv, tf, rv, rf, self.eval_samples, self.fscore_tau))
+        metrics.update(boundary_error(rv, rf, seg.numpy()))
+        metrics["oriented_normal_consistency"] = oriented_normal_consistency(field, t, rv, rf)
+        recon_area = float(_area(rv, rf))
+        metrics.update(mesh_faces=len(rf), mesh_area=recon_area, target_area=float(t.face_areas.sum()))
+        metrics["mesh_area_rel_error"] = recon_area / metrics["target_area"] - 1
+        if out_dir is not None:
+            out = Path(out_dir)
+            out.mkdir(parents=True, exist_ok=True)
+            if len(rf):
+                import trimesh
+
+                trimesh.Trimesh(rv, rf, process=False).export(out / "mesh.ply")
+            caption = (f"{t.name}  {title}  Chamfer Σ→Σ* {metrics['chamfer_target_to_recon']:.4f}, "
+                       f"Σ*→Σ {metrics['chamfer_recon_to_target']:.4f}, F@{self.fscore_tau:g} "
+                       f"{metrics[f'fscore@{self.fscore_tau:g}']:.3f}")
+            render_comparison(out / "comparison.png", (tv, tf), (rv, rf), t.loop_points(), caption)
+            (out / "metrics.json").write_text(json.dumps({"target": t.name, **metrics}, indent=2))
+            with open(out / "metrics.csv", "w", newline="") as fh:
+                writer = csv.DictWriter(fh, fieldnames=["target", *metrics])
+                writer.writeheader()
+                writer.writerow({"target": t.name, **metrics})
+        field.train(was_training)
+        return metrics
+
+
+def _area(v: np.ndarray, f: np.ndarray) -> float:
+    if len(f) == 0:
+        return 0.0
+    tri = v[f]
+    return 0.5 * float(np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum())
+

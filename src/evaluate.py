@@ -1,0 +1,64 @@
+"""Evaluate a trained current from its checkpoint alone: `python src/evaluate.py ckpt=path/to/last.ckpt`.
+
+The run config saved in the checkpoint rebuilds the network and the datamodule; the datamodule's `evaluate`
+meshes the current and compares it with what its data knows (the target mesh for reconstruction, the exact
+surface for minimal surfaces). Options (key=value): out_dir (default: <ckpt dir>/../eval_<ckpt stem>),
+resolution, prune_delta, trim_outside_boundary, mass_samples (default: the run's `mesh` settings).
+"""
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives beside this script
+
+from deepcurrents.cli import run_reporting_errors
+from deepcurrents.errors import ConfigError
+
+# What each datamodule is, for the report (a checkpoint of any application can be evaluated).
+APPLICATIONS = {
+    "deepcurrents.data.minimal.MinimalSurfaceData": "minimal surface",
+    "deepcurrents.data.reconstruction.ReconstructionData": "single-surface reconstruction",
+}
+KEYS = ("ckpt", "out_dir", "resolution", "prune_delta", "trim_outside_boundary", "mass_samples")
+
+
+def parse(argv: list[str]) -> dict:
+    args = {}
+    for a in argv:
+        key, sep, value = a.partition("=")
+        if not sep or key not in KEYS:
+            raise ConfigError(f"unknown argument {a!r}; use key=value with key in {', '.join(KEYS)}")
+        args[key] = value
+    if "ckpt" not in args:
+        raise ConfigError("usage: python src/evaluate.py ckpt=path/to/last.ckpt [out_dir=...] [resolution=...]")
+    return args
+
+
+def evaluate(argv: list[str]) -> dict:
+    import hydra
+    from omegaconf import OmegaConf
+
+    from deepcurrents.checkpoint import load_field
+
+    args = parse(argv)
+    ckpt = Path(args["ckpt"])
+    field, cfg = load_field(ckpt)
+    target = cfg.data.get("_target_", "?")
+    application = APPLICATIONS.get(target, f"an application with datamodule {target}")
+    mesh = OmegaConf.to_container(cfg.get("mesh") or {})
+    kw = dict(resolution=int(args.get("resolution", mesh.get("resolution", 128))),
+              prune_delta=float(args.get("prune_delta", mesh.get("prune_delta", 5e-3))),
+              trim_outside_boundary=str(args.get("trim_outside_boundary",
+                                                 mesh.get("trim_outside_boundary", True))).lower() == "true",
+              mass_samples=int(args.get("mass_samples", mesh.get("mass_samples", 0))))
+    out = Path(args.get("out_dir") or ckpt.parent.parent / f"eval_{ckpt.stem}")
+    print(f"{ckpt}: a checkpoint of a {application} run ({cfg.get('task_name', '?')}); evaluating into {out}")
+    datamodule = hydra.utils.instantiate(cfg.data)
+    metrics = datamodule.evaluate(field, out, title=f"{ckpt.name}", **kw)
+    for k, v in metrics.items():
+        print(f"  {k}: {v:.6g}" if isinstance(v, float) else f"  {k}: {v}")
+    return metrics
+
+
+if __name__ == "__main__":
+    run_reporting_errors(evaluate, sys.argv[1:])

@@ -1,0 +1,313 @@
+"""Single-surface reconstruction (issue 4): the metric, the boundary weights, the surface loss's orientation,
+the mesh distances on exact cases, bad targets, and a short end-to-end run that must beat the untrained net."""
+
+import importlib.util
+import json
+import math
+from pathlib import Path
+
+import igl
+import numpy as np
+import pytest
+import torch
+import trimesh
+
+from deepcurrents.data.reconstruction import (
+    ReconstructionDataError,
+    ReconstructionStream,
+    TargetSurface,
+    load_target,
+    oriented_loops,
+)
+from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE, biot_savart, loops_to_segments
+from deepcurrents.mesh_comparison import boundary_error, compare_meshes
+from deepcurrents.objectives import PAPER_SURFACE_MARGIN, ReconstructionObjective, surface_hinge
+from deepcurrents.riemannian_metric import AnisotropicMetric, boundary_weights, metric_normals, sample_weights
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def prepared_or_skip(category):
+    if not (REPO / "data" / "prepared" / category / "manifest.json").is_file():
+        pytest.skip(f"data/prepared/{category} missing: run `python -m data_prep` (make prep)")
+
+
+def grid_square(half=0.25, n=8, z=0.0):
+    """A square [-half, half]² at height z, triangulated (2n² faces), normals +z."""
+    xs = np.linspace(-half, half, n + 1)
+    vx, vy = np.meshgrid(xs, xs, indexing="ij")
+    v = np.stack([vx.ravel(), vy.ravel(), np.full(vx.size, z)], 1)
+    idx = np.arange((n + 1) ** 2).reshape(n + 1, n + 1)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
+    f = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
+    return v, f
+
+
+def target_of(v, f, name="square"):
+    loops = oriented_loops(f)
+    tri = v[f]
+    fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    fn /= np.linalg.norm(fn, axis=1, keepdims=True)
+    return TargetSurface(name, torch.tensor(v, dtype=torch.float32), torch.tensor(f), torch.tensor(fn).float(),
+                         [torch.from_numpy(lp) for lp in loops])
+
+
+def disk_fan(radius=0.3, n=96):
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    v = np.concatenate([[[0.0, 0.0, 0.0]], np.stack([radius * np.cos(t), radius * np.sin(t), 0 * t], 1)])
+    f = np.array([[0, 1 + i, 1 + (i + 1) % n] for i in range(n)], dtype=np.int64)
+    return v, f
+
+
+# ---------------------------------------------------------------- the metric (eq. 22)
+
+def test_metric_kills_exactly_the_normal_component():
+    g = torch.Generator().manual_seed(0)
+    n = torch.nn.functional.normalize(torch.randn(500, 3, generator=g, dtype=torch.float64), dim=-1)
+    w = torch.rand(500, generator=g, dtype=torch.float64) + 0.1
+    t = torch.linalg.cross(n, torch.randn(500, 3, generator=g, dtype=torch.float64), dim=-1)  # tangent
+    B = AnisotropicMetric.matrix(n, w)
+    assert torch.allclose(B @ n[..., None], torch.zeros(500, 3, 1, dtype=torch.float64), atol=1e-14)
+    assert torch.allclose((B @ t[..., None])[..., 0], w[:, None] * t, atol=1e-14)
+    omega = 3.0 * n + t
+    dens = AnisotropicMetric()(omega[None], {"metric_normals": n[None], "metric_weights": w[None]})[0]
+    assert torch.allclose(dens, w * t.norm(dim=-1), atol=1e-13)
+    # the pointwise density is |B ω| itself
+    assert torch.allclose(dens, (B @ omega[..., None])[..., 0].norm(dim=-1), atol=1e-13)
+
+
+def test_metric_uses_the_closest_face_normal_and_is_euclidean_beyond_the_border():
+    v, f = grid_square()
+    t = target_of(v, f)
+    seg = t.segments()
+    pts = torch.tensor([[0.0, 0.1, 0.2], [0.1, -0.2, -0.3],  # above / below the interior: n = +z
+                        [0.4, 0.0, 0.1], [-0.3, -0.3, 0.0], [0.0, 0.26, -0.05]])  # beyond the border
+    normals, on_boundary = metric_normals(pts, t.vertices, t.faces, t.face_normals, seg)
+    assert on_boundary.tolist() == [False, False, True, True, True]
+    assert torch.equal(normals[:2], torch.tensor([[0.0, 0.0, 1.0]] * 2))
+    assert torch.equal(normals[2:], torch.zeros(3, 3))
+    omega = torch.tensor([[0.3, -0.2, 5.0]] * 5)
+    dens = AnisotropicMetric()(omega[None], {"metric_normals": normals[None]})[0]
+    assert torch.allclose(dens[:2], torch.tensor([math.hypot(0.3, 0.2)] * 2))
+    assert torch.allclose(dens[2:], omega[2:].norm(dim=-1))  # Euclidean: nothing projected
+
+
+# ---------------------------------------------------------------- boundary weights (eq. 23)
+
+def test_boundary_weights_match_the_formula():
+    v, f = grid_square(half=0.25)
+    seg = target_of(v, f).segments()
+    d = torch.tensor([0.0, 0.05, 0.1, 0.2, 0.5])
+    pts = torch.stack([0.25 + d, torch.zeros(5), torch.zeros(5)], 1)  # straight out of the edge x = 0.25
+    sigma = 0.1
+    assert torch.allclose(boundary_weights(pts, seg, sigma), torch.exp(-d**2 / (2 * sigma**2)), atol=1e-6)
+    pts2 = torch.tensor([[0.0, 0.0, 0.3]])  # above the centre: d_Γ = sqrt(0.25² + 0.3²)
+    assert torch.allclose(boundary_weights(pts2, seg, sigma), torch.tensor([math.exp(-(0.25**2 + 0.09) / 0.02)]))
+    x = torch.rand(1000, 3) * 2 - 1
+    w = sample_weights(x, seg, 0.5, sigma)
+    assert torch.equal(w[500:], torch.ones(500))
+    assert torch.allclose(w[:500], boundary_weights(x[:500], seg, sigma))
+    assert (w[:500] < 1).all()
+    assert torch.equal(sample_weights(x, seg, 0.0, sigma), torch.ones(1000))
+
+
+# ---------------------------------------------------------------- surface loss (eq. 24) and orientation
+
+def test_surface_hinge_is_zero_for_f_dropping_along_n_and_positive_when_flipped():
+    def f_step(x, c=None):  # f drops by 0.05 across z = 0 within |z| ≲ 0.005: steep step along -z
+        return -0.025 * torch.tanh(x[..., 2] / 0.005)
+
+    g = torch.Generator().manual_seed(0)
+    pts = torch.cat([torch.rand(1, 300, 2, generator=g) - 0.5, torch.zeros(1, 300, 1)], -1)
+    n = torch.tensor([0.0, 0.0, 1.0]).expand(1, 300, 3)
+    eps = torch.full((1, 300), 0.02)
+    assert float(surface_hinge(f_step, pts, n, eps).max()) == 0.0
+    flipped = surface_hinge(f_step, pts, -n, eps)
+    drop = 0.05 * math.tanh(0.02 / 0.005)
+    assert torch.allclose(flipped, torch.full_like(flipped, PAPER_SURFACE_MARGIN + drop), atol=1e-6)
+
+
+def test_exact_current_of_a_disk_satisfies_the_surface_loss_with_the_data_orientation():
+    """Ties α's sign convention to the hinge's: the exact current of a disk bounded by loops oriented like its
+    faces is ω = ∇f + α = 0 off the disk, f = s·4π·scale·W (W the winding number); its f must drop along the
+    face normals by the full jump 4π·scale > δ, so the surface loss is zero for the normals as stored."""
+    v, f = disk_fan()
+    t = target_of(v, f, "disk")
+    assert torch.allclose(t.face_normals, torch.tensor([0.0, 0.0, 1.0]).expand_as(t.face_normals))
+    seg = t.segments().double()
+
+    def winding(x):
+        return torch.from_numpy(igl.winding_number(v, f, np.ascontiguousarray(x.reshape(-1, 3).numpy(),
+                                                                               dtype=np.float64))).reshape(x.shape[:-1])
+
+    # the sign s for which ∇f = −α off the disk, by central differences at points away from it
+    x = torch.tensor([[0.1, 0.05, 0.2], [-0.2, 0.3, -0.15], [0.45, 0.0, 0.05]], dtype=torch.float64)
+    h = 1e-5
+    grad_w = torch.stack([(winding(x + h * e) - winding(x - h * e)) / (2 * h) for e in torch.eye(3, dtype=x.dtype)], -1)
+    alpha = biot_savart(x, seg)
+    c = 4 * math.pi * BIOT_SAVART_SCALE
+    s = 1.0 if float((c * grad_w + alpha).norm()) < float((c * grad_w - alpha).norm()) else -1.0
+    assert float((s * c * grad_w + alpha).norm() / alpha.norm()) < 1e-3  # the exact current, to FD accuracy
+
+    def f_exact(p, cond=None):
+        return s * c * winding(p.double())
+
+    pts = torch.tensor([[[0.05, 0.02, 0.0], [-0.1, 0.12, 0.0], [0.2, -0.1, 0.0]]], dtype=torch.float64)
+    nrm = t.face_normals[:3].double()[None]
+    eps = torch.full((1, 3), 0.02, dtype=torch.float64)
+    assert float(surface_hinge(f_exact, pts, nrm, eps).max()) == 0.0
+    assert float(surface_hinge(f_exact, pts, -nrm, eps).min()) > PAPER_SURFACE_MARGIN
+
+
+def test_prepared_loops_are_oriented_like_the_faces():
+    prepared_or_skip("hands")
+    t = load_target(REPO / "data" / "prepared", "hands", 0)
+    f = t.faces.tolist()
+    directed = {(a, b) for tri in f for a, b in zip(tri, tri[1:] + tri[:1])}
+    for lp in t.loops:
+        lp = lp.tolist()
+        assert all((a, b) in directed for a, b in zip(lp, lp[1:] + lp[:1]))
+
+
+# ---------------------------------------------------------------- mesh distances on exact cases
+
+def test_identical_meshes_have_zero_distance_and_unit_scores():
+    v, f = grid_square()
+    m = compare_meshes(v, f, v, f, n_samples=20000)
+    assert m["chamfer_target_to_recon"] < 1e-9 and m["chamfer_recon_to_target"] < 1e-9
+    assert m["fscore@0.01"] == 1.0
+    assert m["normal_consistency"] == pytest.approx(1.0, abs=1e-12)
+    b = boundary_error(v, f, loops_to_segments([torch.tensor(v)[torch.from_numpy(lp)] for lp in oriented_loops(f)]))
+    assert b["boundary_error"] < 1e-9
+    assert b["recon_border_length"] == pytest.approx(2.0)
+
+
+@pytest.mark.parametrize("d", [0.005, 0.03])
+def test_shifted_plane_has_chamfer_equal_to_the_shift(d):
+    v, f = grid_square()
+    m = compare_meshes(v, f, v + [0, 0, d], f, n_samples=20000)
+    assert m["chamfer_target_to_recon"] == pytest.approx(d, rel=1e-9)
+    assert m["chamfer_recon_to_target"] == pytest.approx(d, rel=1e-9)
+    assert m["chamfer_symmetric"] == pytest.approx(d, rel=1e-9)
+    assert m["fscore@0.01"] == (1.0 if d < 0.01 else 0.0)
+    assert m["normal_consistency"] == pytest.approx(1.0, abs=1e-12)
+
+
+def test_tilted_plane_has_normal_consistency_cos_angle():
+    v, f = grid_square()
+    a = 0.3
+    rot = np.array([[1, 0, 0], [0, math.cos(a), -math.sin(a)], [0, math.sin(a), math.cos(a)]])
+    m = compare_meshes(v, f, v @ rot.T, f, n_samples=5000)
+    assert m["normal_consistency"] == pytest.approx(math.cos(a), abs=1e-9)
+
+
+def test_empty_reconstruction_gives_infinite_distances():
+    v, f = grid_square()
+    m = compare_meshes(v, f, np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64))
+    assert math.isinf(m["chamfer_target_to_recon"]) and m["fscore@0.01"] == 0.0
+
+
+# ---------------------------------------------------------------- bad targets and the batch
+
+def test_closed_or_oversized_targets_are_refused_and_fit_to_box_rescales(tmp_path):
+    sphere = trimesh.creation.icosphere(2, radius=0.3)
+    sphere.export(tmp_path / "sphere.ply")
+    with pytest.raises(ReconstructionDataError, match="closed"):
+        load_target(mesh_path=tmp_path / "sphere.ply")
+    v, f = grid_square(half=0.8)
+    trimesh.Trimesh(v, f, process=False).export(tmp_path / "big.ply")
+    with pytest.raises(ReconstructionDataError, match="does not fit"):
+        load_target(mesh_path=tmp_path / "big.ply")
+    t = load_target(mesh_path=tmp_path / "big.ply", fit_to_box=True)
+    assert float(t.vertices.abs().max()) == pytest.approx(0.49, abs=1e-6)
+    assert len(t.loops) == 1 and len(t.loops[0]) == 32
+
+
+def test_stream_batch_carries_metric_data_and_oriented_surface_samples():
+    v, f = grid_square()
+    t = target_of(v, f)
+    b = ReconstructionStream(t, points_per_step=400, surface_points_per_step=300, seed=1).sample(
+        torch.Generator().manual_seed(1))
+    assert b["points"].shape == (1, 400, 3) and b["metric_normals"].shape == (1, 400, 3)
+    assert b["surface_points"].shape == (1, 300, 3) and b["surface_eps"].shape == (1, 300)
+    assert torch.equal(b["metric_weights"][0, 200:], torch.ones(200))
+    assert (b["surface_points"][0, :, 2].abs() < 1e-6).all() and (b["surface_points"][0, :, :2].abs() <= 0.25).all()
+    assert torch.equal(b["surface_normals"][0], torch.tensor([0.0, 0.0, 1.0]).expand(300, 3))
+    assert ((b["surface_eps"] >= 0.0199) & (b["surface_eps"] <= 0.0201)).all()
+    # the metric normal is +z exactly where the closest point is inside the square, 0 elsewhere
+    p = b["points"][0]
+    inside = (p[:, :2].abs() < 0.25).all(1)
+    nz = b["metric_normals"][0].norm(dim=-1) > 0
+    assert torch.equal(nz, inside)
+    terms = ReconstructionObjective()(lambda x, c=None: x.sum(-1), b)
+    assert set(terms) == {"current", "surface"} and all(torch.isfinite(v) for v in terms.values())
+
+
+# ---------------------------------------------------------------- end to end
+
+# A small prepared mesh (a foot, 2144 faces), a tiny network and a short constant-lr schedule: seconds of CPU.
+E2E_OVERRIDES = ["+exp=recon_hand_quick", "model=tiny", "data.category=feet", "trainer.max_steps=100",
+                 "scheduler.step_size=1000", "optimizer.lr=3e-3", "data.points_per_step=1000",
+                 "data.surface_points_per_step=1000", "data.eval_samples=10000", "mesh.resolution=48",
+                 "callbacks.surface.every_n_steps=0", "callbacks.checkpoint.every_n_train_steps=50",
+                 f"paths.root_dir={REPO}"]
+
+
+
+
+def test_short_reconstruction_beats_the_untrained_network_and_writes_its_report(tmp_path):
+    prepared_or_skip("feet")
+    import hydra
+    from conftest import compose_config
+
+    from deepcurrents.checkpoint import load_field
+    from deepcurrents.training import train
+
+    cfg = compose_config(E2E_OVERRIDES, tmp_path / "run")
+    metrics = train(cfg)
+    surface = tmp_path / "run" / "surface"
+    saved = json.loads((surface / "metrics.json").read_text())
+    assert saved["target"] == "feet/anny_0000"
+    assert (surface / "metrics.csv").read_text().startswith("target,")
+    assert (surface / "comparison.png").stat().st_size > 20_000
+    field, saved_cfg = load_field(tmp_path / "run" / "checkpoints" / "last.ckpt")
+    untrained = hydra.utils.instantiate(saved_cfg.model)
+    dm = hydra.utils.instantiate(saved_cfg.data)
+    before = dm.evaluate(untrained, None, resolution=48)
+    after = dm.evaluate(field, None, resolution=48)
+    assert after["chamfer_target_to_recon"] == pytest.approx(metrics["chamfer_target_to_recon"], rel=1e-6)
+    # The untrained level set fills the box (Σ→Σ* is already small against it, Σ*→Σ is large): both must drop.
+    assert after["chamfer_symmetric"] < 0.3 * before["chamfer_symmetric"], (before, after)
+    assert after["chamfer_target_to_recon"] < 0.85 * before["chamfer_target_to_recon"], (before, after)
+    assert after["fscore@0.01"] > before["fscore@0.01"] + 0.1, (before, after)
+    assert after["oriented_normal_consistency"] > 0.5, after  # ω points against the face normals
+    # src/evaluate.py needs the checkpoint only
+    spec = importlib.util.spec_from_file_location("evaluate_script", REPO / "src" / "evaluate.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    again = script.evaluate([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", f"out_dir={tmp_path / 'ev'}",
+                             "resolution=48"])
+    assert again["chamfer_symmetric"] == pytest.approx(after["chamfer_symmetric"], rel=1e-6)
+    assert (tmp_path / "ev" / "comparison.png").is_file() and (tmp_path / "ev" / "metrics.json").is_file()
+
+
+ABLATIONS = {"recon_hand": {}, "recon_hand_no_rff": {"model.encoding._target_": "deepcurrents.models.fourier.IdentityEncoding"},
+             "recon_hand_no_surface_loss": {"objective.surface_loss": False},
+             "recon_hand_no_boundary_weighting": {"data.boundary_weighted_fraction": 0.0},
+             "recon_hand_relu": {"model.activation": "relu"}}
+
+
+@pytest.mark.parametrize("exp", list(ABLATIONS))
+def test_each_ablation_changes_exactly_its_setting(exp, tmp_path):
+    from conftest import compose_config
+    from omegaconf import OmegaConf
+
+    full = compose_config(["+exp=recon_hand"], tmp_path)
+    cfg = compose_config([f"+exp={exp}"], tmp_path)
+    assert cfg.trainer.max_steps == 10000 and cfg.scheduler.step_size == 2000 and cfg.optimizer.lr == 1e-3
+    assert cfg.data.points_per_step == 4000 and cfg.data.surface_points_per_step == 4000
+    for key, value in ABLATIONS[exp].items():
+        assert OmegaConf.select(cfg, key) == value
+        assert OmegaConf.select(full, key) != value
+    sweep = (REPO / "sweeps" / "ablation_recon.yaml").read_text()
+    assert exp in sweep.split("exp:")[-1]
