@@ -9,3 +9,6 @@ encoding:
 width: 256                  # hidden units per layer
 hidden_layers: 4            # Linear+activation blocks before the output layer
 activation: softplus        # softplus | relu | silu | tanh
+grad: explicit              # ∇f while training: explicit (no double backward, fast_current.py) | autograd (reference)
+precision: fp32             # matmuls of the explicit path while training: fp32 | bf16 | auto (bf16 on AMX CPUs / bf16 GPUs)
+compile: false              # torch.compile the explicit path's elementwise kernels (first step slower)

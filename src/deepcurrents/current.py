@@ -26,7 +26,7 @@ class CurrentSample:
 
 def evaluate_current(field, x: torch.Tensor, alpha: torch.Tensor, condition: torch.Tensor | None = None,
                      create_graph: bool = True) -> CurrentSample:
-    """ω = ∇_x f_θ(x) + α(x) by autograd.
+    """ω = ∇_x f_θ(x) + α(x) by autograd, or by the field's explicit input gradient where it has one.
 
     Args:
         field: callable (x, condition) → f with f of shape x.shape[:-1].
@@ -34,6 +34,9 @@ def evaluate_current(field, x: torch.Tensor, alpha: torch.Tensor, condition: tor
         alpha: (..., N, 3) α♯(x) (precomputed: it does not depend on θ).
         create_graph: keep the graph of ∇f (needed to train through ∇f; off for evaluation).
     """
+    if getattr(field, "has_explicit_grad", False):  # fast path: no double backward (fast_current.py)
+        f, grad_f = field.value_and_input_grad(x.detach(), condition, create_graph)
+        return CurrentSample(f, grad_f, alpha, grad_f + alpha)
     with torch.enable_grad():
         x = x.detach().requires_grad_(True)
         f = field(x, condition)

@@ -5,6 +5,38 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+# How ∇_x f is computed while training (see `deepcurrents.fast_current`):
+#   explicit: chain rule written out, reusing forward activations; the loss's backward is first order.
+#   autograd: torch.autograd.grad(create_graph=True), then a double backward (the reference).
+GRAD_MODES = ("explicit", "autograd")
+# Precision of the decoder's matrix products while training (evaluation always runs fp32):
+#   fp32, bf16 (fp32 accumulation; AMX on CPUs, tensor cores on GPUs), or auto (see `resolve_precision`).
+PRECISIONS = ("fp32", "bf16", "auto")
+
+
+def _cpu_has_amx_bf16() -> bool:
+    try:
+        with open("/proc/cpuinfo") as f:
+            return "amx_bf16" in f.read()
+    except OSError:
+        return False
+
+
+def resolve_precision(precision: str, device: torch.device) -> torch.dtype | None:
+    """The matmul dtype for a precision setting on a device (None: the parameters' dtype, fp32).
+
+    auto: bf16 on CUDA devices with bf16 support and on CPUs with AMX-BF16; fp32 elsewhere (a CPU without
+    AMX runs bf16 products no faster than fp32). See bench_results/README.md for speed and quality.
+    """
+    if precision not in PRECISIONS:
+        raise ValueError(f"unknown precision {precision!r}; known: {', '.join(PRECISIONS)}")
+    if precision == "auto":
+        if device.type == "cuda":
+            precision = "bf16" if torch.cuda.is_bf16_supported() else "fp32"
+        else:
+            precision = "bf16" if device.type == "cpu" and _cpu_has_amx_bf16() else "fp32"
+    return torch.bfloat16 if precision == "bf16" else None
+
 
 class NeuralField(nn.Module):
     """f_θ: an input encoding γ followed by an MLP decoder h_θ, optionally conditioned on a code.
@@ -13,12 +45,21 @@ class NeuralField(nn.Module):
         encoding: module mapping (..., 3) → (..., E), e.g. `RandomFourierFeatures`.
         decoder: module mapping (..., C + E) → (..., 1), e.g. `MLP`.
         condition_dim: C, the size of the conditioning vector (0 for a single surface).
+        grad: "explicit" or "autograd" (see `GRAD_MODES`); explicit falls back to autograd for encodings
+            or activations it does not know.
+        precision: matmul precision of the explicit path while training (see `PRECISIONS`).
+        compile: torch.compile the explicit path's elementwise kernels (slow first step; CPU and CUDA).
     Shapes: x (N, 3) or (B, N, 3); condition None or (B, C) → f (N,) or (B, N).
     """
 
-    def __init__(self, encoding: nn.Module, decoder: nn.Module, condition_dim: int = 0):
+    def __init__(self, encoding: nn.Module, decoder: nn.Module, condition_dim: int = 0,
+                 grad: str = "explicit", precision: str = "fp32", compile: bool = False):
         super().__init__()
+        if grad not in GRAD_MODES:
+            raise ValueError(f"unknown grad mode {grad!r}; known: {', '.join(GRAD_MODES)}")
+        resolve_precision(precision, torch.device("cpu"))  # validate the name early
         self.encoding, self.decoder, self.condition_dim = encoding, decoder, condition_dim
+        self.grad_mode, self.precision, self.compile_kernels = grad, precision, bool(compile)
 
     def forward(self, x: torch.Tensor, condition: torch.Tensor | None = None) -> torch.Tensor:
         h = self.encoding(x)
@@ -29,11 +70,37 @@ class NeuralField(nn.Module):
             h = torch.cat([cond, h], dim=-1)
         return self.decoder(h).squeeze(-1)
 
+    @property
+    def has_explicit_grad(self) -> bool:
+        """Whether `value_and_input_grad` applies (grad == "explicit" and a supported architecture)."""
+        from deepcurrents.fast_current import supports_explicit_grad
+
+        return self.grad_mode == "explicit" and supports_explicit_grad(self)
+
+    def value_and_input_grad(self, x: torch.Tensor, condition: torch.Tensor | None = None,
+                             create_graph: bool = True) -> tuple[torch.Tensor, torch.Tensor]:
+        """f(x) and ∇_x f(x) without a double backward (`deepcurrents.fast_current`).
+
+        With create_graph both are differentiable in the parameters (and the condition) in a first-order
+        graph, at the configured training precision; without it they are computed in fp32 under no_grad.
+        Shapes: as `forward`, plus ∇f (..., N, 3).
+        """
+        from deepcurrents import fast_current
+
+        if not create_graph:
+            with torch.no_grad():
+                return fast_current.field_value_and_grad(self, x, condition, None)
+        if self.compile_kernels:
+            fast_current.set_compile(True)
+        mm = resolve_precision(self.precision, x.device)
+        return fast_current.field_value_and_grad(self, x, condition, mm)
+
 
 def build_field(encoding: nn.Module, width: int, hidden_layers: int, activation: str,
-                condition_dim: int = 0) -> NeuralField:
+                condition_dim: int = 0, grad: str = "explicit", precision: str = "fp32",
+                compile: bool = False) -> NeuralField:
     """The paper's f_θ from an encoding and decoder sizes (the decoder's input size is derived)."""
     from deepcurrents.models.mlp import MLP
 
     decoder = MLP(encoding.out_dim + condition_dim, width, hidden_layers, 1, activation)
-    return NeuralField(encoding, decoder, condition_dim)
+    return NeuralField(encoding, decoder, condition_dim, grad, precision, compile)
