@@ -85,14 +85,20 @@ def render_comparison(path: str | Path, target: tuple, reconstruction: tuple, lo
                       views=DEFAULT_VIEWS, lim: float | None = None, size: float = 3.6) -> Path:
     """A PNG with the target (top row) above a reconstruction (bottom row), one column per view.
 
-    target, reconstruction: (vertices (V, 3), faces (F, 3)); both rows share the axis limits and Γ.
+    target, reconstruction: (vertices (V, 3), faces (F, 3)); both rows share the axis limits (framing the target,
+    centred: parts of the reconstruction far outside the target are cut off by the frame) and Γ.
     """
     rows = [("target", *target), ("reconstruction", *reconstruction)]
     rows = [(name, np.asarray(v, dtype=np.float64).reshape(-1, 3), np.asarray(f, dtype=np.int64).reshape(-1, 3))
             for name, v, f in rows]
+    # Frame the target (and Γ): centre its bounding box, so that small shapes fill the panels.
+    ref = [rows[0][1]] + [np.asarray(lp, dtype=np.float64) for lp in loops if len(lp)]
+    ref = np.concatenate([p for p in ref if len(p)]) if any(len(p) for p in ref) else np.zeros((1, 3))
+    centre = 0.5 * (ref.min(0) + ref.max(0))
     if lim is None:
-        pts = [v for _, v, _ in rows if len(v)] + [np.asarray(lp) for lp in loops if len(lp)]
-        lim = float(np.abs(np.concatenate(pts)).max()) * 1.05 + 1e-3 if pts else 0.5
+        lim = 0.5 * float((ref.max(0) - ref.min(0)).max()) * 1.1 + 1e-3
+    rows = [(name, v - centre, f) for name, v, f in rows]
+    loops = [np.asarray(lp, dtype=np.float64) - centre for lp in loops]
     fig = plt.figure(figsize=(size * len(views), 2 * size + 0.6), dpi=110)
     for r, (name, v, f) in enumerate(rows):
         for i, view in enumerate(views):

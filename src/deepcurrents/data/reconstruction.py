@@ -214,6 +214,32 @@ def _device_dtype(field):
     return p.device, p.dtype
 
 
+def _omega_at(field, x: np.ndarray, segments: torch.Tensor, chunk: int = 8192) -> torch.Tensor:
+    """ω = ∇f + α at points x (n, 3), without a training graph, as float64 on the CPU."""
+    device, dtype = _device_dtype(field)
+    seg = segments.to(device, dtype)
+    xs = torch.as_tensor(np.asarray(x), device=device, dtype=dtype)
+    out = [evaluate_current(field, xc, biot_savart(xc, seg), None, create_graph=False).omega for xc in xs.split(chunk)]
+    return torch.cat(out).double().cpu() if out else torch.zeros(0, 3, dtype=torch.float64)
+
+
+def orient_like_current(field, segments: torch.Tensor, vertices: np.ndarray, faces: np.ndarray,
+                        n: int = ORIENTATION_SAMPLES) -> np.ndarray:
+    """The faces of an extracted mesh, reversed if need be so that their normals point along −ω on average.
+
+    Loops oriented like the target's faces give ω ∝ −n_target, so after this the reconstruction is oriented
+    like the target (same colours in the renders, comparable normals in mesh.ply). Marching cubes' own winding
+    depends on the grid's axis order and is not used. One global flip: a reconstruction is one oriented sheet.
+    """
+    if len(faces) == 0:
+        return faces
+    pick = np.random.default_rng(0).choice(len(faces), size=min(n, len(faces)), replace=False)
+    tri = vertices[faces[pick]]
+    nf = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    w = _omega_at(field, tri.mean(1), segments).numpy()
+    return faces if float((-(w * nf).sum(1)).sum()) >= 0 else faces[:, ::-1].copy()
+
+
 def oriented_normal_consistency(field, target: TargetSurface, recon_vertices: np.ndarray, recon_faces: np.ndarray,
                                 n: int = ORIENTATION_SAMPLES, seed: int = 0, chunk: int = 8192) -> float:
     """E_{y∼U(Σ)} ⟨−ω̂(c(y)), n(y)⟩ with c(y) the closest point of Σ* (1: ω points against the target normal,
@@ -222,13 +248,7 @@ def oriented_normal_consistency(field, target: TargetSurface, recon_vertices: np
         return 0.0
     y, face = sample_surface(target.vertices.numpy(), target.faces.numpy(), n, seed)
     _, _, c = closest_points_on_mesh(y, recon_vertices, recon_faces)
-    device, dtype = _device_dtype(field)
-    seg = target.segments().to(device, dtype)
-    x = torch.as_tensor(c, device=device, dtype=dtype)
-    omegas = []
-    for xc in x.split(chunk):
-        omegas.append(evaluate_current(field, xc, biot_savart(xc, seg), None, create_graph=False).omega)
-    w = torch.cat(omegas).double().cpu()
+    w = _omega_at(field, c, target.segments(), chunk)
     w = w / w.norm(dim=-1, keepdim=True).clamp_min(1e-30)
     return float((-(w * target.face_normals.double()[torch.from_numpy(face)]).sum(-1)).mean())
 
@@ -297,7 +317,8 @@ class ReconstructionData(pl.LightningDataModule):
         try:
             surf = extract_surface(field, seg, resolution, self.mesh_bounds, prune_delta, trim_outside_boundary,
                                    boundary_vertices=t.vertices[torch.cat(t.loops)])
-            rv, rf = np.asarray(surf.mesh.vertices), np.asarray(surf.mesh.faces)
+            rv = np.asarray(surf.mesh.vertices)
+            rf = orient_like_current(field, seg, rv, np.asarray(surf.mesh.faces))
             metrics.update(level=surf.level, level_set_faces=surf.level_set_faces)
         except MeshingError as e:
             log.warning("no surface extracted: %s", e)
