@@ -24,19 +24,22 @@ COLUMNS = ("chamfer_target_to_recon", "chamfer_recon_to_target", "chamfer_symmet
            "oriented_normal_consistency", "fscore@0.01", "boundary_error", "mesh_area_rel_error")
 
 
-def job_name(job: Path) -> str:
+def job_overrides(job: Path) -> list[str]:
     overrides = job / ".hydra" / "overrides.yaml"
     if not overrides.is_file():
-        return job.name
-    lines = [ln.strip()[2:] for ln in overrides.read_text().splitlines() if ln.strip().startswith("- ")]
-    return " ".join(lines) or job.name
+        return []
+    return [ln.strip()[2:] for ln in overrides.read_text().splitlines() if ln.strip().startswith("- ")]
 
 
 def collect(root: Path) -> list[dict]:
     rows = []
-    for job in sorted((p for p in root.iterdir() if p.is_dir() and p.name.isdigit()), key=lambda p: int(p.name)):
+    jobs = sorted((p for p in root.iterdir() if p.is_dir() and p.name.isdigit()), key=lambda p: int(p.name))
+    overrides = {job: job_overrides(job) for job in jobs}
+    shared = set.intersection(*(set(o) for o in overrides.values())) if len(jobs) > 1 else set()
+    for job in jobs:
         m = job / "surface" / "metrics.json"
-        row = {"job": job.name, "run": job_name(job), "status": "ok" if m.is_file() else "no metrics"}
+        name = " ".join(o for o in overrides[job] if o not in shared) or job.name  # what this job changes
+        row = {"job": job.name, "run": name, "status": "ok" if m.is_file() else "no metrics"}
         if m.is_file():
             metrics = json.loads(m.read_text())
             row.update({k: metrics.get(k) for k in COLUMNS})
@@ -78,6 +81,7 @@ def main(argv: list[str]) -> int:
         return 2
     write(root, rows)
     print((root / "ablation.md").read_text())
+    print(f"wrote {root / 'ablation.csv'}, {root / 'ablation.md'}, {root / 'ablation.png'}")
     return 0
 
 

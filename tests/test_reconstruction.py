@@ -20,9 +20,15 @@ from deepcurrents.data.reconstruction import (
     oriented_loops,
 )
 from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE, biot_savart, loops_to_segments
-from deepcurrents.mesh_comparison import boundary_error, compare_meshes
+from deepcurrents.mesh_comparison import boundary_error, compare_meshes, face_normals, sample_surface
 from deepcurrents.objectives import PAPER_SURFACE_MARGIN, ReconstructionObjective, surface_hinge
-from deepcurrents.riemannian_metric import AnisotropicMetric, boundary_weights, metric_normals, sample_weights
+from deepcurrents.riemannian_metric import (
+    AnisotropicMetric,
+    boundary_weights,
+    closest_points_on_mesh,
+    metric_normals,
+    sample_weights,
+)
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -281,6 +287,12 @@ def test_short_reconstruction_beats_the_untrained_network_and_writes_its_report(
     assert after["chamfer_target_to_recon"] < 0.85 * before["chamfer_target_to_recon"], (before, after)
     assert after["fscore@0.01"] > before["fscore@0.01"] + 0.1, (before, after)
     assert after["oriented_normal_consistency"] > 0.5, after  # ω points against the face normals
+    # the exported mesh is oriented like the target (its faces turned along −ω, not marching cubes' winding)
+    recon = trimesh.load(surface / "mesh.ply", process=False)
+    y, face = sample_surface(dm.target.vertices.numpy(), dm.target.faces.numpy(), 5000)
+    _, rface, _ = closest_points_on_mesh(y, recon.vertices, recon.faces)
+    signed = (face_normals(recon.vertices, recon.faces)[rface] * dm.target.face_normals.numpy()[face]).sum(1)
+    assert signed.mean() > 0.5, signed.mean()
     # src/evaluate.py needs the checkpoint only
     spec = importlib.util.spec_from_file_location("evaluate_script", REPO / "src" / "evaluate.py")
     script = importlib.util.module_from_spec(spec)
