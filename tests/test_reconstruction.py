@@ -261,7 +261,17 @@ E2E_OVERRIDES = ["+exp=recon_hand_quick", "model=tiny", "data.category=feet", "t
 
 
 
-def test_short_reconstruction_beats_the_untrained_network_and_writes_its_report(tmp_path):
+@pytest.fixture
+def one_thread():
+    """A tiny network gains nothing from intra-op threads, and on a shared 2-core machine two threads per
+    process were measured 100× slower (spin-waiting); one thread keeps this test at seconds either way."""
+    n = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(n)
+
+
+def test_short_reconstruction_beats_the_untrained_network_and_writes_its_report(tmp_path, one_thread):
     prepared_or_skip("feet")
     import hydra
     from conftest import compose_config
@@ -323,3 +333,22 @@ def test_each_ablation_changes_exactly_its_setting(exp, tmp_path):
         assert OmegaConf.select(full, key) != value
     sweep = (REPO / "sweeps" / "ablation_recon.yaml").read_text()
     assert exp in sweep.split("exp:")[-1]
+
+
+RECON_EXPERIMENTS = sorted(p.stem for p in (REPO / "conf" / "exp").glob("recon_*.yaml"))
+
+
+@pytest.mark.parametrize("exp", RECON_EXPERIMENTS)
+def test_every_reconstruction_experiment_builds(exp, tmp_path):
+    from conftest import compose_config
+
+    from deepcurrents.training import build
+
+    cfg = compose_config([f"+exp={exp}", f"paths.root_dir={REPO}"], tmp_path)
+    prepared_or_skip(cfg.data.category)
+    datamodule, module, _ = build(cfg)
+    assert datamodule.target.name.startswith(cfg.data.category + "/")
+    batch = next(iter(datamodule.train_dataloader()))
+    assert batch["points"].shape == (1, 4000, 3) and batch["surface_points"].shape == (1, 4000, 3)
+    assert isinstance(module.objective, ReconstructionObjective)
+    assert module.objective.surface_loss == (exp != "recon_hand_no_surface_loss")

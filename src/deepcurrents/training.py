@@ -12,6 +12,7 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 
 from deepcurrents.systems.current_module import CurrentModule
+from deepcurrents.systems.safety import AtomicCheckpointIO
 
 log = logging.getLogger(__name__)
 
@@ -41,8 +42,17 @@ def build(cfg: DictConfig):
     loggers = _instantiate_dict(cfg.get("logger"))
     if not loggers:  # Lightning refuses a learning-rate monitor without a logger (logger=none)
         callbacks = [c for c in callbacks if not isinstance(c, pl.callbacks.LearningRateMonitor)]
-    trainer = hydra.utils.instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False)
+    trainer = hydra.utils.instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False,
+                                      plugins=[AtomicCheckpointIO()])
     return datamodule, module, trainer
+
+
+def resume_checkpoint(cfg: DictConfig) -> str | None:
+    """`ckpt_path` if given; with `resume=true`, the last checkpoint in this run's output folder if any."""
+    if cfg.get("ckpt_path"):
+        return str(cfg.ckpt_path)
+    last = Path(cfg.paths.output_dir) / "checkpoints" / "last.ckpt"
+    return str(last) if cfg.get("resume") and last.is_file() else None
 
 
 def train(cfg: DictConfig) -> dict:
@@ -54,7 +64,12 @@ def train(cfg: DictConfig) -> dict:
     datamodule, module, trainer = build(cfg)
     log.info("f_θ has %d trainable parameters; output in %s",
              sum(p.numel() for p in module.parameters() if p.requires_grad), out)
-    trainer.fit(module, datamodule=datamodule, ckpt_path=cfg.get("ckpt_path"))
+    ckpt_path = resume_checkpoint(cfg)
+    if ckpt_path:
+        log.info("resuming from %s", ckpt_path)
+    trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt_path)
+    if trainer.checkpoint_callback is not None:  # `last.ckpt` is the final state, not the last multiple of n
+        trainer.save_checkpoint(Path(trainer.checkpoint_callback.dirpath) / "last.ckpt")
     metrics = {k: float(v) for k, v in trainer.callback_metrics.items() if v.numel() == 1}
     for cb in trainer.callbacks:
         metrics.update(getattr(cb, "metrics", {}) or {})

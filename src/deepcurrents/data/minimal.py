@@ -12,26 +12,31 @@ from deepcurrents.geometry.exact import exact_surface_for
 from deepcurrents.geometry.curves import Boundary
 
 
+def step_generator(seed: int, step: int) -> torch.Generator:
+    """The generator of training step `step`: samples depend on (seed, step) only, so a resumed run
+    draws exactly the samples the uninterrupted run would have (no sampler state to save or to lose to
+    the DataLoader's prefetching)."""
+    return torch.Generator().manual_seed(seed * STEP_SEED_STRIDE + step)
+
+
+# Distinct seeds give disjoint (seed, step) streams for runs of up to this many steps.
+STEP_SEED_STRIDE = 1_000_000_007
+
+
 class UniformBoxStream(IterableDataset):
-    """An endless stream of batches {points (1, N, 3), segments (1, S, 2, 3)} from a seeded generator.
+    """An endless stream of batches {points (1, N, 3), segments (1, S, 2, 3)}, one per step from `start`."""
 
-    The generator state is part of `state_dict` so that a resumed run draws the same samples.
-    """
-
-    def __init__(self, segments: torch.Tensor, points_per_step: int, domain=(-1.0, 1.0), seed: int = 0):
+    def __init__(self, segments: torch.Tensor, points_per_step: int, domain=(-1.0, 1.0), seed: int = 0,
+                 start: int = 0):
         self.segments, self.n, self.domain = segments, points_per_step, tuple(domain)
-        self.generator = torch.Generator().manual_seed(seed)
+        self.seed, self.start = seed, start
 
     def __iter__(self):
+        step = self.start
         while True:
-            pts = uniform_box(self.n, *self.domain, generator=self.generator, batch=1)
+            pts = uniform_box(self.n, *self.domain, generator=step_generator(self.seed, step), batch=1)
             yield {"points": pts, "segments": self.segments[None]}
-
-    def state_dict(self) -> dict:
-        return {"generator": self.generator.get_state()}
-
-    def load_state_dict(self, state: dict) -> None:
-        self.generator.set_state(state["generator"])
+            step += 1
 
 
 class MinimalSurfaceData(pl.LightningDataModule):
@@ -49,7 +54,6 @@ class MinimalSurfaceData(pl.LightningDataModule):
         self.boundary_cfg = dict(boundary)
         self.boundary = Boundary.from_config(**self.boundary_cfg)
         self.points_per_step, self.domain, self.seed = points_per_step, tuple(domain), seed
-        self.stream = UniformBoxStream(self.boundary.segments(), points_per_step, self.domain, seed)
 
     @property
     def domain_volume(self) -> float:
@@ -62,10 +66,6 @@ class MinimalSurfaceData(pl.LightningDataModule):
                                 out_dir, title=title, **mesh_kw)
 
     def train_dataloader(self) -> DataLoader:
-        return DataLoader(self.stream, batch_size=None, num_workers=0)
-
-    def state_dict(self) -> dict:
-        return self.stream.state_dict()
-
-    def load_state_dict(self, state: dict) -> None:
-        self.stream.load_state_dict(state)
+        start = self.trainer.global_step if self.trainer is not None else 0  # restored before this call
+        stream = UniformBoxStream(self.boundary.segments(), self.points_per_step, self.domain, self.seed, start)
+        return DataLoader(stream, batch_size=None, num_workers=0)

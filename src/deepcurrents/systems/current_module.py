@@ -8,6 +8,8 @@ import pytorch_lightning as pl
 import torch
 from torch import nn
 
+from deepcurrents.systems.safety import NonFiniteGuard, all_finite, is_finite_scalar, nonfinite_entries
+
 
 class CurrentModule(pl.LightningModule):
     """Trains f_θ (and any codes/encoders the field owns) by SGD on a weighted sum of loss terms.
@@ -19,17 +21,20 @@ class CurrentModule(pl.LightningModule):
         scheduler: partial taking `optimizer`, stepped every training step, or None.
         loss_weights: weight per term name (missing names weigh 1).
         run_config: the full resolved run config, written into every checkpoint under "config".
+        max_consecutive_nonfinite: a step with a non-finite loss or gradient is skipped (and counted in
+            `train/skipped_steps`); this many in a row stop the run, naming the last good checkpoint.
     """
 
     def __init__(self, field: nn.Module, objective: Callable, optimizer: Callable,
                  scheduler: Callable | None = None, loss_weights: dict | None = None,
-                 run_config: dict | None = None):
+                 run_config: dict | None = None, max_consecutive_nonfinite: int = 20):
         super().__init__()
         self.field = field
         self.objective = objective
         self._optimizer, self._scheduler = optimizer, scheduler
         self.loss_weights = dict(loss_weights or {})
         self.run_config = run_config
+        self.guard = NonFiniteGuard(max_consecutive_nonfinite)
 
     def forward(self, x: torch.Tensor, condition: torch.Tensor | None = None) -> torch.Tensor:
         return self.field(x, condition)
@@ -39,13 +44,33 @@ class CurrentModule(pl.LightningModule):
         loss = sum(self.loss_weights.get(k, 1.0) * v for k, v in terms.items())
         return loss, terms
 
-    def training_step(self, batch: dict, batch_idx: int) -> torch.Tensor:
+    def _last_checkpoint(self) -> str | None:
+        cb = self.trainer.checkpoint_callback if self._trainer is not None else None
+        return getattr(cb, "last_model_path", None) or None
+
+    def training_step(self, batch: dict, batch_idx: int) -> torch.Tensor | None:
         loss, terms = self.total_loss(batch)
         batch_size = batch["points"].shape[0] * batch["points"].shape[1]
+        if not is_finite_scalar(loss):
+            self.guard.bad("loss", self.global_step, self._last_checkpoint())
+            self.log("train/skipped_steps", float(self.guard.skipped), batch_size=batch_size)
+            return None  # Lightning skips backward and the optimiser step
         self.log("train/loss", loss, prog_bar=True, batch_size=batch_size)
         for k, v in terms.items():
             self.log(f"train/{k}", v, batch_size=batch_size)
         return loss
+
+    def on_before_optimizer_step(self, optimizer) -> None:
+        grads = [p.grad for p in self.parameters() if p.grad is not None]
+        if not grads:  # the step was skipped in training_step (non-finite loss): nothing to check
+            return
+        if all_finite(grads):
+            self.guard.good()
+            return
+        self.guard.bad("gradient", self.global_step, self._last_checkpoint())
+        self.log("train/skipped_steps", float(self.guard.skipped))
+        for p in self.parameters():  # Adam leaves parameters without a gradient untouched
+            p.grad = None
 
     def configure_optimizers(self):
         opt = self._optimizer(params=self.parameters())
@@ -55,4 +80,7 @@ class CurrentModule(pl.LightningModule):
                                                     "interval": "step", "frequency": 1}}
 
     def on_save_checkpoint(self, checkpoint: dict) -> None:
+        bad = nonfinite_entries(checkpoint["state_dict"])
+        if bad:  # never write a poisoned checkpoint
+            raise RuntimeError(f"refusing to save a checkpoint with non-finite parameters: {bad[:5]}")
         checkpoint["config"] = self.run_config
