@@ -232,8 +232,13 @@ def test_closed_or_oversized_targets_are_refused_and_fit_to_box_rescales(tmp_pat
 def test_stream_batch_carries_metric_data_and_oriented_surface_samples():
     v, f = grid_square()
     t = target_of(v, f)
-    b = ReconstructionStream(t, points_per_step=400, surface_points_per_step=300, seed=1).sample(
-        torch.Generator().manual_seed(1))
+    stream = ReconstructionStream(t, points_per_step=400, surface_points_per_step=300, seed=1)
+    b = stream.sample(torch.Generator().manual_seed(1))
+    # samples depend on (seed, step) only: a stream started at step 2 continues the one started at 0
+    it0, it2 = iter(stream), iter(ReconstructionStream(t, points_per_step=400, surface_points_per_step=300, seed=1,
+                                                       start=2))
+    third = [next(it0) for _ in range(3)][2]
+    assert all(torch.equal(third[k], v) for k, v in next(it2).items())
     assert b["points"].shape == (1, 400, 3) and b["metric_normals"].shape == (1, 400, 3)
     assert b["surface_points"].shape == (1, 300, 3) and b["surface_eps"].shape == (1, 300)
     assert torch.equal(b["metric_weights"][0, 200:], torch.ones(200))

@@ -29,6 +29,7 @@ import torch
 from torch.utils.data import DataLoader, IterableDataset, get_worker_info
 
 from deepcurrents.current import evaluate_current
+from deepcurrents.data.minimal import step_generator
 from deepcurrents.data.sampling import uniform_box
 from deepcurrents.errors import DeepCurrentsError
 from deepcurrents.geometry.biot_savart import biot_savart, loops_to_segments
@@ -161,22 +162,23 @@ def load_target(root: str | Path = "data/prepared", category: str | None = "hand
 
 
 class ReconstructionStream(IterableDataset):
-    """Endless batches for one target (see the module docstring), from a seeded generator.
+    """Endless batches for one target (see the module docstring), one per training step from `start`.
 
-    With DataLoader workers each worker gets its own seed (seed + worker id); the generator state in
-    `state_dict` makes a resumed run draw the same samples only with 0 workers.
+    The samples of step k depend on (seed, k) only (`deepcurrents.data.minimal.step_generator`), so a resumed
+    run draws what the uninterrupted run would have. With W DataLoader workers, worker i produces steps
+    start + i, start + i + W, ...; the DataLoader interleaves workers in turn, which keeps the step order.
     """
 
     def __init__(self, target: TargetSurface, points_per_step: int = 4000, surface_points_per_step: int = 4000,
                  domain=(-1.0, 1.0), boundary_weighted_fraction: float = PAPER_BOUNDARY_WEIGHTED_FRACTION,
-                 boundary_sigma: float = PAPER_BOUNDARY_SIGMA, surface_eps=PAPER_SURFACE_EPS_RANGE, seed: int = 0):
+                 boundary_sigma: float = PAPER_BOUNDARY_SIGMA, surface_eps=PAPER_SURFACE_EPS_RANGE, seed: int = 0,
+                 start: int = 0):
         self.target = target
         self.segments = target.segments()
         self.n, self.m = points_per_step, surface_points_per_step
         self.domain, self.eps = tuple(domain), tuple(surface_eps)
         self.fraction, self.sigma = boundary_weighted_fraction, boundary_sigma
-        self.seed = seed
-        self.generator = torch.Generator().manual_seed(seed)
+        self.seed, self.start = seed, start
         self._areas = target.face_areas
 
     def sample(self, generator: torch.Generator) -> dict:
@@ -198,15 +200,10 @@ class ReconstructionStream(IterableDataset):
 
     def __iter__(self):
         info = get_worker_info()
-        g = self.generator if info is None else torch.Generator().manual_seed(self.seed + 1 + info.id)
+        step, stride = (self.start, 1) if info is None else (self.start + info.id, info.num_workers)
         while True:
-            yield self.sample(g)
-
-    def state_dict(self) -> dict:
-        return {"generator": self.generator.get_state()}
-
-    def load_state_dict(self, state: dict) -> None:
-        self.generator.set_state(state["generator"])
+            yield self.sample(step_generator(self.seed, step))
+            step += stride
 
 
 def _device_dtype(field):
@@ -284,18 +281,15 @@ class ReconstructionData(pl.LightningDataModule):
             raise ReconstructionDataError(f"data.domain {list(self.domain)} must contain the target box "
                                           f"[-{TARGET_HALF_EXTENT}, {TARGET_HALF_EXTENT}]³")
         self.eval_samples, self.fscore_tau, self.num_workers = eval_samples, fscore_tau, num_workers
-        self.stream = ReconstructionStream(self.target, points_per_step, surface_points_per_step, self.domain,
-                                           boundary_weighted_fraction, boundary_sigma, surface_eps, seed)
+        self.stream_kw = dict(points_per_step=points_per_step, surface_points_per_step=surface_points_per_step,
+                              domain=self.domain, boundary_weighted_fraction=boundary_weighted_fraction,
+                              boundary_sigma=boundary_sigma, surface_eps=surface_eps, seed=seed)
 
     def train_dataloader(self) -> DataLoader:
-        return DataLoader(self.stream, batch_size=None, num_workers=self.num_workers,
+        start = self.trainer.global_step if self.trainer is not None else 0  # restored before this call
+        stream = ReconstructionStream(self.target, start=start, **self.stream_kw)
+        return DataLoader(stream, batch_size=None, num_workers=self.num_workers,
                           persistent_workers=self.num_workers > 0)
-
-    def state_dict(self) -> dict:
-        return self.stream.state_dict()
-
-    def load_state_dict(self, state: dict) -> None:
-        self.stream.load_state_dict(state)
 
     def evaluate(self, field, out_dir=None, title: str = "", resolution: int = 128,
                  prune_delta: float = PAPER_PRUNE_DELTA, trim_outside_boundary: bool = True, mass_samples: int = 0
