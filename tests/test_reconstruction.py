@@ -357,3 +357,23 @@ def test_every_reconstruction_experiment_builds(exp, tmp_path):
     assert batch["points"].shape == (1, 4000, 3) and batch["surface_points"].shape == (1, 4000, 3)
     assert isinstance(module.objective, ReconstructionObjective)
     assert module.objective.surface_loss == (exp != "recon_hand_no_surface_loss")
+
+
+def test_evaluate_names_the_application_of_a_checkpoint(tmp_path, capsys, one_thread):
+    from conftest import compose_config
+
+    from deepcurrents.errors import ConfigError
+    from deepcurrents.training import train
+
+    cfg = compose_config(["model=tiny", "trainer.max_steps=2", "data.points_per_step=256", "mesh.resolution=24",
+                          "mesh.mass_samples=1024"], tmp_path / "disk")
+    train(cfg)
+    spec = importlib.util.spec_from_file_location("evaluate_script", REPO / "src" / "evaluate.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    metrics = script.evaluate([f"ckpt={tmp_path / 'disk' / 'checkpoints' / 'last.ckpt'}", "resolution=24",
+                               "mass_samples=1024"])
+    assert "a checkpoint of a minimal surface run" in capsys.readouterr().out
+    assert "mesh_area" in metrics and "chamfer_target_to_recon" not in metrics
+    with pytest.raises(ConfigError, match="unknown argument"):
+        script.evaluate(["checkpoint=x.ckpt"])
