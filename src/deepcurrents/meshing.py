@@ -1,7 +1,8 @@
 """Mesh extraction of a learned current (§5.2): marching cubes of f at s = mean f over Γ, pruned by |ω|.
 
 The level set f⁻¹(s) is generically a closed surface that contains the represented surface Σ*; the paper
-keeps the part where |∇f + α| ≥ δ. Near the wire α ~ 2·scale/r is too singular for the network to
+keeps the part where |∇f + α| ≥ δ. Faces are cut along |ω| = δ (and along Γ, below) by linear
+interpolation rather than dropped whole, so the mesh boundary does not retreat by up to a grid cell. Near the wire α ~ 2·scale/r is too singular for the network to
 cancel, so that rule alone keeps a rim of the level set *outside* Γ (measured in shared/FINDINGS.md: about
 0.05 wide on the disk). Since Γ is known exactly we also trim, near Γ, the part of the level set that lies
 on the outer side of the curve (`trim_outside_boundary`, on by default; off reproduces the paper's rule).
@@ -19,6 +20,7 @@ from skimage.measure import marching_cubes
 from deepcurrents.current import evaluate_current
 from deepcurrents.errors import DeepCurrentsError
 from deepcurrents.geometry.biot_savart import biot_savart
+from deepcurrents.geometry.clip import clip_mesh
 from deepcurrents.geometry.polyline_distance import closest_point_on_segments
 
 # The paper's pruning threshold δ on |ω| (§5.2).
@@ -79,21 +81,22 @@ def _current_at(field, x, segments, condition, chunk):
     return torch.cat(fs), torch.cat(grads), torch.cat(omegas)
 
 
-def outside_boundary_mask(vertices: torch.Tensor, normals: torch.Tensor, segments: torch.Tensor,
-                          radius: float) -> torch.Tensor:
-    """Vertices within `radius` of Γ that lie on the outer side of the curve.
+def side_of_boundary(vertices: torch.Tensor, normals: torch.Tensor, segments: torch.Tensor,
+                     radius: float) -> torch.Tensor:
+    """Signed distance-like value: < 0 for vertices within `radius` of Γ on the *outer* side of the curve.
 
     With t̂ the tangent of the closest segment, q the closest point and n the level set's normal ∇f/|∇f|,
     the surface bounded by Γ leaves the curve along t̂ × n (right-hand rule with α's orientation; checked on
-    the disk in the tests). Vertices with (p − q)·(t̂ × n) < 0 are on the far side: the rim.
-    Shapes: vertices, normals (V, 3); segments (S, 2, 3) → (V,) bool.
+    the disk in the tests), so (p − q)·(t̂ × n) < 0 marks the rim beyond Γ. Vertices farther than
+    `radius` get +radius (never trimmed). Shapes: vertices, normals (V, 3); segments (S, 2, 3) → (V,).
     """
     dist, q, j = closest_point_on_segments(vertices, segments)
     seg = segments.to(vertices.dtype)[j]
     t = seg[:, 1] - seg[:, 0]
     t = t / t.norm(dim=-1, keepdim=True).clamp_min(1e-30)
     inward = torch.linalg.cross(t, normals, dim=-1)
-    return (dist < radius) & (((vertices - q) * inward).sum(-1) < 0)
+    side = ((vertices - q) * inward).sum(-1)
+    return torch.where(dist < radius, side, torch.full_like(side, radius))
 
 
 def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds: tuple[float, float] = (-1, 1),
@@ -140,17 +143,16 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds
     spacing = (hi - lo) / (resolution - 1)
     verts, faces, _, _ = marching_cubes(grid, level, spacing=(spacing,) * 3)
     verts = verts + lo
+    n_level_set_faces = len(faces)
     v = torch.as_tensor(verts, dtype=dtype, device=device)
     _, grad_f, omega = current(v)
     omega_norm = omega.norm(dim=-1)
-    keep = omega_norm >= prune_delta
+    omega_np = omega_norm.cpu().numpy().astype(np.float64)
     if trim_outside_boundary:
         normals = grad_f / grad_f.norm(dim=-1, keepdim=True).clamp_min(1e-30)
-        keep &= ~outside_boundary_mask(v, normals, segments, trim_radius)
-    keep_np = keep.cpu().numpy()
-    face_keep = keep_np[faces].all(1)
-    mesh = trimesh.Trimesh(verts, faces[face_keep], process=False)
-    used = np.unique(mesh.faces)
-    mesh.update_faces(np.ones(len(mesh.faces), bool))
-    mesh.remove_unreferenced_vertices()
-    return ExtractedSurface(mesh, level, omega_norm.cpu().numpy()[used], len(faces))
+        side = side_of_boundary(v, normals, segments, trim_radius).cpu().numpy()
+        verts, faces, (omega_np,) = clip_mesh(verts, faces, side, (omega_np,))
+    if prune_delta > 0:
+        verts, faces, (omega_np,) = clip_mesh(verts, faces, omega_np - prune_delta, (omega_np,))
+    mesh = trimesh.Trimesh(verts, faces, process=False)
+    return ExtractedSurface(mesh, level, omega_np, n_level_set_faces)
