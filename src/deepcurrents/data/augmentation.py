@@ -1,0 +1,110 @@
+"""On-the-fly augmentation of shape-space samples (§5.3): rotate, rescale each loop, skin, shift.
+
+For one mesh with boundary loops Γ_i (vertex indices into V) and harmonic skinning weights W (V, B) whose
+columns follow the concatenated loops (identity on boundary rows, rows summing to 1):
+
+    1. each loop is rescaled about its centroid c_i by factors (s₁, s₂) ~ U[0.85, 1.15]² along its two
+       principal directions e₁, e₂ (PCA of the loop's vertices; the third direction is left alone):
+           p' = c + s₁ ((p − c)·e₁) e₁ + s₂ ((p − c)·e₂) e₂ + ((p − c)·e₃) e₃,   D = p' − p   (B, 3)
+    2. the loop displacements are carried into the surface:  V' = V + W D
+    3. rotation R by Euler angles (x, y, z) ~ U[−10°, 10°]³ about the origin (the box centre)
+    4. shift t ~ U[−0.05, 0.05]³, reduced where needed so that the mesh stays inside |x|∞ ≤ max_extent
+
+Steps 1-2 are exact for affine loop maps on a planar mesh (harmonic weights reproduce affine functions), and
+identity parameters leave the mesh unchanged (tests/test_shape_space.py). The faces, hence the loops and
+their orientation, are untouched (every map here preserves orientation).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import torch
+
+# §5.3's ranges.
+PAPER_ROTATION_DEG = 10.0
+PAPER_LOOP_SCALE = (0.85, 1.15)
+PAPER_SHIFT = 0.05
+# The augmented mesh must stay within |x|∞ ≤ this: the evaluation box of data.mesh_bounds (0.6) keeps a
+# margin to U = [-1, 1]³ so that the surface and the samples around it stay inside the sampled domain.
+DEFAULT_MAX_EXTENT = 0.6
+
+
+@dataclass
+class AugmentParams:
+    """One draw: Euler angles (3,) in radians, loop scale factors (L, 2), shift (3,)."""
+
+    angles: torch.Tensor
+    loop_scales: torch.Tensor
+    shift: torch.Tensor
+
+    @staticmethod
+    def identity(n_loops: int) -> "AugmentParams":
+        return AugmentParams(torch.zeros(3, dtype=torch.float64), torch.ones(n_loops, 2, dtype=torch.float64),
+                             torch.zeros(3, dtype=torch.float64))
+
+
+def euler_rotation(angles: torch.Tensor) -> torch.Tensor:
+    """R = R_z(γ) R_y(β) R_x(α) for angles (α, β, γ) in radians → (3, 3)."""
+    a, b, g = (float(t) for t in angles)
+    ca, sa, cb, sb, cg, sg = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(g), math.sin(g)
+    rx = torch.tensor([[1, 0, 0], [0, ca, -sa], [0, sa, ca]], dtype=torch.float64)
+    ry = torch.tensor([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]], dtype=torch.float64)
+    rz = torch.tensor([[cg, -sg, 0], [sg, cg, 0], [0, 0, 1]], dtype=torch.float64)
+    return rz @ ry @ rx
+
+
+def principal_axes(points: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Centroid (3,) and principal directions (3, 3) of a loop's vertices (b, 3): rows e₁, e₂, e₃ by
+    decreasing variance (PCA about the centroid)."""
+    c = points.mean(0)
+    _, _, vh = torch.linalg.svd(points - c, full_matrices=True)
+    return c, vh
+
+
+def scale_loop(points: torch.Tensor, factors: torch.Tensor) -> torch.Tensor:
+    """The loop (b, 3) rescaled about its centroid by factors (2,) along its first two principal directions."""
+    c, axes = principal_axes(points)
+    s = torch.cat([factors.to(points), points.new_ones(1)])
+    a = (points - c) @ axes.t()  # coordinates in the principal frame
+    return c + (a * s) @ axes
+
+
+def loop_displacements(vertices: torch.Tensor, loops: list[torch.Tensor], loop_scales: torch.Tensor) -> torch.Tensor:
+    """D (B, 3): each loop's rescaling as vertex displacements, loops concatenated (the weights' column order)."""
+    out = []
+    for lp, s in zip(loops, loop_scales):
+        p = vertices[lp]
+        out.append(scale_loop(p, s) - p)
+    return torch.cat(out)
+
+
+def draw_params(n_loops: int, generator: torch.Generator, rotation_deg: float = PAPER_ROTATION_DEG,
+                loop_scale=PAPER_LOOP_SCALE, shift: float = PAPER_SHIFT) -> AugmentParams:
+    """Uniform draws in the configured ranges (float64)."""
+    def u(lo, hi, *shape):
+        return lo + (hi - lo) * torch.rand(*shape, generator=generator, dtype=torch.float64)
+
+    r = math.radians(rotation_deg)
+    return AugmentParams(u(-r, r, 3), u(loop_scale[0], loop_scale[1], n_loops, 2), u(-shift, shift, 3))
+
+
+def augment_vertices(vertices: torch.Tensor, loops: list[torch.Tensor], harmonic_weights: torch.Tensor,
+                     params: AugmentParams, max_extent: float = DEFAULT_MAX_EXTENT) -> torch.Tensor:
+    """The augmented vertices (V, 3) float64 (see the module docstring for the order of the steps).
+
+    The shift is clamped per axis so that the mesh's bounding box stays inside [−max_extent, max_extent]³;
+    a mesh too large for that even unshifted is shrunk about the origin to fit (never with paper ranges on
+    meshes prepared into [−0.49, 0.49]³).
+    """
+    v = vertices.to(torch.float64)
+    d = loop_displacements(v, loops, params.loop_scales)
+    v = v + harmonic_weights.to(torch.float64) @ d
+    v = v @ euler_rotation(params.angles).t()
+    extent = float(v.abs().max())
+    if extent > max_extent:
+        v = v * (max_extent / extent)
+    lo, hi = v.min(0).values, v.max(0).values
+    t = torch.minimum(torch.maximum(params.shift, -max_extent - lo), max_extent - hi)
+    return v + t

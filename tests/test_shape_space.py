@@ -1,0 +1,205 @@
+"""Shape spaces (issue 5): the boundary encoder, the conditioned field, the §5.3 augmentation, the batches,
+the experiment configs, a short `+exp=hands` run, its checkpoint, and `src/interpolate.py`."""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from deepcurrents.data.augmentation import (
+    AugmentParams,
+    augment_vertices,
+    euler_rotation,
+    principal_axes,
+    scale_loop,
+)
+from deepcurrents.data.minimal import step_generator
+from deepcurrents.data.reconstruction import oriented_loops
+from deepcurrents.models.boundary_encoder import BoundaryEncoder
+from deepcurrents.models.fourier import RandomFourierFeatures
+from deepcurrents.models.shape_space import FixedCondition, ShapeSpaceField
+
+REPO = Path(__file__).resolve().parents[1]
+TINY = ["data.num_shapes=3", "data.shapes_per_batch=2", "data.points_per_shape=128", "data.surface_points_per_shape=128",
+        "data.num_workers=0", "data.eval_samples=2000", "data.eval_shapes=[0]", "model.encoding.num_frequencies=16",
+        "model.width=16", "model.hidden_layers=2", "model.latent_dim=8", "model.boundary_channels=8",
+        "mesh.resolution=24", "trainer.max_steps=2"]
+
+
+def prepared_or_skip(category="hands"):
+    if not (REPO / "data" / "prepared" / category / "manifest.json").is_file():
+        pytest.skip(f"data/prepared/{category} missing: run `python -m data_prep` (make prep)")
+
+
+@pytest.fixture
+def one_thread():
+    n = torch.get_num_threads()
+    torch.set_num_threads(1)  # tiny ops on a shared 2-core machine: threading costs more than it gives
+    yield
+    torch.set_num_threads(n)
+
+
+def tiny_field(num_shapes=3, num_loops=2, latent=8, channels=8, grad="explicit"):
+    torch.manual_seed(0)
+    return ShapeSpaceField(RandomFourierFeatures(3, 16, 2.0), 16, 2, "softplus", num_shapes, num_loops, latent,
+                           channels, grad=grad).double()
+
+
+# ---------------------------------------------------------------- the boundary encoder
+
+def test_boundary_encoder_is_invariant_to_cyclic_shifts_and_sees_the_shape():
+    torch.manual_seed(0)
+    enc = BoundaryEncoder(32).double()
+    loop = torch.randn(2, 20, 3, dtype=torch.float64)
+    z = enc(loop)
+    assert z.shape == (2, 32)
+    for k in (1, 7, 19):
+        assert torch.allclose(enc(torch.roll(loop, k, dims=1)), z, rtol=0, atol=1e-13)
+    assert not torch.allclose(enc(loop.flip(1)[:, :, [1, 0, 2]] * 1.3), z, atol=1e-3)  # another curve, another code
+    assert [c.kernel_size[0] for c in enc.convs] == [5, 3, 3] and all(c.padding_mode == "circular" for c in enc.convs)
+    with pytest.raises(ValueError, match="odd"):
+        BoundaryEncoder(8, (4, 3, 3))
+
+
+def test_shape_space_field_condition_and_explicit_gradient_match_autograd():
+    field = tiny_field()
+    assert field.condition_dim == 8 + 2 * 8 and field.has_explicit_grad
+    assert float(field.codes.weight.detach().std()) == pytest.approx(0.1, rel=0.3)
+    batch = {"shape_index": torch.tensor([2, 0]),
+             "loops": [torch.randn(2, 12, 3, dtype=torch.float64), torch.randn(2, 9, 3, dtype=torch.float64)]}
+    c = field.encode_condition(batch)
+    assert c.shape == (2, field.condition_dim)
+    assert torch.equal(c[:, :8], field.codes.weight[[2, 0]])
+    x = torch.rand(2, 50, 3, dtype=torch.float64) - 0.5
+    f, g = field.value_and_input_grad(x, c, create_graph=True)
+    xr = x.clone().requires_grad_(True)
+    fr = field(xr, c)
+    (gr,) = torch.autograd.grad(fr.sum(), xr, create_graph=True)
+    assert torch.allclose(f, fr, atol=1e-12) and torch.allclose(g, gr, atol=1e-10)
+    (g.square().sum() + f.sum()).backward()  # the explicit path trains codes and encoders
+    assert field.codes.weight.grad[[0, 2]].abs().sum() > 0 and field.codes.weight.grad[1].abs().sum() == 0
+    assert all(e.convs[0].weight.grad.abs().sum() > 0 for e in field.boundary_encoders)
+    one = FixedCondition(field, c[:1])
+    assert torch.allclose(one(x[0]), f[0], atol=1e-12)
+    with pytest.raises(ValueError, match="2 boundary loops"):
+        field.condition(field.codes.weight[:1], batch["loops"][:1])
+
+
+# ---------------------------------------------------------------- the augmentation (§5.3)
+
+def planar_rectangle(a=0.3, b=0.15, n=10):
+    """A triangulated rectangle [-a, a] × [-b, b] at z = 0.1 with its (oriented) border loop."""
+    xs, ys = np.linspace(-a, a, n + 1), np.linspace(-b, b, n + 1)
+    vx, vy = np.meshgrid(xs, ys, indexing="ij")
+    v = np.stack([vx.ravel(), vy.ravel(), np.full(vx.size, 0.1)], 1)
+    idx = np.arange((n + 1) ** 2).reshape(n + 1, n + 1)
+    p, q, r, s = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
+    f = np.concatenate([np.stack([p, q, r], 1), np.stack([p, r, s], 1)])
+    return v, f, oriented_loops(f)
+
+
+def test_affine_loop_displacement_on_a_planar_mesh_is_carried_exactly():
+    from data_prep.harmonic import harmonic_weights
+
+    v, f, loops = planar_rectangle()
+    w = torch.from_numpy(harmonic_weights(v, f, np.concatenate(loops)))
+    V, L = torch.from_numpy(v), [torch.from_numpy(lp) for lp in loops]
+    c, axes = principal_axes(V[L[0]])
+    assert torch.allclose(axes[0].abs(), torch.tensor([1.0, 0, 0], dtype=torch.float64), atol=1e-12)  # long side
+    s = torch.tensor([[1.12, 0.87]], dtype=torch.float64)
+    angles, shift = torch.tensor([0.1, -0.15, 0.05], dtype=torch.float64), torch.tensor([0.03, -0.02, 0.04])
+    out = augment_vertices(V, L, w, AugmentParams(angles, s, shift.double()))
+    A = s[0, 0] * torch.outer(axes[0], axes[0]) + s[0, 1] * torch.outer(axes[1], axes[1]) + torch.outer(axes[2], axes[2])
+    expected = (c + (V - c) @ A.t()) @ euler_rotation(angles).t() + shift.double()
+    assert torch.allclose(out, expected, rtol=0, atol=1e-12)  # interior vertices too: linear precision
+    assert torch.allclose(out[L[0]], (scale_loop(V[L[0]], s[0])) @ euler_rotation(angles).t() + shift.double(),
+                          atol=1e-14)
+
+
+def test_identity_augmentation_and_domain_clamp():
+    from data_prep.harmonic import harmonic_weights
+
+    v, f, loops = planar_rectangle()
+    w = torch.from_numpy(harmonic_weights(v, f, np.concatenate(loops)))
+    V, L = torch.from_numpy(v), [torch.from_numpy(lp) for lp in loops]
+    assert torch.allclose(augment_vertices(V, L, w, AugmentParams.identity(1)), V, rtol=0, atol=1e-15)
+    far = AugmentParams(torch.zeros(3, dtype=torch.float64), torch.ones(1, 2, dtype=torch.float64),
+                        torch.tensor([5.0, 0.0, -5.0], dtype=torch.float64))
+    out = augment_vertices(V, L, w, far, max_extent=0.5)
+    assert float(out.abs().max()) <= 0.5 + 1e-12 and torch.allclose(out[:, 1], V[:, 1])
+
+
+def test_batches_are_augmented_reproducible_and_their_loops_stay_loops(one_thread):
+    prepared_or_skip()
+    from deepcurrents.data.shape_space import ShapeSpaceData
+
+    dm = ShapeSpaceData(root=REPO / "data" / "prepared", category="hands", num_shapes=3, shapes_per_batch=2,
+                        points_per_shape=300, surface_points_per_shape=200, eval_shapes=[0])
+    stream = dm.stream()
+    b = stream.sample(step_generator(0, 5))
+    assert b["points"].shape == (2, 300, 3) and b["surface_points"].shape == (2, 200, 3)
+    assert b["segments"].shape == (2, 20, 2, 3) and b["loops"][0].shape == (2, 20, 3)
+    assert b["shape_index"].dtype == torch.long and len(set(b["shape_index"].tolist())) == 2
+    again = stream.sample(step_generator(0, 5))
+    assert all(torch.equal(b[k], again[k]) for k in ("points", "segments", "surface_points", "shape_index"))
+    other = stream.sample(step_generator(0, 6))
+    assert not torch.equal(other["points"], b["points"])
+    item = dm.items[int(b["shape_index"][0])]
+    assert not torch.allclose(b["loops"][0][0], item["vertices"][item["loops"][0]], atol=1e-3)  # it moved
+    # the augmented mesh: same faces, its border loops are the prepared loops, at the batch's loop positions
+    g = step_generator(0, 5)
+    torch.randperm(3, generator=g)
+    t = stream.augmented(int(b["shape_index"][0]), g)
+    (border,) = oriented_loops(t.faces.numpy())
+    lp = item["loops"][0].numpy()
+    k = int(np.flatnonzero(border == lp[0])[0])
+    assert np.array_equal(np.roll(border, -k), lp)  # same cycle, same orientation
+    assert torch.equal(t.vertices[item["loops"][0]], b["loops"][0][0])
+    assert torch.allclose(b["segments"][0, :, 0], b["loops"][0][0])
+    assert float(t.vertices.abs().max()) <= 0.6
+    # the surface samples lie on the augmented mesh
+    from deepcurrents.riemannian_metric import closest_points_on_mesh
+
+    d2, _, _ = closest_points_on_mesh(b["surface_points"][0].numpy(), t.vertices.numpy(), t.faces.numpy())
+    assert d2.max() < 1e-10
+
+
+def test_a_category_with_other_loops_is_a_clear_error():
+    prepared_or_skip()
+    from deepcurrents.data.shape_space import ShapeSpaceData, ShapeSpaceDataError
+
+    with pytest.raises(ShapeSpaceDataError, match="num_loops"):
+        ShapeSpaceData(root=REPO / "data" / "prepared", category="hands", num_shapes=2, num_loops=5)
+    with pytest.raises(ShapeSpaceDataError, match="num_shapes"):
+        ShapeSpaceData(root=REPO / "data" / "prepared", category="hands", num_shapes=1000)
+
+
+# ---------------------------------------------------------------- configs and a short run
+
+@pytest.mark.parametrize("exp,loops", [("hands", 1), ("heads", 1), ("feet", 1), ("torsos", 5)])
+def test_paper_experiments_have_the_paper_settings(exp, loops, tmp_path):
+    from conftest import compose_config
+
+    cfg = compose_config([f"+exp={exp}"], tmp_path)
+    assert cfg.data.category == exp and cfg.data.num_loops == loops
+    assert cfg.data.shapes_per_batch == 8 and cfg.data.points_per_shape == 4000
+    assert cfg.trainer.max_steps == 300_000 and cfg.optimizer.lr == 4e-4
+    assert cfg.scheduler.step_size == 60_000 and cfg.scheduler.gamma == 0.5
+    assert cfg.model.latent_dim == 256 and cfg.model.boundary_channels == 256 and cfg.model.num_loops == loops
+    assert cfg.model._target_ == "deepcurrents.models.shape_space.ShapeSpaceField"
+
+
+def test_train_hands_then_reload(tmp_path, one_thread):
+    prepared_or_skip()
+    from conftest import compose_config
+
+    from deepcurrents.checkpoint import load_field
+    from deepcurrents.training import train
+
+    cfg = compose_config(["+exp=hands", f"paths.root_dir={REPO}", *TINY], tmp_path / "run")
+    metrics = train(cfg)
+    assert "chamfer_target_to_recon" in metrics and (tmp_path / "run" / "surface" / "shape0" / "comparison.png").is_file()
+    field, saved = load_field(tmp_path / "run" / "checkpoints" / "last.ckpt")
+    assert isinstance(field, ShapeSpaceField) and field.codes.num_embeddings == 3 and saved.data.category == "hands"
