@@ -191,7 +191,7 @@ def test_paper_experiments_have_the_paper_settings(exp, loops, tmp_path):
     assert cfg.model._target_ == "deepcurrents.models.shape_space.ShapeSpaceField"
 
 
-def test_train_hands_then_reload(tmp_path, one_thread):
+def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread):
     prepared_or_skip()
     from conftest import compose_config
 
@@ -203,3 +203,15 @@ def test_train_hands_then_reload(tmp_path, one_thread):
     assert "chamfer_target_to_recon" in metrics and (tmp_path / "run" / "surface" / "shape0" / "comparison.png").is_file()
     field, saved = load_field(tmp_path / "run" / "checkpoints" / "last.ckpt")
     assert isinstance(field, ShapeSpaceField) and field.codes.num_embeddings == 3 and saved.data.category == "hands"
+    spec = importlib.util.spec_from_file_location("interpolate_script", REPO / "src" / "interpolate.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    out = script.interpolate([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "a=0", "b=2", "steps=2",
+                              "resolution=20", f"out={tmp_path / 'fig'}"])
+    assert out["grid"].is_file() and out["strip"].is_file()
+    from deepcurrents.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="out of range"):
+        script.interpolate([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "b=3"])
+    with pytest.raises(ConfigError, match="unknown argument"):
+        script.interpolate(["checkpoint=x"])
