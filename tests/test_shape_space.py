@@ -25,7 +25,7 @@ REPO = Path(__file__).resolve().parents[1]
 TINY = ["data.num_shapes=3", "data.shapes_per_batch=2", "data.points_per_shape=128", "data.surface_points_per_shape=128",
         "data.num_workers=0", "data.eval_samples=2000", "data.eval_shapes=[0]", "model.encoding.num_frequencies=16",
         "model.width=16", "model.hidden_layers=2", "model.latent_dim=8", "model.boundary_channels=8",
-        "mesh.resolution=24", "trainer.max_steps=2"]
+        "mesh.resolution=24", "trainer.max_steps=2", "data.heldout_shapes=[3]", "data.fit_steps=3"]
 
 
 def prepared_or_skip(category="hands"):
@@ -200,9 +200,19 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread):
 
     cfg = compose_config(["+exp=hands", f"paths.root_dir={REPO}", *TINY], tmp_path / "run")
     metrics = train(cfg)
-    assert "chamfer_target_to_recon" in metrics and (tmp_path / "run" / "surface" / "shape0" / "comparison.png").is_file()
+    assert "chamfer_target_to_recon" in metrics and "heldout/chamfer_target_to_recon" in metrics
+    assert metrics["heldout3/fit_loss_last"] < metrics["heldout3/fit_loss_first"]
+    assert (tmp_path / "run" / "surface" / "shape0" / "comparison.png").is_file()
     field, saved = load_field(tmp_path / "run" / "checkpoints" / "last.ckpt")
     assert isinstance(field, ShapeSpaceField) and field.codes.num_embeddings == 3 and saved.data.category == "hands"
+    from deepcurrents.code_fitting import fit_code
+    from deepcurrents.data.prepared import PreparedCategory
+
+    before = {k: v.clone() for k, v in field.state_dict().items()}
+    code, history = fit_code(field, PreparedCategory(REPO / "data" / "prepared", "hands")[5],
+                             {"points_per_step": 64, "surface_points_per_step": 64}, steps=2)
+    assert code.shape == (8,) and len(history) == 2 and all(p.requires_grad for p in field.parameters())
+    assert all(torch.equal(before[k], v) for k, v in field.state_dict().items())  # the network stayed frozen
     spec = importlib.util.spec_from_file_location("interpolate_script", REPO / "src" / "interpolate.py")
     script = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(script)

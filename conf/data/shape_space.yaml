@@ -20,5 +20,8 @@ mesh_bounds: [-0.6, 0.6]        # marching-cubes box for evaluation
 eval_samples: 30000             # points per mesh for Chamfer / F-score at the end of training
 fscore_tau: 0.01                # F-score threshold
 eval_shapes: [0, 1]             # training shapes meshed from their codes at the end of training
+heldout_shapes: []              # held-out meshes (>= num_shapes) fitted by code optimisation, network frozen
+fit_steps: 300                  # Adam steps of that fit (fresh samples of the held-out mesh each step)
+fit_lr: 1.0e-2                  # its learning rate (codes live at scale 0.1)
 seed: ${seed}
 num_workers: 0                  # DataLoader workers running the augmentation (0: in the main process)

@@ -26,6 +26,7 @@ import pytorch_lightning as pl
 import torch
 from torch.utils.data import DataLoader, IterableDataset, get_worker_info
 
+from deepcurrents.code_fitting import DEFAULT_FIT_LR, DEFAULT_FIT_STEPS, fit_code
 from deepcurrents.data.augmentation import (
     DEFAULT_MAX_EXTENT,
     PAPER_LOOP_SCALE,
@@ -144,6 +145,8 @@ class ShapeSpaceData(pl.LightningDataModule):
         augment: on/off; rotation_deg, loop_scale, shift: §5.3's ranges; max_extent: keep |x|∞ below this.
         mesh_bounds, eval_samples, fscore_tau: evaluation as `ReconstructionData`.
         eval_shapes: training shapes meshed and compared at the end of training (their own codes, unaugmented).
+        heldout_shapes: meshes of the category (>= num_shapes) fitted by code optimisation with the network
+            frozen (`deepcurrents.code_fitting`), then meshed and compared; fit_steps, fit_lr: that fit.
         seed, num_workers: sample stream seed; DataLoader workers doing the augmentation (0: main process).
     """
 
@@ -155,7 +158,9 @@ class ShapeSpaceData(pl.LightningDataModule):
                  augment: bool = True, rotation_deg: float = PAPER_ROTATION_DEG, loop_scale=PAPER_LOOP_SCALE,
                  shift: float = PAPER_SHIFT, max_extent: float = DEFAULT_MAX_EXTENT,
                  mesh_bounds=DEFAULT_MESH_BOUNDS, eval_samples: int = DEFAULT_EVAL_SAMPLES,
-                 fscore_tau: float = DEFAULT_FSCORE_TAU, eval_shapes=(0, 1), seed: int = 0, num_workers: int = 0):
+                 fscore_tau: float = DEFAULT_FSCORE_TAU, eval_shapes=(0, 1), heldout_shapes=(),
+                 fit_steps: int = DEFAULT_FIT_STEPS, fit_lr: float = DEFAULT_FIT_LR, seed: int = 0,
+                 num_workers: int = 0):
         super().__init__()
         self.category = PreparedCategory(root, category, in_memory=False)
         if not 1 <= num_shapes <= len(self.category):
@@ -168,6 +173,11 @@ class ShapeSpaceData(pl.LightningDataModule):
         bad = [i for i in eval_shapes if not 0 <= int(i) < num_shapes]
         if bad:
             raise ShapeSpaceDataError(f"data.eval_shapes {bad} are not training shapes (0..{num_shapes - 1})")
+        bad = [i for i in heldout_shapes if not num_shapes <= int(i) < len(self.category)]
+        if bad:
+            raise ShapeSpaceDataError(f"data.heldout_shapes {bad} are not held-out meshes of {category} "
+                                      f"({num_shapes}..{len(self.category) - 1})")
+        self.heldout_shapes, self.fit_steps, self.fit_lr = [int(i) for i in heldout_shapes], fit_steps, fit_lr
         self.category_name, self.num_shapes, self.num_loops = category, num_shapes, num_loops
         self.items = [self.category[i] for i in range(num_shapes)]
         self.shapes_per_batch, self.augment = shapes_per_batch, augment
@@ -197,27 +207,53 @@ class ShapeSpaceData(pl.LightningDataModule):
         with torch.no_grad():
             return field.encode_condition(batch)
 
-    def evaluate(self, field, out_dir=None, title: str = "", **mesh_kw) -> dict:
-        """Mesh `eval_shapes` from their codes and compare each with its mesh (`ReconstructionData.evaluate`).
+    def compare(self, field, item: dict, condition: torch.Tensor, label: str, out_dir=None, title: str = "",
+                **mesh_kw) -> dict:
+        """Mesh one shape (condition (1, C)) and compare it with `item` (`ReconstructionData.evaluate`)."""
+        target = target_of(item, name=f"{self.category_name}/{item['name']} ({label})")
+        one = _OneShape(target, self.mesh_bounds, self.eval_samples, self.fscore_tau)
+        return one.evaluate(FixedCondition(field, condition), out_dir, title=title, **mesh_kw)
 
-        Writes <out_dir>/shape<i>/{mesh.ply, comparison.png, metrics.json}; returns the per-shape metrics as
-        ``shape<i>/<name>`` and their means under the plain names, plus summary.json in out_dir.
+    def fit_heldout(self, field, index: int, steps: int | None = None, lr: float | None = None):
+        """(condition (1, C), loss history) of held-out mesh `index` fitted with the network frozen."""
+        item = self.category[index]
+        kw = {k: v for k, v in self.sample_kw.items()}
+        code, history = fit_code(field, item, kw, steps or self.fit_steps, lr or self.fit_lr, seed=self.seed)
+        p = next(field.parameters())
+        with torch.no_grad():
+            cond = field.condition(code[None], [item["vertices"][lp][None].to(p) for lp in item["loops"]])
+        return cond, history
+
+    def evaluate(self, field, out_dir=None, title: str = "", **mesh_kw) -> dict:
+        """Mesh `eval_shapes` from their codes (and `heldout_shapes` from fitted codes) and compare each with
+        its mesh (`ReconstructionData.evaluate`).
+
+        Writes <out_dir>/shape<i>/ and heldout<i>/ {mesh.ply, comparison.png, metrics.json}; returns per-shape
+        metrics as ``shape<i>/<name>``, their means under the plain names, the held-out means under
+        ``heldout/<name>``, plus summary.json in out_dir.
         """
         was_training = field.training
         field.eval()
         metrics: dict = {}
-        per_shape = []
+        groups = {"": [], "heldout/": []}
         for i in self.eval_shapes:
-            target = target_of(self.items[i], name=f"{self.category_name}/{self.items[i]['name']} (code {i})")
-            one = _OneShape(target, self.mesh_bounds, self.eval_samples, self.fscore_tau)
             sub = None if out_dir is None else Path(out_dir) / f"shape{i}"
-            m = one.evaluate(FixedCondition(field, self.shape_condition(field, i)), sub, title=title, **mesh_kw)
-            per_shape.append(m)
+            m = self.compare(field, self.items[i], self.shape_condition(field, i), f"code {i}", sub, title, **mesh_kw)
+            groups[""].append(m)
             metrics.update({f"shape{i}/{k}": v for k, v in m.items()})
-        for k in per_shape[0]:
-            vals = [m[k] for m in per_shape if isinstance(m.get(k), (int, float))]
-            if vals:
-                metrics[k] = float(np.mean(vals))
+        for i in self.heldout_shapes:
+            cond, history = self.fit_heldout(field, i)
+            sub = None if out_dir is None else Path(out_dir) / f"heldout{i}"
+            m = self.compare(field, self.category[i], cond, f"held out, code fitted in {len(history)} steps", sub,
+                             title, **mesh_kw)
+            m["fit_loss_first"], m["fit_loss_last"] = history[0], history[-1]
+            groups["heldout/"].append(m)
+            metrics.update({f"heldout{i}/{k}": v for k, v in m.items()})
+        for prefix, ms in groups.items():
+            for k in (ms[0] if ms else {}):
+                vals = [m[k] for m in ms if isinstance(m.get(k), (int, float))]
+                if vals:
+                    metrics[prefix + k] = float(np.mean(vals))
         if out_dir is not None:
             Path(out_dir).mkdir(parents=True, exist_ok=True)
             (Path(out_dir) / "summary.json").write_text(json.dumps(metrics, indent=2))
