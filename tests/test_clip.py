@@ -44,3 +44,18 @@ def test_all_inside_and_all_outside():
     assert len(cf) == len(f)
     cv, cf, _ = clip_mesh(v, f, -np.ones(len(v)))
     assert len(cf) == 0 and len(cv) == 0
+
+
+def test_meshing_a_grid_too_large_for_memory_fails_early_with_the_estimate():
+    import pytest
+    import torch
+
+    from deepcurrents.geometry.curves import Boundary
+    from deepcurrents.meshing import extract_surface
+    from deepcurrents.models.field import build_field
+    from deepcurrents.models.fourier import RandomFourierFeatures
+    from deepcurrents.utils.memory import OutOfMemoryEstimate
+
+    field = build_field(RandomFourierFeatures(3, 8), 8, 1, "softplus")
+    with pytest.raises(OutOfMemoryEstimate, match=r"resolution 4096³ needs about \d+\.\d GiB"):
+        extract_surface(field, Boundary.from_config("circle").segments(), resolution=4096)

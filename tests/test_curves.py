@@ -77,3 +77,31 @@ def test_unknown_name_missing_file_and_bad_type(tmp_path):
     (tmp_path / "bad.npy").write_bytes(b"not numpy")
     with pytest.raises(BoundaryError, match="not a readable"):
         load_polyline_file(tmp_path / "bad.npy")
+
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(text=st.text(alphabet=st.sampled_from(list("0123456789.-+eE naNinf\n\t,#x")), max_size=300))
+def test_fuzzed_txt_files_fail_only_with_boundary_errors(tmp_path, text):
+    p = tmp_path / "fuzz.txt"
+    p.write_text(text)
+    try:
+        loops = load_polyline_file(p, close=bool(len(text) % 2))
+    except BoundaryError:
+        return
+    for lp in loops:  # whatever is accepted is a usable loop
+        assert lp.shape[0] >= 3 and lp.shape[1] == 3 and torch.isfinite(lp).all()
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.binary(max_size=400))
+def test_fuzzed_npy_files_fail_only_with_boundary_errors(tmp_path, data):
+    p = tmp_path / "fuzz.npy"
+    p.write_bytes(b"\x93NUMPY" + data if len(data) % 2 else data)
+    try:
+        load_polyline_file(p)
+    except BoundaryError:
+        pass

@@ -22,6 +22,7 @@ from deepcurrents.errors import DeepCurrentsError
 from deepcurrents.geometry.biot_savart import biot_savart
 from deepcurrents.geometry.clip import clip_mesh
 from deepcurrents.geometry.polyline_distance import closest_point_on_segments
+from deepcurrents.utils.memory import require_memory
 
 # The paper's pruning threshold δ on |ω| (§5.2).
 PAPER_PRUNE_DELTA = 5e-3
@@ -48,9 +49,13 @@ class ExtractedSurface:
     level_set_faces: int
 
 
+# Marching cubes holds the float32 grid plus work arrays of about the same size (measured: ≈ 4 grids).
+_GRID_COPIES = 4
+
+
 def estimate_grid_bytes(resolution: int) -> int:
-    """Memory of the f grid (float32) plus marching-cubes work arrays, roughly 4 arrays of the grid."""
-    return 4 * 4 * resolution**3
+    """Peak memory of meshing at a resolution: the float32 f grid and marching-cubes work arrays."""
+    return _GRID_COPIES * 4 * resolution**3
 
 
 @torch.no_grad()
@@ -132,6 +137,8 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds
             f, g, w = _current_at(field, p, segments, None, chunk)
         return f, g, w
 
+    require_memory(estimate_grid_bytes(resolution), f"marching cubes at resolution {resolution}³",
+                   "lower mesh.resolution")
     bverts = segments[:, 0] if boundary_vertices is None else boundary_vertices.to(device, dtype)
     with torch.no_grad():
         level = float(f_only(bverts).mean())
