@@ -221,6 +221,14 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread):
     assert out["grid"].is_file() and out["strip"].is_file()
     from deepcurrents.errors import ConfigError
 
+    spec = importlib.util.spec_from_file_location("fit_shape_script", REPO / "src" / "fit_shape.py")
+    fit = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(fit)
+    m = fit.fit_shape([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "index=7", "steps=2",
+                       "resolution=20", f"out={tmp_path / 'fit'}"])
+    assert "chamfer_target_to_recon" in m and (tmp_path / "fit" / "comparison.png").is_file()
+    with pytest.raises(ConfigError, match="held-out"):
+        fit.fit_shape([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "index=1"])
     with pytest.raises(ConfigError, match="out of range"):
         script.interpolate([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "b=3"])
     with pytest.raises(ConfigError, match="unknown argument"):
