@@ -86,3 +86,12 @@ def test_default_wandb_logger_runs_offline(tmp_path):
     r = _run(*TINY, "logger=wandb", f"hydra.run.dir={tmp_path}", "trainer.enable_progress_bar=false")
     assert r.returncode == 0, r.stderr[-3000:]
     assert list((tmp_path / "wandb").glob("offline-run-*")), "no offline wandb run folder"
+
+
+def test_a_failing_job_in_a_multirun_leaves_the_other_jobs_and_their_results(tmp_path):
+    r = _run("-m", "boundary.name=trefoyl,circle", *TINY, "logger=none", "trainer.enable_progress_bar=false",
+             f"hydra.sweep.dir={tmp_path}")
+    assert r.returncode != 0  # the sweep reports the failure...
+    assert "unknown boundary 'trefoyl'" in (tmp_path / "0" / "error.txt").read_text()
+    assert (tmp_path / "1" / "metrics.json").is_file()  # ...after the other job ran to the end
+    assert (tmp_path / "1" / "surface" / "surface.png").is_file()

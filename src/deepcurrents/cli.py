@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 from deepcurrents.errors import DeepCurrentsError
 
@@ -18,13 +19,33 @@ def user_error_in(exc: BaseException) -> DeepCurrentsError | None:
     return None
 
 
+def _hydra_job_dir() -> tuple[bool, Path | None]:
+    """(is this job part of a multirun, its output folder), when running under Hydra."""
+    try:
+        from hydra.core.hydra_config import HydraConfig
+        from hydra.types import RunMode
+
+        hc = HydraConfig.get()
+        return hc.mode == RunMode.MULTIRUN, Path(hc.runtime.output_dir)
+    except Exception:  # noqa: BLE001 - not under Hydra
+        return False, None
+
+
 def run_reporting_errors(fn, *args, **kwargs):
-    """Call fn; a `DeepCurrentsError` prints 'error: <message>' to stderr and exits with status 2."""
+    """Call fn; a `DeepCurrentsError` prints 'error: <message>' to stderr and exits with status 2.
+
+    In a multirun the job's error is also written to <job dir>/error.txt and re-raised instead of exiting,
+    so that Hydra finishes the other jobs of the sweep (their results survive) and then reports the failure.
+    """
     try:
         return fn(*args, **kwargs)
     except Exception as e:
+        multirun, job_dir = _hydra_job_dir()
         err = user_error_in(e)
-        if err is None:
+        message = f"{type(err or e).__name__}: {err or e}"
+        if job_dir is not None and multirun:
+            (job_dir / "error.txt").write_text(message + "\n")
+        if err is None or multirun:
             raise
         print(f"error: {err}", file=sys.stderr)
         sys.exit(2)
