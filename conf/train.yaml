@@ -22,6 +22,7 @@ resume: false               # true: resume from <output_dir>/checkpoints/last.ck
 optimized_metric: null      # metric returned to a sweeper (e.g. surface/mean_distance)
 matmul_precision: highest   # torch.set_float32_matmul_precision: highest | high (TF32) | medium
 loss_weights: {}            # weight per loss term name (default 1)
+num_threads: null           # torch intra-op threads (null: torch's default, all cores)
 
 mesh:
   resolution: 128           # marching-cubes grid per axis over the domain

@@ -27,6 +27,8 @@ def _instantiate_dict(group: DictConfig | None) -> list:
 def build(cfg: DictConfig):
     """(datamodule, module, trainer) from a composed config."""
     torch.set_float32_matmul_precision(cfg.get("matmul_precision", "highest"))
+    if cfg.get("num_threads"):  # one process per core when several share a small machine (sweeps, CI)
+        torch.set_num_threads(int(cfg.num_threads))
     datamodule = hydra.utils.instantiate(cfg.data)
     field = hydra.utils.instantiate(cfg.model)
     objective = hydra.utils.instantiate(cfg.objective)
