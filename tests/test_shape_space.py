@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import pytorch_lightning as pl
 import torch
 
 from deepcurrents.data.augmentation import (
@@ -233,3 +234,38 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread):
         script.interpolate([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "b=3"])
     with pytest.raises(ConfigError, match="unknown argument"):
         script.interpolate(["checkpoint=x"])
+
+
+class ParamProbe(pl.Callback):
+    """Writes each DDP process's parameters and first batch at the end of training."""
+
+    def __init__(self, out):
+        self.out, self.first = Path(out), None
+
+    def on_train_batch_start(self, trainer, pl_module, batch, batch_idx):
+        if self.first is None:
+            self.first = batch["points"][0, :4].clone()
+
+    def on_train_end(self, trainer, pl_module):
+        torch.save({"state": {k: v.detach().clone() for k, v in pl_module.field.state_dict().items()},
+                    "first": self.first}, self.out / f"rank{trainer.global_rank}.pt")
+
+
+def test_ddp_two_cpu_processes_keep_codes_and_weights_in_sync(tmp_path):
+    prepared_or_skip()
+    from conftest import compose_config
+
+    from deepcurrents.training import build
+
+    cfg = compose_config(["+exp=hands", f"paths.root_dir={REPO}", *TINY, "data.num_shapes=6", "data.heldout_shapes=[]",
+                          "trainer.max_steps=3", "trainer=ddp_cpu",
+                          "trainer.enable_checkpointing=false", "~callbacks.checkpoint", "~callbacks.surface"],
+                         tmp_path)
+    datamodule, module, trainer = build(cfg)
+    trainer.callbacks.append(ParamProbe(tmp_path))
+    start = {k: v.clone() for k, v in module.field.state_dict().items()}
+    trainer.fit(module, datamodule=datamodule)
+    r0, r1 = (torch.load(tmp_path / f"rank{r}.pt") for r in (0, 1))
+    assert all(torch.equal(r0["state"][k], r1["state"][k]) for k in start)  # codes, encoders, decoder
+    assert not torch.equal(r0["state"]["codes.weight"], start["codes.weight"])  # and they trained
+    assert not torch.equal(r0["first"], r1["first"])  # each process drew its own samples

@@ -12,7 +12,8 @@ that mesh's *augmented* geometry, plus what the conditioned field reads:
 
 The samples of step k depend on (seed, k) only (`deepcurrents.data.minimal.step_generator`), as in the other
 applications; with W DataLoader workers, worker i produces steps start + i, start + i + W, ..., so the
-augmentation runs in the workers while the main process trains.
+augmentation runs in the workers while the main process trains. Under DDP with R processes, process r draws
+step k from stream index k·R + r: every process gets its own meshes and points, and R = 1 is the plain stream.
 """
 
 from __future__ import annotations
@@ -82,8 +83,9 @@ class ShapeSpaceStream(IterableDataset):
     """
 
     def __init__(self, items: list[dict], shapes_per_batch: int, sample_kw: dict, augment: bool = True,
-                 aug_kw: dict | None = None, seed: int = 0, start: int = 0):
+                 aug_kw: dict | None = None, seed: int = 0, start: int = 0, rank: int = 0, world_size: int = 1):
         self.items, self.bt, self.sample_kw = items, shapes_per_batch, sample_kw
+        self.rank, self.world_size = rank, world_size
         self.augment, self.aug_kw = augment, dict(aug_kw or {})
         self.seed, self.start = seed, start
 
@@ -118,7 +120,7 @@ class ShapeSpaceStream(IterableDataset):
         info = get_worker_info()
         step, stride = (self.start, 1) if info is None else (self.start + info.id, info.num_workers)
         while True:
-            yield self.sample(step_generator(self.seed, step))
+            yield self.sample(step_generator(self.seed, step * self.world_size + self.rank))
             step += stride
 
 
@@ -189,13 +191,15 @@ class ShapeSpaceData(pl.LightningDataModule):
         self.eval_shapes = [int(i) for i in eval_shapes]
         self.seed, self.num_workers = seed, num_workers
 
-    def stream(self, start: int = 0) -> ShapeSpaceStream:
+    def stream(self, start: int = 0, rank: int = 0, world_size: int = 1) -> ShapeSpaceStream:
         return ShapeSpaceStream(self.items, self.shapes_per_batch, self.sample_kw, self.augment, self.aug_kw,
-                                self.seed, start)
+                                self.seed, start, rank, world_size)
 
     def train_dataloader(self) -> DataLoader:
-        start = self.trainer.global_step if self.trainer is not None else 0  # restored before this call
-        return DataLoader(self.stream(start), batch_size=None, num_workers=self.num_workers,
+        t = self.trainer
+        start = t.global_step if t is not None else 0  # restored before this call
+        rank, world = (t.global_rank, t.world_size) if t is not None else (0, 1)
+        return DataLoader(self.stream(start, rank, world), batch_size=None, num_workers=self.num_workers,
                           persistent_workers=self.num_workers > 0)
 
     def shape_condition(self, field, index: int) -> torch.Tensor:
