@@ -58,6 +58,18 @@ def draw_surface(ax, vertices: np.ndarray, faces: np.ndarray, loops=(), view=(25
         ax.set_title(title, fontsize=9)
 
 
+def save_figure(fig, path: str | Path, title: str = "", fontsize: int = 10) -> Path:
+    """Title, lay out and write a figure to PNG (creating its folder), then close it. Returns the path."""
+    if title:
+        fig.suptitle(title, fontsize=fontsize)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
 def render_surface(path: str | Path, vertices: np.ndarray, faces: np.ndarray, loops=(), title: str = "",
                    views=DEFAULT_VIEWS, lim: float | None = None, size: float = 4.0) -> Path:
     """Write a PNG with one panel per view of the surface (and its boundary curve). Returns the path."""
@@ -71,14 +83,7 @@ def render_surface(path: str | Path, vertices: np.ndarray, faces: np.ndarray, lo
     for i, view in enumerate(views):
         ax = fig.add_subplot(1, len(views), i + 1, projection="3d")
         draw_surface(ax, vertices, faces, loops, view, lim, f"elev {view[0]}°, azim {view[1]}°")
-    if title:
-        fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, title, 11)
 
 
 def render_comparison(path: str | Path, target: tuple, reconstruction: tuple, loops=(), title: str = "",
@@ -105,11 +110,4 @@ def render_comparison(path: str | Path, target: tuple, reconstruction: tuple, lo
             ax = fig.add_subplot(2, len(views), r * len(views) + i + 1, projection="3d")
             label = f"{name} ({len(f)} faces)" if i == 0 else None
             draw_surface(ax, v, f, loops, view, lim, label)
-    if title:
-        fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, title, 10)
