@@ -105,7 +105,7 @@ def interpolate(argv: list[str]) -> dict:
     # One frame for every cell: the box around both shapes.
     ref = torch.cat([it["vertices"] for it in items]).double().numpy()
     centre = 0.5 * (ref.min(0) + ref.max(0))
-    lim = 0.55 * float((ref.max(0) - ref.min(0)).max())
+    lim = 0.4 * float((ref.max(0) - ref.min(0)).max())  # half the extent, tightened: 3-D axes shrink the box
     ts = np.linspace(0.0, 1.0, steps)
     report = {"ckpt": str(ckpt), "category": cfg.data.category, "a": a, "b": b, "grid_cells": [], "strip_cells": []}
 

@@ -48,7 +48,7 @@ def fit_code(field, item: dict, sample_kw: dict, steps: int = DEFAULT_FIT_STEPS,
                 opt.zero_grad()
                 loss.backward()
                 opt.step()
-                history.append(float(loss))
+                history.append(float(loss.detach()))
     finally:
         for p, w in zip(params, was):
             p.requires_grad_(w)
