@@ -11,8 +11,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives beside this script
 
-from deepcurrents.cli import run_reporting_errors
-from deepcurrents.errors import ConfigError
+from deepcurrents.cli import parse_key_values, run_reporting_errors
 
 # What each datamodule is, for the report (a checkpoint of any application can be evaluated).
 APPLICATIONS = {
@@ -23,15 +22,7 @@ KEYS = ("ckpt", "out_dir", "resolution", "prune_delta", "trim_outside_boundary",
 
 
 def parse(argv: list[str]) -> dict:
-    args = {}
-    for a in argv:
-        key, sep, value = a.partition("=")
-        if not sep or key not in KEYS:
-            raise ConfigError(f"unknown argument {a!r}; use key=value with key in {', '.join(KEYS)}")
-        args[key] = value
-    if "ckpt" not in args:
-        raise ConfigError("usage: python src/evaluate.py ckpt=path/to/last.ckpt [out_dir=...] [resolution=...]")
-    return args
+    return parse_key_values(argv, KEYS, ("ckpt",), "python src/evaluate.py ckpt=path/to/last.ckpt [out_dir=...] [resolution=...]")
 
 
 def evaluate(argv: list[str]) -> dict:

@@ -11,8 +11,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives beside this script
 
-from deepcurrents.cli import run_reporting_errors  # noqa: E402
-from deepcurrents.errors import ConfigError  # noqa: E402
+from deepcurrents.cli import parse_key_values, run_reporting_errors
+from deepcurrents.errors import ConfigError
 
 KEYS = ("ckpt", "index", "steps", "lr", "out", "resolution")
 
@@ -23,14 +23,8 @@ def fit_shape(argv: list[str]) -> dict:
     from deepcurrents.checkpoint import load_field
     from deepcurrents.models.shape_space import ShapeSpaceField
 
-    args = {}
-    for a in argv:
-        key, sep, value = a.partition("=")
-        if not sep or key not in KEYS:
-            raise ConfigError(f"unknown argument {a!r}; use key=value with key in {', '.join(KEYS)}")
-        args[key] = value
-    if "ckpt" not in args or "index" not in args:
-        raise ConfigError("usage: python src/fit_shape.py ckpt=path/to/last.ckpt index=<held-out mesh> [steps=300]")
+    args = parse_key_values(argv, KEYS, ("ckpt", "index"),
+                            "python src/fit_shape.py ckpt=path/to/last.ckpt index=<held-out mesh> [steps=300]")
     ckpt, index = Path(args["ckpt"]), int(args["index"])
     field, cfg = load_field(ckpt)
     if not isinstance(field, ShapeSpaceField):

@@ -17,22 +17,14 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives beside this script
 
-from deepcurrents.cli import run_reporting_errors  # noqa: E402
-from deepcurrents.errors import ConfigError  # noqa: E402
+from deepcurrents.cli import parse_key_values, run_reporting_errors
+from deepcurrents.errors import ConfigError
 
 KEYS = ("ckpt", "a", "b", "steps", "out", "resolution", "loop", "scales", "view")
 
 
 def parse(argv: list[str]) -> dict:
-    args = {}
-    for a in argv:
-        key, sep, value = a.partition("=")
-        if not sep or key not in KEYS:
-            raise ConfigError(f"unknown argument {a!r}; use key=value with key in {', '.join(KEYS)}")
-        args[key] = value
-    if "ckpt" not in args:
-        raise ConfigError("usage: python src/interpolate.py ckpt=path/to/last.ckpt [a=0 b=1 steps=5 out=...]")
-    return args
+    return parse_key_values(argv, KEYS, ("ckpt",), "python src/interpolate.py ckpt=path/to/last.ckpt [a=0 b=1 steps=5 out=...]")
 
 
 def mesh_cell(field, code, loops, cfg, resolution):
@@ -59,7 +51,7 @@ def mesh_cell(field, code, loops, cfg, resolution):
         return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64), {"mesh_faces": 0}
     v = np.asarray(surf.mesh.vertices)
     f = orient_like_current(one, seg, v, np.asarray(surf.mesh.faces))
-    m = {"mesh_faces": int(len(f)), **boundary_error(v, f, seg.numpy())}
+    m = {"mesh_faces": len(f), **boundary_error(v, f, seg.numpy())}
     return v, f, m
 
 

@@ -5,11 +5,11 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives beside this script
 
-import hydra  # noqa: E402
-from omegaconf import DictConfig  # noqa: E402
+import hydra
+from omegaconf import DictConfig
 
-from deepcurrents.cli import run_reporting_errors  # noqa: E402
-from deepcurrents.training import train  # noqa: E402
+from deepcurrents.cli import run_reporting_errors
+from deepcurrents.training import train
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="train")

@@ -48,7 +48,6 @@ def test_all_inside_and_all_outside():
 
 def test_meshing_a_grid_too_large_for_memory_fails_early_with_the_estimate():
     import pytest
-    import torch
 
     from deepcurrents.geometry.curves import Boundary
     from deepcurrents.meshing import extract_surface

@@ -4,7 +4,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import hydra
 import pytest
 import torch
 
@@ -47,7 +46,7 @@ def test_every_minimal_experiment_runs_a_few_steps(make_config, tmp_path, exp):
 
 
 def _run(*args):
-    return subprocess.run([sys.executable, str(ROOT / "src" / "train.py"), *args], capture_output=True,
+    return subprocess.run([sys.executable, str(ROOT / "src" / "train.py"), *args], check=False, capture_output=True,
                           text=True, cwd=ROOT, timeout=300)
 
 

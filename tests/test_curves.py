@@ -7,8 +7,15 @@ import pytest
 import torch
 
 from deepcurrents.geometry.biot_savart import biot_savart, loops_to_segments
-from deepcurrents.geometry.curves import (Boundary, BoundaryError, borromean_rings, hopf_link, load_polyline_file,
-                                          save_polyline_txt, trefoil)
+from deepcurrents.geometry.curves import (
+    Boundary,
+    BoundaryError,
+    borromean_rings,
+    hopf_link,
+    load_polyline_file,
+    save_polyline_txt,
+    trefoil,
+)
 
 
 def test_paper_loops_have_100_vertices_and_the_published_first_point():
@@ -79,8 +86,8 @@ def test_unknown_name_missing_file_and_bad_type(tmp_path):
         load_polyline_file(tmp_path / "bad.npy")
 
 
-from hypothesis import HealthCheck, given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])

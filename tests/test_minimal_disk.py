@@ -12,9 +12,9 @@ import pytest
 import torch
 
 from deepcurrents.checkpoint import load_field
+from deepcurrents.current import mass_to_area
 from deepcurrents.diagnostics import flux_through
 from deepcurrents.evaluation import estimate_mean_density
-from deepcurrents.current import mass_to_area
 from deepcurrents.geometry.biot_savart import biot_savart
 from deepcurrents.geometry.curves import Boundary
 from deepcurrents.training import train
@@ -71,7 +71,7 @@ def test_short_disk_run_meets_the_ci_bounds(trained_disk):
 def test_ci_bounds_fail_for_a_wrong_current(trained_disk, bug):
     _, field, cfg, _ = trained_disk
     seg = Boundary.from_config(**cfg.boundary).segments()
-    alpha = lambda x: biot_savart(x, seg)  # noqa: E731
+    alpha = lambda x: biot_savart(x, seg)
     if bug == "zero network":
         m = disk_checks(lambda x, c: (x * 0).sum(-1), alpha)
     elif bug == "wrong sign":

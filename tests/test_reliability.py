@@ -77,7 +77,7 @@ def test_sigkill_mid_training_then_resume_in_the_same_folder(tmp_path):
     proc.wait()
     killed_at = torch.load(last, weights_only=True)["global_step"]
     assert 0 < killed_at < steps
-    r = subprocess.run(_train_cmd(run, steps, "resume=true"), capture_output=True, text=True, cwd=ROOT, timeout=600)
+    r = subprocess.run(_train_cmd(run, steps, "resume=true"), check=False, capture_output=True, text=True, cwd=ROOT, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     assert "resuming from" in r.stderr + r.stdout
     assert _same(_params(tmp_path / "full" / "checkpoints" / "last.ckpt"), _params(last))

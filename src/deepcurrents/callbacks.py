@@ -7,7 +7,6 @@ from pathlib import Path
 
 import pytorch_lightning as pl
 
-
 log = logging.getLogger(__name__)
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from deepcurrents.errors import DeepCurrentsError
+from deepcurrents.errors import ConfigError, DeepCurrentsError
 
 
 def user_error_in(exc: BaseException) -> DeepCurrentsError | None:
@@ -49,3 +49,20 @@ def run_reporting_errors(fn, *args, **kwargs):
             raise
         print(f"error: {err}", file=sys.stderr)
         sys.exit(2)
+
+
+def parse_key_values(argv: list[str], keys: tuple[str, ...], required: tuple[str, ...], usage: str) -> dict:
+    """`key=value` arguments of the checkpoint tools (evaluate, interpolate, fit_shape) → dict of strings.
+
+    Unknown keys and missing required ones raise `ConfigError` with the usage line.
+    """
+    args = {}
+    for a in argv:
+        key, sep, value = a.partition("=")
+        if not sep or key not in keys:
+            raise ConfigError(f"unknown argument {a!r}; use key=value with key in {', '.join(keys)}")
+        args[key] = value
+    missing = [k for k in required if k not in args]
+    if missing:
+        raise ConfigError(f"missing {', '.join(missing)}; usage: {usage}")
+    return args

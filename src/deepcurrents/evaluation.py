@@ -74,7 +74,7 @@ def evaluate_surface(field, boundary, domain=(-1.0, 1.0), exact=None, out_dir: s
         metrics["mass_area"] = mass_to_area(e, (hi - lo) ** 3, scale)
     surf = extract_surface(field, seg, resolution, domain, prune_delta, trim_outside_boundary)
     mesh = surf.mesh
-    metrics.update(level=surf.level, level_set_faces=surf.level_set_faces, mesh_faces=int(len(mesh.faces)),
+    metrics.update(level=surf.level, level_set_faces=surf.level_set_faces, mesh_faces=len(mesh.faces),
                    mesh_area=float(mesh.area))
     if exact is not None:
         pts = _sample_mesh(mesh, DISTANCE_SAMPLES)

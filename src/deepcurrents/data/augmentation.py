@@ -40,7 +40,7 @@ class AugmentParams:
     shift: torch.Tensor
 
     @staticmethod
-    def identity(n_loops: int) -> "AugmentParams":
+    def identity(n_loops: int) -> AugmentParams:
         return AugmentParams(torch.zeros(3, dtype=torch.float64), torch.ones(n_loops, 2, dtype=torch.float64),
                              torch.zeros(3, dtype=torch.float64))
 

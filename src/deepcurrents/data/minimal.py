@@ -8,8 +8,8 @@ from torch.utils.data import DataLoader, IterableDataset
 
 from deepcurrents.data.sampling import uniform_box
 from deepcurrents.evaluation import evaluate_surface
-from deepcurrents.geometry.exact import exact_surface_for
 from deepcurrents.geometry.curves import Boundary
+from deepcurrents.geometry.exact import exact_surface_for
 
 
 def step_generator(seed: int, step: int) -> torch.Generator:

@@ -8,8 +8,8 @@ orientation of the learned surface (right-hand rule).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 import torch
@@ -175,8 +175,7 @@ def save_polyline_txt(loops: list[torch.Tensor], path: str | Path) -> None:
         for i, v in enumerate(loops):
             if i:
                 fh.write("\n")
-            for p in torch.cat([v, v[:1]]).tolist():
-                fh.write(f"{p[0]:.9g} {p[1]:.9g} {p[2]:.9g}\n")
+            fh.writelines(f"{p[0]:.9g} {p[1]:.9g} {p[2]:.9g}\n" for p in torch.cat([v, v[:1]]).tolist())
 
 
 class Boundary:

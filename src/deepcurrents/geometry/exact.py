@@ -32,7 +32,7 @@ class Catenoid:
 
     def __init__(self, radius: float = 0.5, half_height: float = 0.25):
         self.radius, self.h = radius, half_height
-        g = lambda a: a * math.cosh(half_height / a) - radius  # noqa: E731
+        g = lambda a: a * math.cosh(half_height / a) - radius
         # a·cosh(h/a) has its minimum at a* = h/1.19967864 (root of tanh(u)·u = 1, u = h/a); the stable root
         # lies in (a*, R].
         a_star = half_height / 1.1996786402577338

@@ -17,7 +17,11 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from deepcurrents.models.boundary_encoder import PAPER_BOUNDARY_CHANNELS, PAPER_BOUNDARY_KERNELS, BoundaryEncoder
+from deepcurrents.models.boundary_encoder import (
+    PAPER_BOUNDARY_CHANNELS,
+    PAPER_BOUNDARY_KERNELS,
+    BoundaryEncoder,
+)
 from deepcurrents.models.field import build_field
 
 # §4.4 / §5.3: identity codes of size 256 drawn from N(0, 0.1²).
