@@ -9,7 +9,15 @@ import torch
 from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE, biot_savart, loops_to_segments, pad_segments
 from deepcurrents.geometry.curves import circle, hopf_link, trefoil
 
-torch.set_default_dtype(torch.float64)
+
+
+@pytest.fixture(autouse=True)
+def _float64():
+    """These identities are checked in float64; restore the default afterwards (it is process-global)."""
+    old = torch.get_default_dtype()
+    torch.set_default_dtype(torch.float64)
+    yield
+    torch.set_default_dtype(old)
 
 
 def _points_away_from(loops, n, min_dist, seed=0):
