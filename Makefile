@@ -25,10 +25,12 @@ demo: install  ## a short minimal-surface run: checkpoint, mesh.ply and surface.
 train: install  ## python src/train.py with ARGS, e.g. make train ARGS="+exp=minimal_trefoil"
 	$(PY) src/train.py $(ARGS)
 
-test: install  ## the test suite (CPU, a few minutes)
+test: install-data  ## the test suite (CPU, a few minutes); prepares the default data first (no-op if done)
+	$(PY) -m data_prep
 	$(PY) -m pytest -q -m "not slow"
 
-test-full: install  ## every test, slow ones included
+test-full: install-data  ## every test, slow ones included
+	$(PY) -m data_prep
 	$(PY) -m pytest -q
 
 bench: install  ## benchmarks; results in bench_results/*.json and a table on stdout
