@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+import trimesh
 
 from deepcurrents.current import evaluate_current, mass_to_area
 from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE, biot_savart
@@ -49,7 +50,7 @@ def estimate_mean_density(field, alpha_fn, domain=(-1.0, 1.0), n: int = DEFAULT_
 def _sample_mesh(mesh, n: int, seed: int = 0) -> np.ndarray:
     if len(mesh.faces) == 0:
         return np.zeros((0, 3))
-    pts, _ = __import__("trimesh").sample.sample_surface(mesh, n, seed=seed)
+    pts, _ = trimesh.sample.sample_surface(mesh, n, seed=seed)
     return np.asarray(pts)
 
 
