@@ -9,13 +9,13 @@ import hydra
 from omegaconf import DictConfig
 
 from deepcurrents.cli import run_reporting_errors
-from deepcurrents.training import train
+from deepcurrents.training import train_for_sweep
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="train")
 def main(cfg: DictConfig):
-    metrics = run_reporting_errors(train, cfg)
-    return metrics.get(cfg.get("optimized_metric")) if cfg.get("optimized_metric") else None
+    """Train; return `optimized_metric` of the final metrics (what a sweeper such as Optuna minimises)."""
+    return run_reporting_errors(train_for_sweep, cfg)
 
 
 if __name__ == "__main__":

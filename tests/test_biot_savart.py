@@ -10,7 +10,6 @@ from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE, biot_savart, lo
 from deepcurrents.geometry.curves import circle, hopf_link, trefoil
 
 
-
 @pytest.fixture(autouse=True)
 def _float64():
     """These identities are checked in float64; restore the default afterwards (it is process-global)."""

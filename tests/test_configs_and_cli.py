@@ -84,7 +84,12 @@ def test_a_polyline_file_trains_like_the_named_curve(make_config, tmp_path):
 def test_default_wandb_logger_runs_offline(tmp_path):
     r = _run(*TINY, "logger=wandb", f"hydra.run.dir={tmp_path}", "trainer.enable_progress_bar=false")
     assert r.returncode == 0, r.stderr[-3000:]
-    assert list((tmp_path / "wandb").glob("offline-run-*")), "no offline wandb run folder"
+    runs = list((tmp_path / "wandb").glob("offline-run-*"))
+    assert runs, "no offline wandb run folder"
+    # The surface render and the mesh went in as media (images and a 3-D object), not only the scalars.
+    media = runs[0] / "files" / "media"
+    assert list(media.rglob("*.png")), sorted(p.name for p in runs[0].rglob("*"))
+    assert list(media.rglob("*.glb")), sorted(p.name for p in runs[0].rglob("*"))
 
 
 def test_a_failing_job_in_a_multirun_leaves_the_other_jobs_and_their_results(tmp_path):

@@ -28,4 +28,4 @@ trainer:
 callbacks:
   checkpoint:
     every_n_train_steps: 5000
-optimized_metric: surface/chamfer_target_to_recon
+optimized_metric: chamfer_target_to_recon

@@ -3,7 +3,7 @@ wandb:
   _target_: pytorch_lightning.loggers.WandbLogger
   project: deepcurrents
   name: ${task_name}
-  group: ${task_name}
+  group: ${run_group:${task_name}}   # the task, and the sweep folder in a multirun
   save_dir: ${paths.output_dir}
   offline: true
   log_model: false

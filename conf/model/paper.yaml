@@ -1,11 +1,8 @@
 # f_θ as in §4.4: 2048 random Fourier features (3×1024, σ = 2) → 4 × 256 softplus → 1 (725,249 weights).
+defaults:
+  - encoding: rff           # rff | identity (model/encoding=identity: the no-RFF ablation)
+  - _self_
 _target_: deepcurrents.models.field.build_field
-encoding:
-  _target_: deepcurrents.models.fourier.RandomFourierFeatures
-  in_dim: 3
-  num_frequencies: 1024     # 2 × 1024 = 2048 features
-  sigma: 2.0                # std of the projection entries
-  seed: ${seed}
 width: 256                  # hidden units per layer
 hidden_layers: 4            # Linear+activation blocks before the output layer
 activation: softplus        # softplus | relu | silu | tanh

@@ -9,6 +9,37 @@ import pytorch_lightning as pl
 
 log = logging.getLogger(__name__)
 
+# At most this many meshes of one export go to wandb as 3-D objects (a shape space exports one per shape).
+MAX_LOGGED_MESHES = 8
+
+
+def log_media(loggers, folder: Path, step: int, prefix: str = "surface") -> int:
+    """Send the PNGs and meshes an export wrote under `folder` to every wandb logger (others have no media).
+
+    Images go in as `<prefix>/<path under folder>`, meshes (mesh.ply, converted to GLB, which wandb's 3-D
+    viewer reads) as 3-D objects. Returns the number of items logged.
+    """
+    wandb_loggers = [lg for lg in loggers if type(lg).__name__ == "WandbLogger"]
+    if not wandb_loggers:
+        return 0
+    import trimesh
+    import wandb
+
+    media = {}
+    for png in sorted(folder.rglob("*.png")):
+        media[f"{prefix}/{png.relative_to(folder).with_suffix('').as_posix()}"] = wandb.Image(str(png))
+    for ply in sorted(folder.rglob("mesh.ply"))[:MAX_LOGGED_MESHES]:
+        mesh = trimesh.load(ply, force="mesh")
+        if len(mesh.faces) == 0:
+            continue
+        glb = ply.with_suffix(".glb")
+        mesh.export(glb)
+        media[f"{prefix}/{ply.parent.relative_to(folder).as_posix()}/mesh".replace("/./", "/")] = \
+            wandb.Object3D(str(glb))
+    for lg in wandb_loggers:
+        lg.log_metrics(media, step=step)  # as scalars are logged: with "trainer/global_step"
+    return len(media)
+
 
 class SurfaceExport(pl.Callback):
     """At the end of training (and every `every_n_steps` if > 0) mesh the current and write a PNG of it.
@@ -34,6 +65,7 @@ class SurfaceExport(pl.Callback):
         for lg in trainer.loggers:
             lg.log_metrics({f"surface/{k}": v for k, v in metrics.items() if isinstance(v, (int, float))},
                            step=trainer.global_step)
+        log_media(trainer.loggers, self.out_dir / name, trainer.global_step)
         log.info("surface at step %d: %s -> %s", trainer.global_step,
                  {k: round(v, 6) for k, v in metrics.items()}, self.out_dir / name)
         return metrics

@@ -34,10 +34,14 @@ class CurrentObjective:
     def __init__(self, metric=None):
         self.metric = metric or EuclideanMetric()
 
+    def boundary_form(self, batch: dict) -> torch.Tensor:
+        """α♯ at the batch's points (B, N, 3): the Biot–Savart form of its segments (eq. 15)."""
+        return biot_savart(batch["points"], batch["segments"])
+
     def __call__(self, field, batch: dict) -> dict[str, torch.Tensor]:
-        x, seg = batch["points"], batch["segments"]
+        x = batch["points"]
         with torch.no_grad():
-            alpha = biot_savart(x, seg)
+            alpha = self.boundary_form(batch)
         cs = evaluate_current(field, x, alpha, condition_of(field, batch), create_graph=True)
         density = mass_density(cs.omega, self.metric, batch)
         return {"current": density.mean()}

@@ -11,6 +11,8 @@ import pytorch_lightning as pl
 import torch
 from omegaconf import DictConfig, OmegaConf
 
+import deepcurrents.resolvers  # noqa: F401  (registers ${run_group:...} used by conf/logger/wandb.yaml)
+from deepcurrents.errors import ConfigError
 from deepcurrents.systems.current_module import CurrentModule
 from deepcurrents.systems.safety import AtomicCheckpointIO
 
@@ -79,3 +81,19 @@ def train(cfg: DictConfig) -> dict:
     for lg in trainer.loggers:
         lg.finalize("success")
     return metrics
+
+
+def optimized_value(cfg: DictConfig, metrics: dict) -> float | None:
+    """metrics[cfg.optimized_metric] (None when no metric is named); a name the run did not report is an
+    error listing the ones it did, so a sweep does not optimise a missing value."""
+    name = cfg.get("optimized_metric")
+    if not name:
+        return None
+    if name not in metrics:
+        raise ConfigError(f"optimized_metric={name!r} is not among this run's metrics: {', '.join(sorted(metrics))}")
+    return metrics[name]
+
+
+def train_for_sweep(cfg: DictConfig) -> float | None:
+    """`train`, then the value of `optimized_metric` (the Hydra entry point returns it to the sweeper)."""
+    return optimized_value(cfg, train(cfg))

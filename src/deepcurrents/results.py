@@ -1,0 +1,161 @@
+"""Collect the results of many runs (a Hydra multirun, or any run folders) into one table and plot.
+
+A run folder is one that holds a `config.yaml` written by `deepcurrents.training.train` (every run does).
+Per run this reads:
+- `.hydra/overrides.yaml`: the command-line overrides (a sweep's parameters), parsed into `key=value`;
+- `metrics.json`: the final metrics (training losses and the surface metrics), present once it finished;
+- `error.txt`: the one-line error of a job that failed inside a multirun (`deepcurrents.cli`).
+A run with neither metrics nor an error is reported as `unfinished` (killed, or still running): every run
+found is a row, none is dropped silently.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+from deepcurrents.errors import ConfigError
+
+# Status of a run folder.
+OK, FAILED, UNFINISHED = "ok", "failed", "unfinished"
+
+
+def find_runs(paths: list[str | Path]) -> list[Path]:
+    """Run folders at or below each path (sorted; multirun job folders in job-number order)."""
+    runs: list[Path] = []
+    for p in map(Path, paths):
+        if not p.exists():
+            raise ConfigError(f"{p}: no such folder")
+        found = [p] if (p / "config.yaml").is_file() else [c.parent for c in p.rglob("config.yaml")
+                                                             if c.parent.name != ".hydra"]
+        runs += sorted(found, key=_run_sort_key)
+    return list(dict.fromkeys(runs))
+
+
+def _run_sort_key(p: Path):
+    return (str(p.parent), int(p.name) if p.name.isdigit() else math.inf, p.name)
+
+
+def overrides_of(run: Path) -> dict[str, str]:
+    """The run's command-line overrides as {key: value} (leading + / ~ kept off the key)."""
+    f = run / ".hydra" / "overrides.yaml"
+    out: dict[str, str] = {}
+    if f.is_file():
+        for line in f.read_text().splitlines():
+            line = line.strip()
+            if line.startswith("- "):
+                key, _, value = line[2:].strip().strip("'\"").partition("=")
+                out[key.lstrip("+~")] = value
+    return out
+
+
+def read_run(run: Path) -> dict:
+    """One row: {run, status, error, params: {...}, metrics: {...}}."""
+    metrics_file, error_file = run / "metrics.json", run / "error.txt"
+    row = {"run": str(run), "params": overrides_of(run), "metrics": {}, "error": ""}
+    if metrics_file.is_file():
+        try:
+            row["metrics"] = {k: v for k, v in json.loads(metrics_file.read_text()).items()
+                              if isinstance(v, (int, float))}
+            row["status"] = OK
+        except json.JSONDecodeError as e:
+            row["status"], row["error"] = FAILED, f"unreadable metrics.json ({e})"
+    elif error_file.is_file():
+        row["status"], row["error"] = FAILED, error_file.read_text().strip()
+    else:
+        row["status"] = UNFINISHED
+    return row
+
+
+def collect(paths: list[str | Path]) -> list[dict]:
+    """Rows of every run found under the paths (see `read_run`)."""
+    return [read_run(r) for r in find_runs(paths)]
+
+
+def varying_params(rows: list[dict]) -> list[str]:
+    """Override keys whose value differs between runs (or that only some runs set), in first-seen order."""
+    keys = list(dict.fromkeys(k for r in rows for k in r["params"]))
+    return [k for k in keys if len({r["params"].get(k) for r in rows}) > 1 or len(rows) == 1]
+
+
+def metric_names(rows: list[dict], wanted: list[str] | None = None) -> list[str]:
+    """The metrics to tabulate: `wanted` (checked to exist), else every metric any run reported."""
+    have = list(dict.fromkeys(k for r in rows for k in r["metrics"]))
+    if not wanted:
+        return have
+    missing = [m for m in wanted if m not in have]
+    if missing:
+        raise ConfigError(f"no run reported {', '.join(missing)}; reported metrics: {', '.join(have) or 'none'}")
+    return wanted
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return f"{v:.5g}"
+    return str(v).replace("|", "\\|")
+
+
+def write_tables(rows: list[dict], out_stem: Path, metrics: list[str] | None = None) -> tuple[Path, Path]:
+    """<out_stem>.csv (every param and metric) and <out_stem>.md (varying params, chosen metrics)."""
+    out_stem.parent.mkdir(parents=True, exist_ok=True)
+    all_params = list(dict.fromkeys(k for r in rows for k in r["params"]))
+    all_metrics = metric_names(rows)
+    csv_path, md_path = out_stem.with_suffix(".csv"), out_stem.with_suffix(".md")
+    with open(csv_path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["run", "status", *all_params, *all_metrics, "error"])
+        for r in rows:
+            w.writerow([r["run"], r["status"], *(r["params"].get(k, "") for k in all_params),
+                        *(r["metrics"].get(k, "") for k in all_metrics), r["error"]])
+    params, shown = varying_params(rows), metric_names(rows, metrics)
+    header = ["run", "status", *params, *shown]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for r in rows:
+        cells = [Path(r["run"]).name, r["status"] if r["status"] == OK else f"{r['status']}: {r['error']}",
+                 *(r["params"].get(k) for k in params), *(r["metrics"].get(k) for k in shown)]
+        lines.append("| " + " | ".join(_fmt(c) for c in cells) + " |")
+    md_path.write_text("\n".join(lines) + "\n")
+    return csv_path, md_path
+
+
+def _as_number(v: str):
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return None
+
+
+def plot_metric(rows: list[dict], metric: str, param: str, path: Path) -> Path:
+    """PNG of `metric` against the override `param` over the finished runs (log x for positive numbers
+    spanning more than a decade; categories as they come otherwise)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from deepcurrents.render import save_figure
+
+    pts = [(r["params"].get(param), r["metrics"].get(metric)) for r in rows if r["status"] == OK]
+    pts = [(x, y) for x, y in pts if x is not None and y is not None]
+    if not pts:
+        raise ConfigError(f"no finished run has both {param!r} and {metric!r}; params: "
+                       f"{', '.join(varying_params(rows)) or 'none'}; metrics: {', '.join(metric_names(rows))}")
+    xs = [_as_number(x) for x, _ in pts]
+    fig, ax = plt.subplots(figsize=(5, 3.6))
+    if all(x is not None for x in xs):
+        order = sorted(range(len(pts)), key=lambda i: xs[i])
+        ax.plot([xs[i] for i in order], [pts[i][1] for i in order], "o-")
+        if min(xs) > 0 and max(xs) / min(xs) > 10:
+            ax.set_xscale("log")
+    else:
+        labels = list(dict.fromkeys(x for x, _ in pts))
+        ax.plot([labels.index(x) for x, _ in pts], [y for _, y in pts], "o")
+        ax.set_xticks(range(len(labels)), labels, rotation=30, ha="right", fontsize=7)
+    ax.set_xlabel(param)
+    ax.set_ylabel(metric)
+    ax.grid(alpha=0.3)
+    return save_figure(fig, path, title=f"{metric} vs {param} ({len(pts)} runs)")

@@ -1,0 +1,49 @@
+"""The paper's figures from this project's own runs, one command each:
+
+    python src/figures.py fig1            # the planar case: a current between two points, two metrics
+    python src/figures.py fig3            # minimal surfaces: trefoil, Hopf link, Borromean rings (+ volume renders)
+    python src/figures.py fig4            # reconstructions beside their targets
+    python src/figures.py fig5            # interpolation grid of a hand shape space
+    python src/figures.py fig6            # the §5.4 ablation row
+    python src/figures.py all             # every one (make figures)
+
+Options (key=value): preset=cpu|paper (cpu: shortened runs that fit a 2-core machine; paper: the published
+experiments), out=docs/figures, runs=outputs/figures. The runs a figure needs are trained into
+<runs>/<preset>/<name>/ first (a finished run is reused, a killed one resumed); then <out>/<figure>.png.
+"""
+
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives beside this script
+
+from deepcurrents.cli import parse_key_values, run_reporting_errors
+
+REPO = Path(__file__).resolve().parents[1]
+FIGURES = ("fig1", "fig3", "fig4", "fig5", "fig6")
+USAGE = "python src/figures.py fig1|fig3|fig4|fig5|fig6|all [preset=cpu|paper] [out=docs/figures] [runs=outputs/figures]"
+
+
+def main(argv: list[str]) -> list[Path]:
+    from deepcurrents.errors import ConfigError
+    from deepcurrents.figures.paper import make_figure
+
+    if not argv or "=" in argv[0]:
+        raise ConfigError(f"which figure? usage: {USAGE}")
+    which, opts = argv[0], parse_key_values(argv[1:], ("preset", "out", "runs"), (), USAGE)
+    figures = FIGURES if which == "all" else (which,)
+    if any(f not in FIGURES for f in figures):
+        raise ConfigError(f"unknown figure {which!r}; usage: {USAGE}")
+    out, runs = Path(opts.get("out", REPO / "docs" / "figures")), Path(opts.get("runs", REPO / "outputs" / "figures"))
+    written = []
+    for fig in figures:
+        t0 = time.time()
+        path = make_figure(fig, out, runs, REPO, opts.get("preset", "cpu"))
+        print(f"{fig}: {path} ({time.time() - t0:.0f} s)", flush=True)
+        written.append(path)
+    return written
+
+
+if __name__ == "__main__":
+    run_reporting_errors(main, sys.argv[1:])

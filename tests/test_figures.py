@@ -1,0 +1,88 @@
+"""The volume renderer on a current with a known picture, the results collector on every kind of run folder, and
+the figure command's errors."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from deepcurrents.errors import ConfigError
+from deepcurrents.figures.volume import render_view, sample_current_grid
+from deepcurrents.results import collect, plot_metric, write_tables
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def sheet_current(resolution=48, half=0.5, normal=(0.0, 0.0, 1.0)):
+    """ω = n on the cells of the square |x|, |y| ≤ half at z ≈ 0 (one cell thick), zero elsewhere: (R, R, R, 3)."""
+    c = -1 + (torch.arange(resolution) + 0.5) * 2 / resolution
+    zz, yy, xx = torch.meshgrid(c, c, c, indexing="ij")
+    on = (xx.abs() <= half) & (yy.abs() <= half) & (zz.abs() < 1.0 / resolution + 1e-6)
+    return on[..., None] * torch.tensor(normal)
+
+
+def test_a_flat_sheet_renders_as_a_square_in_its_normal_colour_from_above_and_a_line_edge_on():
+    omega = sheet_current()
+    top = render_view(omega, view=(90, -90), image_size=128)
+    covered = (top < 0.97).any(-1)
+    # The image spans [-√3, √3]; the sheet [-0.5, 0.5]²: a fraction (1/(2√3))² ≈ 0.083 of the pixels.
+    assert covered.mean() == pytest.approx((1 / (2 * np.sqrt(3))) ** 2, rel=0.2)
+    centre = top[60:68, 60:68].reshape(-1, 3).mean(0)
+    # RGB = (1 + n)/2 = (0.5, 0.5, 1) composited over white: blue stays 1, red and green drop towards 0.5.
+    assert centre[2] > 0.95 and centre[0] < 0.85 and abs(centre[0] - centre[1]) < 0.02
+    side = render_view(omega, view=(0, 0), image_size=128)
+    rows = np.nonzero((side < 0.97).any(-1).any(1))[0]
+    assert 0 < len(rows) <= 4  # seen edge-on: a line a few pixels thick
+    flipped = render_view(sheet_current(normal=(0.0, 0.0, -1.0)), view=(90, -90), image_size=128)
+    assert flipped[60:68, 60:68, 2].mean() < centre[2] - 0.2  # orientation shows as colour
+
+
+def test_sampling_a_field_on_the_grid_gives_grad_f_plus_alpha():
+    field = lambda x, c=None: (x * torch.tensor([1.0, -2.0, 0.5])).sum(-1)  # ∇f = (1, −2, 0.5)
+    omega = sample_current_grid(field, lambda x: torch.zeros_like(x) + torch.tensor([0.0, 2.0, 0.0]), 8)
+    assert omega.shape == (8, 8, 8, 3)
+    assert torch.allclose(omega, torch.tensor([1.0, 0.0, 0.5]).expand_as(omega))
+
+
+def _fake_run(folder: Path, overrides: list[str], metrics: dict | None = None, error: str | None = None):
+    (folder / ".hydra").mkdir(parents=True)
+    (folder / "config.yaml").write_text("task_name: x\n")
+    (folder / ".hydra" / "overrides.yaml").write_text("".join(f"- {o}\n" for o in overrides))
+    if metrics is not None:
+        (folder / "metrics.json").write_text(json.dumps(metrics))
+    if error is not None:
+        (folder / "error.txt").write_text(error + "\n")
+
+
+def test_results_table_keeps_failed_and_unfinished_runs_and_shows_what_varies(tmp_path):
+    _fake_run(tmp_path / "0", ["+exp=a", "model.width=64"], {"chamfer": 0.02, "train/loss": 1.0})
+    _fake_run(tmp_path / "1", ["+exp=a", "model.width=128"], {"chamfer": 0.01, "train/loss": 0.5})
+    _fake_run(tmp_path / "2", ["+exp=a", "model.width=256"], error="ConfigError: bad width")
+    _fake_run(tmp_path / "10", ["+exp=a", "model.width=512"])  # killed: neither metrics nor error
+    rows = collect([tmp_path])
+    assert [Path(r["run"]).name for r in rows] == ["0", "1", "2", "10"]  # job-number order
+    assert [r["status"] for r in rows] == ["ok", "ok", "failed", "unfinished"]
+    csv_path, md_path = write_tables(rows, tmp_path / "results", ["chamfer"])
+    md = md_path.read_text()
+    assert "model.width" in md and "exp" not in md.splitlines()[0]  # only what varies is a column
+    assert "failed: ConfigError: bad width" in md and "unfinished" in md
+    assert "train/loss" in csv_path.read_text().splitlines()[0]  # the CSV keeps every metric
+    png = plot_metric(rows, "chamfer", "model.width", tmp_path / "p.png")
+    assert png.stat().st_size > 5000
+    with pytest.raises(ConfigError, match="no run reported fscore"):
+        write_tables(rows, tmp_path / "r2", ["fscore"])
+    with pytest.raises(ConfigError, match="no such folder"):
+        collect([tmp_path / "missing"])
+
+
+@pytest.mark.parametrize("args,expect", [([], "which figure"), (["fig2"], "unknown figure 'fig2'"),
+                                         (["fig1", "preset=gpu"], "unknown preset 'gpu'"),
+                                         (["fig1", "colour=red"], "unknown argument 'colour=red'")])
+def test_figure_command_explains_bad_arguments(args, expect, tmp_path):
+    r = subprocess.run([sys.executable, str(ROOT / "src" / "figures.py"), *args, f"runs={tmp_path}"],
+                       capture_output=True, text=True, cwd=ROOT, timeout=120, check=False)
+    assert r.returncode == 2 and expect in r.stderr and "Traceback" not in r.stderr, r.stderr
