@@ -4,7 +4,7 @@ PY ?= python
 # run `make install TORCH_SPEC=` to keep it.
 TORCH_SPEC ?= torch==2.13.0
 
-.PHONY: help install install-data prep demo train test test-full bench lint clean
+.PHONY: help install install-data prep demo train test test-full bench figures lint clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-12s %s\n", $$1, $$2}'
@@ -35,6 +35,10 @@ test-full: install-data  ## every test, slow ones included
 
 bench: install  ## benchmarks; results in bench_results/*.json and a table on stdout
 	$(PY) src/bench.py
+
+figures: install-data  ## the paper's figures 1, 3-6 from this project's own runs (CPU preset, ~1 h): docs/figures/
+	$(PY) -m data_prep
+	$(PY) src/figures.py all $(ARGS)
 
 lint:  ## ruff
 	$(PY) -m ruff check src tests data_prep

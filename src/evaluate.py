@@ -17,6 +17,7 @@ from deepcurrents.cli import parse_key_values, run_reporting_errors
 APPLICATIONS = {
     "deepcurrents.data.minimal.MinimalSurfaceData": "minimal surface",
     "deepcurrents.data.reconstruction.ReconstructionData": "single-surface reconstruction",
+    "deepcurrents.planar.PlanarPairData": "planar (Figure 1)",
 }
 KEYS = ("ckpt", "out_dir", "resolution", "prune_delta", "trim_outside_boundary", "mass_samples")
 

@@ -8,7 +8,8 @@
     python src/figures.py all             # every one (make figures)
 
 Options (key=value): preset=cpu|paper (cpu: shortened runs that fit a 2-core machine; paper: the published
-experiments), out=docs/figures, runs=outputs/figures. The runs a figure needs are trained into
+experiments), out=docs/figures, runs=outputs/figures, threads=N (torch threads of each run, e.g. 1 when
+another job shares a small machine). The runs a figure needs are trained into
 <runs>/<preset>/<name>/ first (a finished run is reused, a killed one resumed); then <out>/<figure>.png.
 """
 
@@ -22,7 +23,8 @@ from deepcurrents.cli import parse_key_values, run_reporting_errors
 
 REPO = Path(__file__).resolve().parents[1]
 FIGURES = ("fig1", "fig3", "fig4", "fig5", "fig6")
-USAGE = "python src/figures.py fig1|fig3|fig4|fig5|fig6|all [preset=cpu|paper] [out=docs/figures] [runs=outputs/figures]"
+USAGE = ("python src/figures.py fig1|fig3|fig4|fig5|fig6|all [preset=cpu|paper] [out=docs/figures] "
+         "[runs=outputs/figures] [threads=N]")
 
 
 def main(argv: list[str]) -> list[Path]:
@@ -31,7 +33,7 @@ def main(argv: list[str]) -> list[Path]:
 
     if not argv or "=" in argv[0]:
         raise ConfigError(f"which figure? usage: {USAGE}")
-    which, opts = argv[0], parse_key_values(argv[1:], ("preset", "out", "runs"), (), USAGE)
+    which, opts = argv[0], parse_key_values(argv[1:], ("preset", "out", "runs", "threads"), (), USAGE)
     figures = FIGURES if which == "all" else (which,)
     if any(f not in FIGURES for f in figures):
         raise ConfigError(f"unknown figure {which!r}; usage: {USAGE}")
@@ -39,7 +41,8 @@ def main(argv: list[str]) -> list[Path]:
     written = []
     for fig in figures:
         t0 = time.time()
-        path = make_figure(fig, out, runs, REPO, opts.get("preset", "cpu"))
+        extra = (f"num_threads={int(opts['threads'])}",) if opts.get("threads") else ()
+        path = make_figure(fig, out, runs, REPO, opts.get("preset", "cpu"), extra)
         print(f"{fig}: {path} ({time.time() - t0:.0f} s)", flush=True)
         written.append(path)
     return written

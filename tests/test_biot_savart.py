@@ -134,3 +134,40 @@ def test_chunking_padding_and_batching_do_not_change_the_result():
     out = biot_savart(torch.stack([x, x]), batch)
     assert torch.allclose(out[0], full, atol=1e-15)
     assert torch.allclose(out[1], biot_savart(x, loops_to_segments(loops[:1])), atol=1e-15)
+
+
+@pytest.mark.parametrize("loops", [circle(12), trefoil(30), hopf_link(20)], ids=["circle", "trefoil", "hopf"])
+def test_fused_form_equals_the_reference_form(loops):
+    """The fast form (one weight per pair, two matrix products) is the same field as eq. 15 as written."""
+    seg = loops_to_segments(loops)
+    x = _points_away_from(loops, 400, 1e-3, seed=5)
+    ref = biot_savart(x, seg, method="reference")
+    fused = biot_savart(x, seg, method="fused")
+    assert torch.allclose(fused, ref, rtol=1e-11, atol=1e-15)
+    batch = pad_segments([seg, seg[:7]])
+    assert torch.allclose(biot_savart(torch.stack([x, x]), batch, method="fused"),
+                          biot_savart(torch.stack([x, x]), batch, method="reference"), rtol=1e-11, atol=1e-15)
+
+
+@pytest.mark.parametrize("method", ["reference", "fused"])
+@pytest.mark.parametrize("min_dist,tol", [(1e-2, 1e-4), (1e-3, 2e-3)])
+def test_float32_error_against_float64(method, min_dist, tol):
+    """What training sees (fp32): relative error per point against fp64, at points at least min_dist from Γ."""
+    loops = trefoil(100)
+    seg = loops_to_segments(loops)
+    g = torch.Generator().manual_seed(1)
+    # Points close to Γ on purpose: near each vertex, at distances from min_dist up to 10 min_dist.
+    verts = torch.cat(loops)
+    offsets = torch.randn(20 * len(verts), 3, generator=g)
+    offsets *= (min_dist * (1 + 9 * torch.rand(len(offsets), 1, generator=g))) / offsets.norm(dim=1, keepdim=True)
+    x = verts.repeat(20, 1) + offsets
+    x = x[torch.cdist(x, verts).min(1).values >= min_dist]
+    exact = biot_savart(x, seg, method="reference")
+    approx = biot_savart(x.float(), seg.float(), method=method).double()
+    rel = (approx - exact).norm(dim=1) / exact.norm(dim=1)
+    assert float(rel.max()) < tol, float(rel.max())
+
+
+def test_unknown_method_is_named():
+    with pytest.raises(ValueError, match="unknown Biot–Savart method 'fast'"):
+        biot_savart(torch.zeros(1, 3), loops_to_segments(circle(8)), method="fast")

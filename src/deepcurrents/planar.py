@@ -42,6 +42,9 @@ POINT_VORTEX_MIN_R2 = 1e-8
 PLANAR_GRID = 256
 # Points of each target curve used to measure distances to it.
 TARGET_CURVE_POINTS = 2001
+# Width of the band around a candidate curve inside which mass counts as "on" it (a few grid cells, well
+# under the 0.4 separation of the segment and the semicircle's top).
+NEAR_BAND = 0.05
 
 
 def _rot90(u: torch.Tensor) -> torch.Tensor:
@@ -168,8 +171,9 @@ class PlanarPairData(pl.LightningDataModule):
                 "omega": cs.omega.reshape(n, n, 2).numpy()}
 
     def evaluate(self, field, out_dir, title: str = "", **_mesh_kw) -> dict:
-        """Mass-derived length (Euclidean) and the mass-weighted mean distance of |ω| to the segment and to
-        the semicircle over [a, b]; writes field.npz, planar.png and metrics.json to out_dir."""
+        """Mass-derived length (Euclidean), and for the segment and the semicircle over [a, b] the mass-weighted
+        mean distance of |ω| to each and the fraction of the mass within `NEAR_BAND` of each; writes
+        field.npz, planar.png and metrics.json to out_dir."""
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         field.eval()
@@ -187,6 +191,7 @@ class PlanarPairData(pl.LightningDataModule):
                             ("semicircle", semicircle_points(self.start, self.end))):
             d = _distance_to_polyline(pts, curve)
             metrics[f"mean_distance_to_{name}"] = float((weights * d).sum())
+            metrics[f"mass_fraction_near_{name}"] = float(weights[d <= NEAR_BAND].sum())
         np.savez_compressed(out / "field.npz", **s, start=self.start.numpy(), end=self.end.numpy())
         from deepcurrents.figures.planar import draw_planar_panel
 

@@ -37,32 +37,32 @@ def figure_runs(figure: str, preset: str = "cpu") -> dict[str, list[str]]:
     if figure == "fig1":
         return {"planar_segment": ["+exp=planar_segment"], "planar_semicircle": ["+exp=planar_semicircle"]}
     if figure == "fig3":
-        short = ["trainer.max_steps=1200", "scheduler.step_size=400", "logger=csv"] if cpu else []
+        short = ["trainer.max_steps=2000", "scheduler.step_size=700", "logger=csv"] if cpu else []
         return {f"minimal_{c}": [f"+exp=minimal_{c}", *short] for c in MINIMAL_CURVES}
     if figure == "fig4":
         if cpu:
-            return {"recon_hand": ["+exp=recon_hand_quick", "trainer.max_steps=250", "scheduler.step_size=80",
+            return {"recon_hand": ["+exp=recon_hand_quick", "trainer.max_steps=400", "scheduler.step_size=130",
                                    "callbacks.surface.every_n_steps=0", "mesh.resolution=96"]}
         return {f"recon_{c}": [f"+exp=recon_{c}"] for c in ("hand", "head", "foot", "torso")}
     if figure == "fig5":
         if cpu:
-            return {"shape_space_hands": ["+exp=hands_cpu", "trainer.max_steps=500", "scheduler.step_size=170",
+            return {"shape_space_hands": ["+exp=hands_cpu", "trainer.max_steps=800", "scheduler.step_size=270",
                                           "data.heldout_shapes=[]"]}
         return {"shape_space_hands": ["+exp=hands"]}
     if figure == "fig6":
-        short = ["+exp=recon_hand_quick", *CPU_ABLATION_NETWORK, "trainer.max_steps=200", "scheduler.step_size=70",
+        short = ["+exp=recon_hand_quick", *CPU_ABLATION_NETWORK, "trainer.max_steps=250", "scheduler.step_size=85",
                  "callbacks.surface.every_n_steps=0", "mesh.resolution=96"] if cpu else ["+exp=recon_hand"]
         return {f"ablation_{a}": [*short, f"+ablation={a}"] for a in ABLATIONS}
     raise ConfigError(f"unknown figure {figure!r}; known: fig1, fig3, fig4, fig5, fig6")
 
 
-def ensure_run(name: str, overrides: list[str], runs_dir: Path, repo: Path) -> Path:
+def ensure_run(name: str, overrides: list[str], runs_dir: Path, repo: Path, extra: tuple[str, ...] = ()) -> Path:
     """Train one run into <runs_dir>/<name> unless it has finished (metrics.json); resumes a killed one."""
     run = runs_dir / name
     if (run / "metrics.json").is_file():
         print(f"{name}: done ({run})")
         return run
-    cmd = [sys.executable, str(repo / "src" / "train.py"), *overrides, f"task_name={name}",
+    cmd = [sys.executable, str(repo / "src" / "train.py"), *overrides, *extra, f"task_name={name}",
            f"hydra.run.dir={run}", "resume=true"]
     print(f"{name}: training -> {run}\n  {' '.join(cmd[1:])}", flush=True)
     r = subprocess.run(cmd, cwd=repo, check=False)
@@ -175,9 +175,11 @@ def draw_fig6(runs: dict[str, Path], path: Path) -> Path:
     return save_figure(fig, path, "Figure 6: §5.4 ablations on one hand")
 
 
-def make_figure(figure: str, out_dir: Path, runs_dir: Path, repo: Path, preset: str = "cpu") -> Path:
-    """Train what `figure` needs (if not done) and draw it to <out_dir>/<figure>.png."""
-    runs = {name: ensure_run(name, ov, runs_dir / preset, repo) for name, ov in figure_runs(figure, preset).items()}
+def make_figure(figure: str, out_dir: Path, runs_dir: Path, repo: Path, preset: str = "cpu",
+                extra: tuple[str, ...] = ()) -> Path:
+    """Train what `figure` needs (if not done; `extra` overrides go to every run) and draw <out_dir>/<figure>.png."""
+    runs = {name: ensure_run(name, ov, runs_dir / preset, repo, extra)
+            for name, ov in figure_runs(figure, preset).items()}
     path = out_dir / f"{figure}.png"
     draw = {"fig1": draw_fig1, "fig3": draw_fig3, "fig4": draw_fig4, "fig6": draw_fig6}
     if figure == "fig5":
