@@ -377,3 +377,46 @@ def test_evaluate_names_the_application_of_a_checkpoint(tmp_path, capsys, one_th
     assert "mesh_area" in metrics and "chamfer_target_to_recon" not in metrics
     with pytest.raises(ConfigError, match="unknown argument"):
         script.evaluate(["checkpoint=x.ckpt"])
+
+
+# ---------------------------------------------------------------- property tests: malformed target files
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from deepcurrents.data.reconstruction import ReconstructionDataError, load_target  # noqa: E402
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.binary(max_size=400), suffix=st.sampled_from([".ply", ".obj", ".off", ".stl"]))
+def test_a_malformed_target_file_gives_only_the_projects_error(tmp_path, data, suffix):
+    path = tmp_path / f"target{suffix}"
+    path.write_bytes(data)
+    try:
+        target = load_target(mesh_path=path)
+    except ReconstructionDataError as err:
+        assert str(path.stem) in str(err)
+    else:
+        assert target.loops and target.faces.shape[1] == 3
+
+
+_coord = st.one_of(st.floats(-0.6, 0.6), st.sampled_from([float("nan"), float("inf"), 1e9]))
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(verts=st.lists(st.tuples(_coord, _coord, _coord), min_size=0, max_size=8),
+       faces=st.lists(st.tuples(*(st.integers(-2, 9),) * 3), min_size=0, max_size=8),
+       fit=st.booleans())
+def test_an_obj_with_bad_numbers_or_indices_gives_only_the_projects_error(tmp_path, verts, faces, fit):
+    """OBJ text that parses but is wrong: NaN / huge coordinates, out-of-range or repeated indices, no faces,
+    closed or non-manifold pieces. The loader either returns a usable target or says what is wrong."""
+    path = tmp_path / "target.obj"
+    lines = [f"v {x} {y} {z}" for x, y, z in verts] + [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]
+    path.write_text("\n".join(lines) + "\n")
+    try:
+        target = load_target(mesh_path=path, fit_to_box=fit)
+    except ReconstructionDataError as err:
+        assert "target" in str(err)
+    else:
+        assert target.loops and torch.isfinite(target.vertices).all()
+        assert float(target.vertices.abs().max()) <= 0.5

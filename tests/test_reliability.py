@@ -142,3 +142,36 @@ def test_repeated_nonfinite_steps_stop_the_run_naming_the_checkpoint(make_config
     module.objective = _NaNEvery(module.objective, None)
     with pytest.raises(NonFiniteTrainingError, match="5 consecutive.*Last good checkpoint"):
         trainer.fit(module, datamodule=dm)
+
+
+REPO_DATA = ROOT / "data" / "prepared"
+# Tiny reconstruction and shape-space runs (the other applications' datamodules, same resume contract).
+RESUME_APPS = {
+    "reconstruction": ["+exp=recon_hand_quick", "model=tiny", "data.category=feet", "data.points_per_step=256",
+                       "data.surface_points_per_step=256", "callbacks.surface=null", "scheduler.step_size=5",
+                       f"paths.root_dir={ROOT}"],
+    "shape_space": ["+exp=hands", "data.num_shapes=3", "data.shapes_per_batch=2", "data.points_per_shape=128",
+                    "data.surface_points_per_shape=128", "data.num_workers=0", "model.encoding.num_frequencies=16",
+                    "model.width=16", "model.hidden_layers=2", "model.latent_dim=8", "model.boundary_channels=8",
+                    "data.heldout_shapes=[]", "callbacks.surface=null", "scheduler.step_size=5",
+                    f"paths.root_dir={ROOT}"],
+}
+
+
+@pytest.mark.parametrize("app", sorted(RESUME_APPS))
+def test_resume_is_exact_for_the_data_driven_applications(tmp_path, app):
+    """Reconstruction (closest-point metric data, surface samples) and shape spaces (augmentation by harmonic
+    skinning, codes, boundary encoders) resume to the same parameters as an uninterrupted run."""
+    category = "feet" if app == "reconstruction" else "hands"
+    if not (REPO_DATA / category / "manifest.json").is_file():
+        pytest.skip(f"data/prepared/{category} missing: run `python -m data_prep` (make prep)")
+    from conftest import compose_config
+
+    common = [*RESUME_APPS[app], "mesh.mass_samples=0", "callbacks.checkpoint.every_n_train_steps=4"]
+    train(compose_config([*common, "trainer.max_steps=8"], tmp_path / "full"))
+    train(compose_config([*common, "trainer.max_steps=4"], tmp_path / "part"))
+    part = tmp_path / "part" / "checkpoints" / "last.ckpt"
+    train(compose_config([*common, "trainer.max_steps=8", f"ckpt_path={part}"], tmp_path / "resumed"))
+    full = _params(tmp_path / "full" / "checkpoints" / "last.ckpt")
+    resumed = _params(tmp_path / "resumed" / "checkpoints" / "last.ckpt")
+    assert _same(full, resumed)

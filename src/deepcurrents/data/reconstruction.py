@@ -127,20 +127,44 @@ def check_target(target: TargetSurface, half_extent: float = TARGET_HALF_EXTENT)
                                       "it, or rescale the file)")
 
 
+def read_target_mesh(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices (V, 3) float64 and triangles (F, 3) int64 of a mesh file, or `ReconstructionDataError` naming the
+    file and the problem (unreadable, empty, not triangles, non-finite coordinates, face indices out of range,
+    degenerate faces)."""
+    import trimesh
+
+    try:
+        mesh = trimesh.load(path, force="mesh", process=False)
+        v = np.asarray(mesh.vertices, dtype=np.float64).reshape(-1, 3)
+        f = np.asarray(mesh.faces, dtype=np.int64)
+    except Exception as e:  # noqa: BLE001 - every unreadable file becomes one clear error
+        raise ReconstructionDataError(f"target mesh {path}: not a readable mesh ({type(e).__name__}: {e})") from None
+    if len(v) == 0 or f.size == 0:
+        raise ReconstructionDataError(f"target mesh {path}: no {'vertices' if len(v) == 0 else 'faces'}")
+    if f.ndim != 2 or f.shape[1] != 3:
+        raise ReconstructionDataError(f"target mesh {path}: faces must be triangles, got shape {f.shape}")
+    if not np.isfinite(v).all():
+        raise ReconstructionDataError(f"target mesh {path}: {int((~np.isfinite(v)).any(1).sum())} vertices have "
+                                      "NaN or infinite coordinates")
+    if f.min() < 0 or f.max() >= len(v):
+        raise ReconstructionDataError(f"target mesh {path}: face indices out of range [0, {len(v)})")
+    if (f[:, 0] == f[:, 1]).any() or (f[:, 1] == f[:, 2]).any() or (f[:, 0] == f[:, 2]).any():
+        raise ReconstructionDataError(f"target mesh {path}: faces that repeat a vertex")
+    return v, f
+
+
 def load_target(root: str | Path = "data/prepared", category: str | None = "hands", index: int = 0,
                 mesh_path: str | Path | None = None, fit_to_box: bool = False) -> TargetSurface:
     """The target: a mesh file if `mesh_path` is given, else prepared mesh `index` of `category` under `root`."""
     if mesh_path:
-        import trimesh
-
         path = Path(mesh_path)
         if not path.is_file():
             raise ReconstructionDataError(f"target mesh {path} does not exist")
-        mesh = trimesh.load(path, force="mesh", process=False)
-        v = np.asarray(mesh.vertices, dtype=np.float64)
-        f = np.asarray(mesh.faces, dtype=np.int64)
+        v, f = read_target_mesh(path)
         if fit_to_box:
             lo, hi = v.min(0), v.max(0)
+            if float((hi - lo).max()) <= 0:
+                raise ReconstructionDataError(f"target mesh {path}: all vertices coincide; nothing to rescale")
             v = (v - 0.5 * (lo + hi)) * (2 * FIT_HALF_EXTENT / float((hi - lo).max()))
         name = path.stem
         loops = oriented_loops(f)
