@@ -92,9 +92,10 @@ def run(impl: str = "fast_fp32", rounds: int = 3) -> dict:
             size = {**BASE, name: v}
             step, seg = make_step(size, impl)
             x = torch.rand(size["meshes"], size["points"], 3) * 2 - 1
+            field_time = {m: median_time(functools.partial(biot_savart, x, seg, method=m), rounds)
+                          for m in ("reference", "fused")}
             row = {"size": v, "step_s": median_time(step, rounds),
-                   "biot_savart_reference_s": median_time(lambda: biot_savart(x, seg, method="reference"), rounds),
-                   "biot_savart_fused_s": median_time(lambda: biot_savart(x, seg, method="fused"), rounds)}
+                   "biot_savart_reference_s": field_time["reference"], "biot_savart_fused_s": field_time["fused"]}
             print(f"[growth] {name}={v}: step {row['step_s'] * 1e3:.1f} ms, Biot–Savart reference "
                   f"{row['biot_savart_reference_s'] * 1e3:.1f} ms, fused {row['biot_savart_fused_s'] * 1e3:.1f} ms",
                   flush=True)
