@@ -11,6 +11,8 @@ import numpy as np
 import pytest
 import torch
 import trimesh
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from deepcurrents.data.reconstruction import (
     ReconstructionDataError,
@@ -381,10 +383,6 @@ def test_evaluate_names_the_application_of_a_checkpoint(tmp_path, capsys, one_th
 
 # ---------------------------------------------------------------- property tests: malformed target files
 
-from hypothesis import HealthCheck, given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
-
-from deepcurrents.data.reconstruction import ReconstructionDataError, load_target  # noqa: E402
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
