@@ -80,3 +80,16 @@ def test_planar_experiments_train_through_the_shared_module(make_config, tmp_pat
     metrics = train(cfg)
     assert {"mass_length", "mean_distance_to_segment", "mean_distance_to_semicircle"} <= set(metrics)
     assert (tmp_path / "surface" / "planar.png").is_file()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("exp,on,off", [("planar_segment", "segment", "semicircle"),
+                                        ("planar_semicircle", "semicircle", "segment")])
+def test_figure1_the_current_moves_onto_the_metrics_shortest_curve(make_config, exp, on, off):
+    """2000 steps (minutes on 2 cores): most mass near the curve the metric makes shortest, little near the other.
+    Measured (2-core CPU, outputs/figures/cpu): segment run 0.44 vs 0.12, semicircle run 0.50 vs 0.06."""
+    from deepcurrents.training import train
+
+    metrics = train(make_config([f"+exp={exp}"]))
+    assert metrics[f"mass_fraction_near_{on}"] > 0.3, metrics
+    assert metrics[f"mass_fraction_near_{off}"] < 0.2, metrics

@@ -70,7 +70,7 @@ def figure1(run_dirs: dict[str, Path], path) -> Path:
         s = {k: z[k] for k in ("coords", "f", "alpha", "omega")}
         _draw_f_and_alpha(axes[row, 0], s, z["start"], z["end"], f"{label}: f and α")
         _draw_density(axes[row, 1], s, z["start"], z["end"], {"segment": "c--", "semicircle": "w:"},
-                      f"{label}: |ω| (log); dashed: segment, dotted: semicircle")
+                      f"{label}: |ω| (log)\ndashed: segment, dotted: semicircle")
     for ax in axes.ravel():
         ax.set_xticks([]), ax.set_yticks([])
     return save_figure(fig, path)
