@@ -29,14 +29,16 @@ class CurrentObjective:
 
     Args:
         metric: callable (omega (B,N,3), batch) → (B,N) densities; Euclidean by default.
+        biot_savart_method: "fused" (fast) or "reference" (eq. 15 as written; the benchmark's baseline).
     """
 
-    def __init__(self, metric=None):
+    def __init__(self, metric=None, biot_savart_method: str = "fused"):
         self.metric = metric or EuclideanMetric()
+        self.biot_savart_method = biot_savart_method
 
     def boundary_form(self, batch: dict) -> torch.Tensor:
         """α♯ at the batch's points (B, N, 3): the Biot–Savart form of its segments (eq. 15)."""
-        return biot_savart(batch["points"], batch["segments"])
+        return biot_savart(batch["points"], batch["segments"], method=self.biot_savart_method)
 
     def __call__(self, field, batch: dict) -> dict[str, torch.Tensor]:
         x = batch["points"]

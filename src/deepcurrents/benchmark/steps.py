@@ -9,8 +9,9 @@ Scenarios (points per step, conditioning):
 
 Implementations:
     literal      the paper written out (`benchmark/literal.py`): autograd with create_graph.
-    framework    CurrentModule + CurrentObjective with model.grad=autograd (the straightforward path).
-    fast_fp32    the same module with model.grad=explicit, fp32.
+    framework    CurrentModule + CurrentObjective with model.grad=autograd and eq. 15 as written (the
+                 straightforward path).
+    fast_fp32    the same module with model.grad=explicit, fp32, and the fused Biot–Savart form.
     fast_bf16    explicit, bf16 matrix products.
     fast_bf16_compiled  explicit, bf16, torch.compile'd elementwise kernels.
 """
@@ -64,8 +65,8 @@ class ProjectedMetric:
 class ReconObjective:
     """Current loss with the projected metric plus the surface hinge loss (eq. 24), through the framework."""
 
-    def __init__(self):
-        self.current = CurrentObjective(ProjectedMetric())
+    def __init__(self, biot_savart_method: str = "fused"):
+        self.current = CurrentObjective(ProjectedMetric(), biot_savart_method)
 
     def __call__(self, field, batch):
         terms = self.current(field, batch)
@@ -130,7 +131,9 @@ class Step:
             field = CodedField(enc, dec, sc["cond_dim"], **kw)
         else:
             field = build_field(enc, 256, 4, "softplus", 0, **kw)
-        objective = ReconObjective() if scenario == "recon" else CurrentObjective()
+        # The straightforward path evaluates eq. 15 as written; the fast rows use the fused form.
+        method = "reference" if impl == "framework" else "fused"
+        objective = ReconObjective(method) if scenario == "recon" else CurrentObjective(biot_savart_method=method)
         self.module = CurrentModule(field, objective, functools.partial(torch.optim.Adam, lr=PAPER_LR)).to(self.device)
         self.opt = self.module.configure_optimizers()
 
