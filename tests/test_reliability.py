@@ -175,3 +175,13 @@ def test_resume_is_exact_for_the_data_driven_applications(tmp_path, app):
     full = _params(tmp_path / "full" / "checkpoints" / "last.ckpt")
     resumed = _params(tmp_path / "resumed" / "checkpoints" / "last.ckpt")
     assert _same(full, resumed)
+
+
+def test_a_training_step_that_cannot_fit_fails_before_training_with_the_estimate(tmp_path):
+    """10⁸ points per step of the paper network would need ~1 TB: refused at build time with the numbers."""
+    r = subprocess.run([sys.executable, str(ROOT / "src" / "train.py"), "data.points_per_step=100000000",
+                        "logger=none", f"hydra.run.dir={tmp_path}"], capture_output=True, text=True, cwd=ROOT,
+                       timeout=300, check=False)
+    assert r.returncode == 2, r.stderr[-2000:]
+    assert "a training step on 100000000 points" in r.stderr and "GiB" in r.stderr and "Traceback" not in r.stderr
+    assert not (tmp_path / "checkpoints").exists()

@@ -15,6 +15,7 @@ import deepcurrents.resolvers  # noqa: F401  (registers ${run_group:...} used by
 from deepcurrents.errors import ConfigError
 from deepcurrents.systems.current_module import CurrentModule
 from deepcurrents.systems.safety import AtomicCheckpointIO
+from deepcurrents.utils.memory import points_per_training_step, require_memory, training_step_bytes
 
 log = logging.getLogger(__name__)
 
@@ -33,6 +34,11 @@ def build(cfg: DictConfig):
         torch.set_num_threads(int(cfg.num_threads))
     datamodule = hydra.utils.instantiate(cfg.data)
     field = hydra.utils.instantiate(cfg.model)
+    points = points_per_training_step(cfg.data)
+    require_memory(training_step_bytes(points, field),
+                   f"a training step on {points[0]} points (+ {points[1]} surface-loss evaluations)",
+                   "lower the points per step (data.points_per_step / points_per_shape, surface points, "
+                   "shapes_per_batch) or the network size")
     objective = hydra.utils.instantiate(cfg.objective)
     module = CurrentModule(
         field=field,

@@ -37,20 +37,20 @@ def figure_runs(figure: str, preset: str = "cpu") -> dict[str, list[str]]:
     if figure == "fig1":
         return {"planar_segment": ["+exp=planar_segment"], "planar_semicircle": ["+exp=planar_semicircle"]}
     if figure == "fig3":
-        short = ["trainer.max_steps=2000", "scheduler.step_size=700", "logger=csv"] if cpu else []
+        short = ["trainer.max_steps=1000", "scheduler.step_size=350", "logger=csv"] if cpu else []
         return {f"minimal_{c}": [f"+exp=minimal_{c}", *short] for c in MINIMAL_CURVES}
     if figure == "fig4":
         if cpu:
-            return {"recon_hand": ["+exp=recon_hand_quick", "trainer.max_steps=400", "scheduler.step_size=130",
+            return {"recon_hand": ["+exp=recon_hand_quick", "trainer.max_steps=300", "scheduler.step_size=100",
                                    "callbacks.surface.every_n_steps=0", "mesh.resolution=96"]}
         return {f"recon_{c}": [f"+exp=recon_{c}"] for c in ("hand", "head", "foot", "torso")}
     if figure == "fig5":
         if cpu:
-            return {"shape_space_hands": ["+exp=hands_cpu", "trainer.max_steps=800", "scheduler.step_size=270",
+            return {"shape_space_hands": ["+exp=hands_cpu", "trainer.max_steps=500", "scheduler.step_size=170",
                                           "data.heldout_shapes=[]"]}
         return {"shape_space_hands": ["+exp=hands"]}
     if figure == "fig6":
-        short = ["+exp=recon_hand_quick", *CPU_ABLATION_NETWORK, "trainer.max_steps=250", "scheduler.step_size=85",
+        short = ["+exp=recon_hand_quick", *CPU_ABLATION_NETWORK, "trainer.max_steps=150", "scheduler.step_size=50",
                  "callbacks.surface.every_n_steps=0", "mesh.resolution=96"] if cpu else ["+exp=recon_hand"]
         return {f"ablation_{a}": [*short, f"+ablation={a}"] for a in ABLATIONS}
     raise ConfigError(f"unknown figure {figure!r}; known: fig1, fig3, fig4, fig5, fig6")
