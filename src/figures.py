@@ -7,8 +7,8 @@
     python src/figures.py fig6            # the §5.4 ablation row
     python src/figures.py all             # every one (make figures)
 
-Options (key=value): preset=cpu|paper (cpu: shortened runs that fit a 2-core machine; paper: the published
-experiments), out=docs/figures, runs=outputs/figures, threads=N (torch threads of each run, e.g. 1 when
+Options (key=value): preset=cpu|paper|tiny (cpu: shortened runs that fit a 2-core machine; paper: the published
+experiments; tiny: a smoke test of the pipeline), out=docs/figures, runs=outputs/figures, threads=N (torch threads of each run, e.g. 1 when
 another job shares a small machine). The runs a figure needs are trained into
 <runs>/<preset>/<name>/ first (a finished run is reused, a killed one resumed); then <out>/<figure>.png.
 """
@@ -23,7 +23,7 @@ from deepcurrents.cli import parse_key_values, run_reporting_errors
 
 REPO = Path(__file__).resolve().parents[1]
 FIGURES = ("fig1", "fig3", "fig4", "fig5", "fig6")
-USAGE = ("python src/figures.py fig1|fig3|fig4|fig5|fig6|all [preset=cpu|paper] [out=docs/figures] "
+USAGE = ("python src/figures.py fig1|fig3|fig4|fig5|fig6|all [preset=cpu|paper|tiny] [out=docs/figures] "
          "[runs=outputs/figures] [threads=N]")
 
 

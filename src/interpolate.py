@@ -114,7 +114,8 @@ def interpolate(argv: list[str]) -> dict:
             report["grid_cells"].append({"code_t": float(s), "boundary_t": float(t), **m})
             ax = fig.add_subplot(steps, steps, r * steps + c + 1, projection="3d")
             draw(ax, v, f, lps, f"code {s:.2f}, Γ {t:.2f}" + ("" if len(f) else " (empty)"))
-    fig.suptitle(f"{cfg.data.category}: rows interpolate identity codes {a}→{b}, columns boundaries {a}→{b}")
+    fig.suptitle(f"{cfg.data.category}: rows interpolate identity codes {a}→{b},\ncolumns boundaries {a}→{b}",
+                 fontsize=9 if steps < 4 else 12)
     fig.tight_layout()
     fig.savefig(out / "grid.png")
     plt.close(fig)

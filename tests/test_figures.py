@@ -86,3 +86,19 @@ def test_figure_command_explains_bad_arguments(args, expect, tmp_path):
     r = subprocess.run([sys.executable, str(ROOT / "src" / "figures.py"), *args, f"runs={tmp_path}"],
                        capture_output=True, text=True, cwd=ROOT, timeout=120, check=False)
     assert r.returncode == 2 and expect in r.stderr and "Traceback" not in r.stderr, r.stderr
+
+
+def test_every_figure_command_runs_end_to_end_at_the_tiny_preset(tmp_path):
+    """`make figures` in miniature: each figure trains its runs (3 steps, tiny networks), evaluates and draws."""
+    if not (ROOT / "data" / "prepared" / "hands" / "manifest.json").is_file():
+        pytest.skip("data/prepared/hands missing: run `python -m data_prep` (make prep)")
+    r = subprocess.run([sys.executable, str(ROOT / "src" / "figures.py"), "all", "preset=tiny", "threads=1",
+                        f"out={tmp_path / 'out'}", f"runs={tmp_path / 'runs'}"], capture_output=True, text=True,
+                       cwd=ROOT, timeout=900, check=False)
+    assert r.returncode == 0, r.stderr[-4000:]
+    for fig in ("fig1", "fig3", "fig4", "fig5", "fig6"):
+        assert (tmp_path / "out" / f"{fig}.png").stat().st_size > 20_000, fig
+    runs = tmp_path / "runs" / "tiny"
+    assert (runs / "planar_semicircle" / "surface" / "field.npz").is_file()
+    assert (runs / "shape_space_hands" / "interpolation" / "grid.png").is_file()
+    assert sorted(p.name for p in runs.glob("ablation_*")) == ["ablation_full", "ablation_no_rff"]

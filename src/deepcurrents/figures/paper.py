@@ -26,14 +26,41 @@ MINIMAL_CURVES = ("trefoil", "hopf", "borromean")
 ABLATIONS = ("full", "no_rff", "no_surface_loss", "no_boundary_weighting", "relu")
 # The §5.4 ablation on the CPU preset uses hands_cpu's smaller network so that five runs fit in minutes.
 CPU_ABLATION_NETWORK = ["model.encoding.num_frequencies=256", "model.width=128", "model.hidden_layers=3"]
-PRESETS = ("cpu", "paper")
+PRESETS = ("cpu", "paper", "tiny")
+# The `tiny` preset: the `cpu` runs shrunk to a few steps of a tiny network, a smoke test of every figure's
+# whole pipeline (train, evaluate, draw) for the tests; the pictures mean nothing.
+TINY_COMMON = ["trainer.max_steps=3", "scheduler.step_size=1", "logger=none", "trainer.enable_progress_bar=false",
+               "mesh.resolution=24", "mesh.mass_samples=1024"]
+TINY_MODEL = ["model.encoding.num_frequencies=16", "model.width=16", "model.hidden_layers=2"]
+TINY = {
+    "fig1": [*TINY_MODEL, "data.points_per_step=256"],
+    "fig3": ["model=tiny", "data.points_per_step=256"],
+    "fig4": ["model=tiny", "data.points_per_step=256", "data.surface_points_per_step=256", "data.eval_samples=2000"],
+    "fig5": [*TINY_MODEL, "model.latent_dim=8", "model.boundary_channels=8", "data.shapes_per_batch=2",
+             "data.points_per_shape=128", "data.surface_points_per_shape=128", "data.num_workers=0",
+             "data.eval_samples=2000", "data.eval_shapes=[0]"],
+    "fig6": ["model=tiny", "data.points_per_step=256", "data.surface_points_per_step=256", "data.eval_samples=2000"],
+}
+# Grid of the volume renders of Figure 3 per preset (cells per axis over U).
+FIG3_VOLUME_RESOLUTION = {"cpu": 80, "paper": 128, "tiny": 24}
+# Interpolation grid of Figure 5 per preset: (steps per axis, marching-cubes resolution).
+FIG5_GRID = {"cpu": (4, 64), "paper": (5, 128), "tiny": (2, 24)}
 
 
 def figure_runs(figure: str, preset: str = "cpu") -> dict[str, list[str]]:
     """{run name: train.py overrides} of the runs a figure needs."""
-    cpu = preset == "cpu"
     if preset not in PRESETS:
         raise ConfigError(f"unknown preset {preset!r}; known: {', '.join(PRESETS)}")
+    runs = _figure_runs(figure, "cpu" if preset == "tiny" else preset)
+    if preset == "tiny":
+        if figure == "fig6":
+            runs = dict(list(runs.items())[:2])
+        runs = {name: [*ov, *TINY_COMMON, *TINY[figure]] for name, ov in runs.items()}
+    return runs
+
+
+def _figure_runs(figure: str, preset: str) -> dict[str, list[str]]:
+    cpu = preset == "cpu"
     if figure == "fig1":
         return {"planar_segment": ["+exp=planar_segment"], "planar_semicircle": ["+exp=planar_semicircle"]}
     if figure == "fig3":
@@ -118,8 +145,9 @@ def _stack_images(items: list[tuple[str, Path]], path: Path, title: str, width: 
     if not items:
         raise ConfigError(f"no images to put into {path}")
     imgs = [plt.imread(p) for _, p in items]
-    h = sum(width * im.shape[0] / im.shape[1] for im in imgs)
-    fig, axes = plt.subplots(len(imgs), 1, figsize=(width, h + 0.4 * len(imgs)), squeeze=False, dpi=90)
+    aspects = [im.shape[0] / im.shape[1] for im in imgs]
+    fig, axes = plt.subplots(len(imgs), 1, figsize=(width, width * sum(aspects) + 0.4 * len(imgs)), squeeze=False,
+                             dpi=90, gridspec_kw={"height_ratios": aspects})
     for ax, (label, _), im in zip(axes[:, 0], items, imgs):
         ax.imshow(im)
         ax.set_title(label, fontsize=10)
@@ -132,12 +160,13 @@ def draw_fig4(runs: dict[str, Path], path: Path) -> Path:
                          "Figure 4: targets (top rows) and reconstructions (bottom rows)")
 
 
-def draw_fig5(runs: dict[str, Path], path: Path, repo: Path) -> Path:
+def draw_fig5(runs: dict[str, Path], path: Path, repo: Path, preset: str = "cpu") -> Path:
     run = runs["shape_space_hands"]
     out = run / "interpolation"
+    steps, resolution = FIG5_GRID[preset]
     if not (out / "grid.png").is_file():
         cmd = [sys.executable, str(repo / "src" / "interpolate.py"), f"ckpt={run / 'checkpoints' / 'last.ckpt'}",
-               "a=0", "b=3", "steps=4", "resolution=64", f"out={out}"]
+               "a=0", "b=3", f"steps={steps}", f"resolution={resolution}", f"out={out}"]
         r = subprocess.run(cmd, cwd=repo, check=False)
         if r.returncode != 0:
             raise ConfigError(f"interpolation of {run} failed (exit {r.returncode})")
@@ -181,7 +210,9 @@ def make_figure(figure: str, out_dir: Path, runs_dir: Path, repo: Path, preset: 
     runs = {name: ensure_run(name, ov, runs_dir / preset, repo, extra)
             for name, ov in figure_runs(figure, preset).items()}
     path = out_dir / f"{figure}.png"
-    draw = {"fig1": draw_fig1, "fig3": draw_fig3, "fig4": draw_fig4, "fig6": draw_fig6}
+    draw = {"fig1": draw_fig1, "fig4": draw_fig4, "fig6": draw_fig6}
+    if figure == "fig3":
+        return draw_fig3(runs, path, FIG3_VOLUME_RESOLUTION[preset])
     if figure == "fig5":
-        return draw_fig5(runs, path, repo)
+        return draw_fig5(runs, path, repo, preset)
     return draw[figure](runs, path)
