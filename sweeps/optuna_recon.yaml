@@ -30,5 +30,5 @@ hydra:
       model.encoding.sigma: interval(0.5, 8.0)
       model.encoding.num_frequencies: choice(256, 512, 1024)
       model.width: choice(128, 256, 512)
-      model.hidden_layers: range(2, 6)
+      model.hidden_layers: range(2, 6)   # 2..6: the Optuna sweeper makes range() an integer interval with its end
       optimizer.lr: tag(log, interval(1e-4, 3e-3))

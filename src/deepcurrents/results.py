@@ -150,7 +150,12 @@ def plot_metric(rows: list[dict], metric: str, param: str, path: Path) -> Path:
         order = sorted(range(len(pts)), key=lambda i: xs[i])
         ax.plot([xs[i] for i in order], [pts[i][1] for i in order], "o-")
         if min(xs) > 0 and max(xs) / min(xs) > 10:
+            from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
+
             ax.set_xscale("log")
+            ax.xaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+            ax.xaxis.set_major_formatter(ScalarFormatter())
+            ax.xaxis.set_minor_formatter(NullFormatter())
     else:
         labels = list(dict.fromkeys(x for x, _ in pts))
         ax.plot([labels.index(x) for x, _ in pts], [y for _, y in pts], "o")
