@@ -1,0 +1,103 @@
+"""Does the shape-space augmentation keep up with training? Samples/s of the pipeline against the step's use.
+
+    python -m deepcurrents.benchmark.data_supply [--exp hands] [--workers 1] [--steps 6] [--threads 1]
+
+For the experiment's batch (paper: 8 augmented hands × (4000 + 4000) points), times
+1. one batch of the augmentation pipeline alone (harmonic-skinning deformation of every mesh, closest points
+   for the metric, boundary weights, surface samples: `ShapeSpaceStream.sample`), in this process;
+2. training steps fed by the real DataLoader with `--workers` worker processes, measuring how long each step
+   waits in `next()` for its batch (the data wait) besides the step itself.
+Writes bench_results/data_supply_<exp>_<time>.json and prints the wait as a share of the step time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+from pathlib import Path
+
+import hydra
+import torch
+from hydra import compose, initialize_config_dir
+from torch.utils.data import DataLoader
+
+from deepcurrents.data.minimal import step_generator
+from deepcurrents.systems.current_module import CurrentModule
+
+REPO = Path(__file__).resolve().parents[3]
+
+
+def build(exp: str, overrides: list[str]):
+    with initialize_config_dir(str(REPO / "conf"), version_base="1.3"):
+        cfg = compose("train", overrides=[f"+exp={exp}", f"paths.root_dir={REPO}", "logger=none", *overrides])
+    dm = hydra.utils.instantiate(cfg.data)
+    module = CurrentModule(hydra.utils.instantiate(cfg.model), hydra.utils.instantiate(cfg.objective),
+                           hydra.utils.instantiate(cfg.optimizer))
+    return cfg, dm, module
+
+
+def run(exp: str = "hands", workers: int = 1, steps: int = 6, overrides: list[str] | None = None) -> dict:
+    cfg, dm, module = build(exp, overrides or [])
+    stream = dm.stream()
+    sample_s = []
+    for k in range(3):
+        t = time.perf_counter()
+        stream.sample(step_generator(dm.seed, k))
+        sample_s.append(time.perf_counter() - t)
+    opt = module.configure_optimizers()
+    loader = iter(DataLoader(stream, batch_size=None, num_workers=workers, persistent_workers=workers > 0))
+    wait_s, step_s = [], []
+    for k in range(steps + 1):  # the first step warms up (worker start, first batch) and is not counted
+        t0 = time.perf_counter()
+        batch = next(loader)
+        t1 = time.perf_counter()
+        loss, _ = module.total_loss(batch)
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        t2 = time.perf_counter()
+        if k:
+            wait_s.append(t1 - t0)
+            step_s.append(t2 - t1)
+    sample, step, wait = statistics.median(sample_s), statistics.median(step_s), statistics.median(wait_s)
+    d = cfg.data
+    return {"exp": exp, "workers": workers, "threads": torch.get_num_threads(), "batch_shapes": d.shapes_per_batch,
+            "points_per_shape": d.points_per_shape, "surface_points_per_shape": d.surface_points_per_shape,
+            "augmentation_batch_s": sample, "augmented_shapes_per_s": d.shapes_per_batch / sample,
+            "train_step_s": step, "data_wait_s": wait, "data_wait_share_of_step": wait / step,
+            "supply_over_demand": workers * step / sample if workers else None,
+            "sample_s_all": sample_s, "step_s_all": step_s, "wait_s_all": wait_s}
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--exp", default="hands")
+    ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--steps", type=int, default=6)
+    ap.add_argument("--threads", type=int, default=None)
+    ap.add_argument("--out", default=str(REPO / "bench_results"))
+    ap.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. data.shapes_per_batch=4")
+    a = ap.parse_args(argv)
+    if a.threads:
+        torch.set_num_threads(a.threads)
+    from deepcurrents.benchmark.run import loadavg
+
+    load0 = loadavg()
+    r = run(a.exp, a.workers, a.steps, a.overrides)
+    r.update(loadavg_start=load0, loadavg_end=loadavg(), torch=torch.__version__, overrides=a.overrides)
+    print(f"[data] {a.exp}: {r['batch_shapes']} shapes × ({r['points_per_shape']} + {r['surface_points_per_shape']}) "
+          f"points; augmentation {r['augmentation_batch_s']:.2f} s/batch ({r['augmented_shapes_per_s']:.1f} shapes/s), "
+          f"step {r['train_step_s']:.2f} s, data wait {r['data_wait_s'] * 1e3:.0f} ms = "
+          f"{100 * r['data_wait_share_of_step']:.1f}% of the step with {a.workers} worker(s)")
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"data_supply_{a.exp}_{time.strftime('%Y%m%d_%H%M%S')}.json"
+    path.write_text(json.dumps(r, indent=2))
+    print(f"[data] wrote {path}")
+    return r
+
+
+if __name__ == "__main__":
+    main()
