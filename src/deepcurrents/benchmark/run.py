@@ -200,11 +200,11 @@ def main(argv=None) -> dict:
         from deepcurrents.benchmark.quality import precision_quality
 
         result["quality"] = precision_quality(("circle",), steps=a.quality_steps)
-    print_table(result)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     name = f"bench_{device.type}_{'quick' if quick else 'full'}_{time.strftime('%Y%m%d_%H%M%S')}.json"
-    (out / name).write_text(json.dumps(result, indent=2))
+    (out / name).write_text(json.dumps(result, indent=2))  # before printing: a display bug loses nothing
+    print_table(result)
     print(f"[bench] wrote {out / name}")
     return result
 
@@ -241,7 +241,7 @@ def print_table(result: dict) -> None:
                   f"{r['points_per_s'] / 1e3:8.1f} {r['flop_per_s'] / 1e9:8.1f} "
                   f"{100 * r['fraction_of_fp32_peak']:7.1f} {100 * r['fraction_of_bf16_peak']:7.1f} "
                   f"{r.get('speedup_vs_framework', float('nan')):6.2f} {r.get('speedup_vs_literal', float('nan')):6.2f} "
-                  f"{mem if mem is None else round(mem):>8}")
+                  f"{'-' if mem is None else round(mem):>8}")
     for q in result.get("quality", []):
         print(f"quality {q['boundary']} {q['precision']} {q['steps']} steps: mass area {q.get('mass_area')} "
               f"(vs fp32 {q.get('mass_area_vs_fp32')}), mesh area {q.get('mesh_area')}")
