@@ -36,7 +36,7 @@ test-full: install-data  ## every test, slow ones included
 bench: install  ## benchmarks; results in bench_results/*.json and a table on stdout
 	$(PY) src/bench.py
 
-figures: install-data  ## the paper's figures 1, 3-6 from this project's own runs (CPU preset, ~1 h): docs/figures/
+figures: install-data  ## the paper's figures 1, 3-6 from this project's own runs (CPU preset, ~2 h on 2 cores): docs/figures/
 	$(PY) -m data_prep
 	$(PY) src/figures.py all $(ARGS)
 
