@@ -3,7 +3,7 @@
 `src/figures.py` trains the runs a figure needs (each in its own folder, skipped once it has finished,
 resumed if it was killed), then draws the figure into one PNG. Presets:
 - `cpu`: shortened schedules (0.2–3 % of the published steps) and smaller evaluation that fit a 2-core
-  machine (about an hour for all); coarse, illustrations of the pipeline rather than the paper's quality;
+  machine (about two hours for all, measured); coarse, illustrations of the pipeline rather than the paper's quality;
 - `paper`: the published experiments unchanged (GPU; hours to days);
 - `tiny`: a few steps of tiny networks, a smoke test of the pipeline (the tests use it).
 """
