@@ -19,22 +19,18 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives beside this script
+from deepcurrents.results import override_lines
+
 # Columns of the table, in order (the metrics SurfaceExport writes for reconstruction).
 COLUMNS = ("chamfer_target_to_recon", "chamfer_recon_to_target", "chamfer_symmetric", "normal_consistency",
            "oriented_normal_consistency", "fscore@0.01", "boundary_error", "mesh_area_rel_error")
 
 
-def job_overrides(job: Path) -> list[str]:
-    overrides = job / ".hydra" / "overrides.yaml"
-    if not overrides.is_file():
-        return []
-    return [ln.strip()[2:] for ln in overrides.read_text().splitlines() if ln.strip().startswith("- ")]
-
-
 def collect(root: Path) -> list[dict]:
     rows = []
     jobs = sorted((p for p in root.iterdir() if p.is_dir() and p.name.isdigit()), key=lambda p: int(p.name))
-    overrides = {job: job_overrides(job) for job in jobs}
+    overrides = {job: override_lines(job) for job in jobs}
     shared = set.intersection(*(set(o) for o in overrides.values())) if len(jobs) > 1 else set()
     for job in jobs:
         m = job / "surface" / "metrics.json"

@@ -34,8 +34,7 @@ def log_media(loggers, folder: Path, step: int, prefix: str = "surface") -> int:
             continue
         glb = ply.with_suffix(".glb")
         mesh.export(glb)
-        media[f"{prefix}/{ply.parent.relative_to(folder).as_posix()}/mesh".replace("/./", "/")] = \
-            wandb.Object3D(str(glb))
+        media["/".join([prefix, *ply.parent.relative_to(folder).parts, "mesh"])] = wandb.Object3D(str(glb))
     for lg in wandb_loggers:
         lg.log_metrics(media, step=step)  # as scalars are logged: with "trainer/global_step"
     return len(media)

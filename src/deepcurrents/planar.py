@@ -176,9 +176,10 @@ class PlanarPairData(pl.LightningDataModule):
         field.npz, planar.png and metrics.json to out_dir."""
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
+        was_training = field.training
         field.eval()
         s = self.sample_current(field)
-        field.train()
+        field.train(was_training)
         density = np.linalg.norm(s["omega"], axis=-1)
         lo, hi = self.domain
         cell = ((hi - lo) / density.shape[0]) ** 2

@@ -38,16 +38,20 @@ def _run_sort_key(p: Path):
     return (str(p.parent), int(p.name) if p.name.isdigit() else math.inf, p.name)
 
 
+def override_lines(run: Path) -> list[str]:
+    """The run's command-line overrides as Hydra saved them (`.hydra/overrides.yaml`), e.g. ["+exp=a", "seed=1"]."""
+    import yaml
+
+    f = run / ".hydra" / "overrides.yaml"
+    return [str(o) for o in (yaml.safe_load(f.read_text()) or [])] if f.is_file() else []
+
+
 def overrides_of(run: Path) -> dict[str, str]:
     """The run's command-line overrides as {key: value} (leading + / ~ kept off the key)."""
-    f = run / ".hydra" / "overrides.yaml"
     out: dict[str, str] = {}
-    if f.is_file():
-        for line in f.read_text().splitlines():
-            line = line.strip()
-            if line.startswith("- "):
-                key, _, value = line[2:].strip().strip("'\"").partition("=")
-                out[key.lstrip("+~")] = value
+    for line in override_lines(run):
+        key, _, value = line.partition("=")
+        out[key.lstrip("+~")] = value
     return out
 
 

@@ -19,6 +19,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from omegaconf import OmegaConf
 
 from deepcurrents.errors import ConfigError
 from deepcurrents.render import draw_surface, save_figure
@@ -185,8 +186,7 @@ def draw_fig6(runs: dict[str, Path], path: Path) -> Path:
     from deepcurrents.data.reconstruction import load_target
 
     view = (25, -60)
-    first = next(iter(runs.values()))
-    _, cfg = _load_run_field(first)
+    cfg = OmegaConf.load(next(iter(runs.values())) / "config.yaml")  # every ablation has the same target
     target = load_target(cfg.data.root, cfg.data.category, int(cfg.data.index))
     tv = target.vertices.numpy()
     centre = 0.5 * (tv.min(0) + tv.max(0))

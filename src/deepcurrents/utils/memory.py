@@ -42,7 +42,7 @@ SURFACE_EVAL_COPIES = 3
 def points_per_training_step(data_cfg) -> tuple[int, int]:
     """(current-loss points, surface-loss evaluations) per step implied by a data config: uniform samples, and two
     offset evaluations per surface sample (eq. 24); times the meshes per batch for shape spaces."""
-    get = data_cfg.get if hasattr(data_cfg, "get") else (lambda k, d=None: getattr(data_cfg, k, d))
+    get = data_cfg.get  # a DictConfig or a dict
     if get("points_per_shape") is not None:
         shapes = int(get("shapes_per_batch") or 1)
         return shapes * int(get("points_per_shape")), 2 * shapes * int(get("surface_points_per_shape") or 0)
