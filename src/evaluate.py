@@ -11,7 +11,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives beside this script
 
-from deepcurrents.cli import parse_key_values, run_reporting_errors
+from deepcurrents.cli import parse_key_values, run_script
 
 # What each datamodule is, for the report (a checkpoint of any application can be evaluated).
 APPLICATIONS = {
@@ -53,4 +53,4 @@ def evaluate(argv: list[str]) -> dict:
 
 
 if __name__ == "__main__":
-    run_reporting_errors(evaluate, sys.argv[1:])
+    run_script(evaluate, sys.argv[1:], __doc__)

@@ -19,7 +19,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives beside this script
 
-from deepcurrents.cli import parse_key_values, run_reporting_errors
+from deepcurrents.cli import parse_key_values, run_script
 
 REPO = Path(__file__).resolve().parents[1]
 FIGURES = ("fig1", "fig3", "fig4", "fig5", "fig6")
@@ -49,4 +49,4 @@ def main(argv: list[str]) -> list[Path]:
 
 
 if __name__ == "__main__":
-    run_reporting_errors(main, sys.argv[1:])
+    run_script(main, sys.argv[1:], __doc__)

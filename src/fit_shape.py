@@ -11,7 +11,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives beside this script
 
-from deepcurrents.cli import parse_key_values, run_reporting_errors
+from deepcurrents.cli import parse_key_values, run_script
 from deepcurrents.errors import ConfigError
 
 KEYS = ("ckpt", "index", "steps", "lr", "out", "resolution")
@@ -47,4 +47,4 @@ def fit_shape(argv: list[str]) -> dict:
 
 
 if __name__ == "__main__":
-    run_reporting_errors(fit_shape, sys.argv[1:])
+    run_script(fit_shape, sys.argv[1:], __doc__)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives beside this script
 
-from deepcurrents.cli import parse_key_values, run_reporting_errors
+from deepcurrents.cli import parse_key_values, run_script
 from deepcurrents.errors import ConfigError
 
 KEYS = ("ckpt", "a", "b", "steps", "out", "resolution", "loop", "scales", "view")
@@ -139,4 +139,4 @@ def interpolate(argv: list[str]) -> dict:
 
 
 if __name__ == "__main__":
-    run_reporting_errors(interpolate, sys.argv[1:])
+    run_script(interpolate, sys.argv[1:], __doc__)

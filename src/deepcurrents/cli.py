@@ -66,3 +66,14 @@ def parse_key_values(argv: list[str], keys: tuple[str, ...], required: tuple[str
     if missing:
         raise ConfigError(f"missing {', '.join(missing)}; usage: {usage}")
     return args
+
+
+HELP_FLAGS = ("-h", "--help")
+
+
+def run_script(fn, argv: list[str], doc: str | None):
+    """The entry point of a key=value script: `-h`/`--help` prints the script's docstring, else `fn(argv)`."""
+    if any(a in HELP_FLAGS for a in argv):
+        print((doc or "").strip())
+        sys.exit(0)
+    return run_reporting_errors(fn, argv)
