@@ -4,7 +4,7 @@ PY ?= python
 # run `make install TORCH_SPEC=` to keep it.
 TORCH_SPEC ?= torch==2.13.0
 
-.PHONY: help install install-data prep demo train test test-full bench figures lint clean
+.PHONY: help install install-data prep demo demo-disk train test test-full bench figures lint clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-12s %s\n", $$1, $$2}'
@@ -19,7 +19,16 @@ install-data: install  ## also install the default dataset source (anny)
 prep: install-data  ## prepare the default body-part datasets into data/prepared
 	$(PY) -m data_prep
 
-demo: install  ## a short minimal-surface run: checkpoint, mesh.ply and surface.png in outputs/demo/
+# One folder per `make demo`, named by the time it started (evaluated once, so train and interpolate agree).
+DEMO_STAMP := $(shell date +%Y-%m-%d_%H-%M-%S)
+DEMO_DIR ?= outputs/demo/$(DEMO_STAMP)
+
+demo: install-data  ## the main job: Anny hands -> a hand shape space sized for 2 CPU cores (~30 min) -> its Figure 5 grid
+	$(PY) -m data_prep 'categories=[hands]'
+	$(PY) src/train.py +exp=hands_cpu hydra.run.dir=$(DEMO_DIR)
+	$(PY) src/interpolate.py ckpt=$(DEMO_DIR)/checkpoints/last.ckpt a=0 b=3
+
+demo-disk: install  ## a short minimal surface (the disk spanning a circle, a few minutes): outputs/demo/
 	$(PY) src/train.py +exp=demo
 
 train: install  ## python src/train.py with ARGS, e.g. make train ARGS="+exp=minimal_trefoil"

@@ -1,5 +1,5 @@
 # @package _global_
-# The README's first command: a short minimal-surface run on 2 CPU cores (a few minutes) that writes a
+# `make demo-disk`: a short minimal-surface run on 2 CPU cores (a few minutes) that writes a
 # checkpoint, mesh.ply and surface.png of the disk spanning a circle.
 defaults:
   - override /boundary: circle
