@@ -4,9 +4,11 @@
     python src/collect_results.py multirun/optuna_recon/<time> --metrics chamfer_symmetric,fscore@0.01 \
         --plot chamfer_symmetric --x model.encoding.sigma
     python src/collect_results.py outputs/recon_hand outputs/recon_head --out results/recon
+    python src/collect_results.py multirun/recon_table1/<time> --group-by data.category   # Table 1 per category
 
 Writes <out>.csv (every override and metric of every run), <out>.md (the overrides that vary, the chosen
-metrics) and, with --plot/--x, <out>_<metric>_vs_<param>.png. <out> defaults to <first folder>/results.
+metrics), with --plot/--x <out>_<metric>_vs_<param>.png, and with --group-by PARAM <out>_by_<PARAM>.csv/.md
+(per value of PARAM: runs, mean ± std [min, max] of each metric). <out> defaults to <first folder>/results.
 Failed and unfinished runs are rows too, with their status and error.
 """
 
@@ -25,7 +27,7 @@ def _safe(name: str) -> str:
 
 def main(argv: list[str]) -> list[dict]:
     from deepcurrents.errors import ConfigError
-    from deepcurrents.results import collect, plot_metric, write_tables
+    from deepcurrents.results import collect, plot_metric, write_group_table, write_tables
 
     ap = argparse.ArgumentParser(prog="python src/collect_results.py", description=__doc__.splitlines()[0])
     ap.add_argument("folders", nargs="+", help="multirun folders or run folders")
@@ -33,6 +35,7 @@ def main(argv: list[str]) -> list[dict]:
     ap.add_argument("--metrics", help="comma-separated metrics for the Markdown table (default: all)")
     ap.add_argument("--plot", metavar="METRIC", help="plot this metric ...")
     ap.add_argument("--x", metavar="PARAM", help="... against this override (e.g. model.encoding.sigma)")
+    ap.add_argument("--group-by", metavar="PARAM", help="also a table per value of this override (e.g. data.category)")
     args = ap.parse_args(argv)
     if bool(args.plot) != bool(args.x):
         raise ConfigError("--plot METRIC and --x PARAM go together")
@@ -47,6 +50,9 @@ def main(argv: list[str]) -> list[dict]:
     if args.plot:
         written.append(plot_metric(rows, args.plot, args.x,
                                    stem.with_name(f"{stem.name}_{_safe(args.plot)}_vs_{_safe(args.x)}.png")))
+    if args.group_by:
+        written.extend(write_group_table(rows, args.group_by, stem, metrics or None))
+        print(written[-1].read_text())
     counts = {s: sum(r["status"] == s for r in rows) for s in ("ok", "failed", "unfinished")}
     print(f"{len(rows)} runs ({', '.join(f'{n} {s}' for s, n in counts.items() if n)}); wrote "
           + ", ".join(map(str, written)))

@@ -3,7 +3,8 @@
 The network is frozen and only a new identity code is optimised (`deepcurrents.code_fitting`) against prepared
 mesh `index` of the checkpoint's category (its boundary loops are given); the fitted shape is then meshed and
 compared with the mesh like a reconstruction. Options (key=value): index (required), steps (300), lr (1e-2),
-out (<ckpt dir>/../fit_<index>), resolution (the run's mesh.resolution).
+out (<ckpt dir>/../fit_<index>), resolution (the run's mesh.resolution), category (the mesh's category;
+default and only allowed value: the checkpoint's).
 """
 
 import sys
@@ -14,21 +15,18 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives be
 from deepcurrents.cli import parse_key_values, run_script
 from deepcurrents.errors import ConfigError
 
-KEYS = ("ckpt", "index", "steps", "lr", "out", "resolution")
+KEYS = ("ckpt", "category", "index", "steps", "lr", "out", "resolution")
 
 
 def fit_shape(argv: list[str]) -> dict:
     import hydra
 
-    from deepcurrents.checkpoint import load_field
-    from deepcurrents.models.shape_space import ShapeSpaceField
+    from deepcurrents.checkpoint import load_shape_space
 
     args = parse_key_values(argv, KEYS, ("ckpt", "index"),
                             "python src/fit_shape.py ckpt=path/to/last.ckpt index=<held-out mesh> [steps=300]")
     ckpt, index = Path(args["ckpt"]), int(args["index"])
-    field, cfg = load_field(ckpt)
-    if not isinstance(field, ShapeSpaceField):
-        raise ConfigError(f"{ckpt}: not a shape-space checkpoint (its model is {cfg.model.get('_target_')})")
+    field, cfg = load_shape_space(ckpt, args.get("category"))
     if index < field.num_shapes:
         raise ConfigError(f"index={index} is a training shape (0..{field.num_shapes - 1}) with its own code, not a "
                           f"held-out mesh: pick index >= {field.num_shapes}")

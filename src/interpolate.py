@@ -7,7 +7,8 @@ its interpolated boundary curve. Also a strip of boundary-only edits: shape a's 
 about its centroid. The config comes from the checkpoint; the loops from its prepared category.
 
 Options (key=value): a (0), b (1), steps (5), out (<ckpt dir>/../interpolation), resolution (64),
-loop (0: the loop the strip edits), scales (0.8,0.9,1.0,1.1,1.2), view (25,-60: elevation, azimuth).
+loop (0: the loop the strip edits), scales (0.8,0.9,1.0,1.1,1.2), view (25,-60: elevation, azimuth),
+category (the category a and b come from; default and only allowed value: the checkpoint's).
 Writes grid.png, strip.png and metrics.json (boundary error and faces of every cell).
 """
 
@@ -20,7 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives be
 from deepcurrents.cli import parse_key_values, run_script
 from deepcurrents.errors import ConfigError
 
-KEYS = ("ckpt", "a", "b", "steps", "out", "resolution", "loop", "scales", "view")
+KEYS = ("ckpt", "category", "a", "b", "steps", "out", "resolution", "loop", "scales", "view")
 
 
 def parse(argv: list[str]) -> dict:
@@ -60,18 +61,14 @@ def interpolate(argv: list[str]) -> dict:
     import numpy as np
     import torch
 
-    from deepcurrents.checkpoint import load_field
+    from deepcurrents.checkpoint import load_shape_space
     from deepcurrents.data.augmentation import scale_loop
     from deepcurrents.data.prepared import PreparedCategory
-    from deepcurrents.models.shape_space import ShapeSpaceField
     from deepcurrents.render import draw_surface
 
     args = parse(argv)
     ckpt = Path(args["ckpt"])
-    field, cfg = load_field(ckpt)
-    if not isinstance(field, ShapeSpaceField):
-        raise ConfigError(f"{ckpt}: not a shape-space checkpoint (its model is {cfg.model.get('_target_')}); "
-                          "train one with python src/train.py +exp=hands_cpu")
+    field, cfg = load_shape_space(ckpt, args.get("category"))
     a, b, steps = int(args.get("a", 0)), int(args.get("b", 1)), int(args.get("steps", 5))
     resolution, which = int(args.get("resolution", 64)), int(args.get("loop", 0))
     scales = [float(s) for s in args.get("scales", "0.8,0.9,1.0,1.1,1.2").split(",")]

@@ -102,3 +102,26 @@ def test_every_figure_command_runs_end_to_end_at_the_tiny_preset(tmp_path):
     assert (runs / "planar_semicircle" / "surface" / "field.npz").is_file()
     assert (runs / "shape_space_hands" / "interpolation" / "grid.png").is_file()
     assert sorted(p.name for p in runs.glob("ablation_*")) == ["ablation_full", "ablation_no_rff"]
+
+
+def test_group_table_gives_mean_std_min_max_per_value_and_counts_failed_runs(tmp_path):
+    from deepcurrents.results import group_summary, write_group_table
+
+    _fake_run(tmp_path / "0", ["data.category=hands", "data.index=0"], {"chamfer": 0.01})
+    _fake_run(tmp_path / "1", ["data.category=hands", "data.index=1"], {"chamfer": 0.03})
+    _fake_run(tmp_path / "2", ["data.category=heads", "data.index=0"], {"chamfer": 0.02})
+    _fake_run(tmp_path / "3", ["data.category=heads", "data.index=1"], error="MeshingError: empty")
+    _fake_run(tmp_path / "4", ["data.category=feet", "data.index=0"])  # unfinished
+    rows = collect([tmp_path])
+    by = {s["data.category"]: s for s in group_summary(rows, "data.category", ["chamfer"])}
+    assert list(by) == ["hands", "heads", "feet"]
+    assert by["hands"]["n"] == 2 and by["hands"]["chamfer/mean"] == pytest.approx(0.02)
+    assert by["hands"]["chamfer/std"] == pytest.approx(0.01 * 2 ** 0.5)  # sample std of {0.01, 0.03}
+    assert (by["hands"]["chamfer/min"], by["hands"]["chamfer/max"]) == (0.01, 0.03)
+    assert by["heads"]["n"] == 1 and by["heads"]["not_ok"] == 1 and by["heads"]["chamfer/std"] == 0.0
+    assert by["feet"]["n"] == 0 and by["feet"]["chamfer/mean"] is None
+    _, md = write_group_table(rows, "data.category", tmp_path / "results", ["chamfer"])
+    text = md.read_text()
+    assert "0.02 ± 0.014 [0.01, 0.03]" in text and "1 (+1 not ok)" in text and "0 (+1 not ok)" in text
+    with pytest.raises(ConfigError, match="no run has the override 'model.width'"):
+        group_summary(rows, "model.width")

@@ -379,6 +379,10 @@ def test_evaluate_names_the_application_of_a_checkpoint(tmp_path, capsys, one_th
     assert "mesh_area" in metrics and "chamfer_target_to_recon" not in metrics
     with pytest.raises(ConfigError, match="unknown argument"):
         script.evaluate(["checkpoint=x.ckpt"])
+    from deepcurrents.checkpoint import load_shape_space  # interpolate / fit_shape name what a checkpoint is
+
+    with pytest.raises(ConfigError, match="not a shape-space checkpoint .its model is deepcurrents.models.field.build_field"):
+        load_shape_space(tmp_path / "disk" / "checkpoints" / "last.ckpt")
 
 
 # ---------------------------------------------------------------- property tests: malformed target files

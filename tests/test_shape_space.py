@@ -234,6 +234,10 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread):
         script.interpolate([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "b=3"])
     with pytest.raises(ConfigError, match="unknown argument"):
         script.interpolate(["checkpoint=x"])
+    with pytest.raises(ConfigError, match="category=heads: .* is a shape space of hands"):
+        script.interpolate([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "category=heads"])
+    with pytest.raises(ConfigError, match="category=feet: .* is a shape space of hands"):
+        fit.fit_shape([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "index=7", "category=feet"])
 
 
 class ParamProbe(pl.Callback):

@@ -37,3 +37,21 @@ def load_field(path: str | Path, device: str = "cpu"):
     state = {k[len("field."):]: v for k, v in ckpt["state_dict"].items() if k.startswith("field.")}
     field.load_state_dict(state)
     return field.to(device).eval(), cfg
+
+
+def load_shape_space(path: str | Path, category: str | None = None):
+    """(ShapeSpaceField, config) of a shape-space checkpoint; a clear error for a checkpoint of another
+    application, or when `category` (the category the caller's shapes come from) is not the checkpoint's:
+    one shape space covers one category, so shapes of two categories cannot be interpolated or fitted in it."""
+    from deepcurrents.errors import ConfigError
+    from deepcurrents.models.shape_space import ShapeSpaceField
+
+    field, cfg = load_field(path)
+    if not isinstance(field, ShapeSpaceField):
+        raise ConfigError(f"{path}: not a shape-space checkpoint (its model is {cfg.model.get('_target_')}); "
+                          "train one with python src/train.py +exp=hands_cpu")
+    if category is not None and category != cfg.data.category:
+        raise ConfigError(f"category={category}: {path} is a shape space of {cfg.data.category}; shapes of another "
+                          f"category cannot be interpolated or fitted in it (train a shape space on {category}, "
+                          f"e.g. python src/train.py +exp={category}_cpu)")
+    return field, cfg

@@ -16,6 +16,8 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
+
 from deepcurrents.errors import ConfigError
 
 # Status of a run folder.
@@ -168,3 +170,51 @@ def plot_metric(rows: list[dict], metric: str, param: str, path: Path) -> Path:
     ax.set_ylabel(metric)
     ax.grid(alpha=0.3)
     return save_figure(fig, path, title=f"{metric} vs {param} ({len(pts)} runs)")
+
+
+def group_summary(rows: list[dict], param: str, metrics: list[str] | None = None) -> list[dict]:
+    """Per value of the override `param` (e.g. data.category), over its finished runs: n and the mean, sample
+    std (0 for one run), min and max of each metric. Rows come in first-seen order of the values; a value whose
+    runs all failed or are unfinished has n = 0 and keeps the count of those runs in `not_ok`."""
+    if not any(param in r["params"] for r in rows):
+        raise ConfigError(f"no run has the override {param!r}; overrides: {', '.join(varying_params(rows)) or 'none'}")
+    shown = metric_names([r for r in rows if r["status"] == OK] or rows, metrics)
+    groups: dict[str, list[dict]] = {}
+    for r in rows:
+        groups.setdefault(r["params"].get(param, "(unset)"), []).append(r)
+    out = []
+    for value, members in groups.items():
+        ok = [r for r in members if r["status"] == OK]
+        row = {param: value, "n": len(ok), "not_ok": len(members) - len(ok)}
+        for m in shown:
+            vals = np.array([r["metrics"][m] for r in ok if m in r["metrics"]], dtype=float)
+            stats = (vals.mean(), vals.std(ddof=1) if len(vals) > 1 else 0.0, vals.min(), vals.max()) if len(vals) \
+                else (None,) * 4
+            row.update({f"{m}/{s}": v for s, v in zip(("mean", "std", "min", "max"), stats)})
+        out.append(row)
+    return out
+
+
+def write_group_table(rows: list[dict], param: str, out_stem: Path, metrics: list[str] | None = None) -> tuple[Path, Path]:
+    """<out_stem>_by_<param>.csv (every statistic) and .md (mean ± std [min, max] per metric) of `group_summary`."""
+    summary = group_summary(rows, param, metrics)
+    stem = out_stem.with_name(f"{out_stem.name}_by_{param.replace('/', '_')}")
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    keys = list(summary[0])
+    csv_path, md_path = stem.with_suffix(".csv"), stem.with_suffix(".md")
+    with open(csv_path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, keys)
+        w.writeheader()
+        w.writerows(summary)
+    shown = [k[: -len("/mean")] for k in keys if k.endswith("/mean")]
+    header = [param, "runs", *shown]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for s in summary:
+        cells = [str(s[param]), f"{s['n']}" + (f" (+{s['not_ok']} not ok)" if s["not_ok"] else "")]
+        for m in shown:
+            mean = s[f"{m}/mean"]
+            cells.append("" if mean is None else
+                         f"{mean:.4g} ± {s[f'{m}/std']:.2g} [{s[f'{m}/min']:.4g}, {s[f'{m}/max']:.4g}]")
+        lines.append("| " + " | ".join(cells) + " |")
+    md_path.write_text("\n".join(lines) + "\n")
+    return csv_path, md_path
