@@ -4,6 +4,9 @@ checkpoint:
   save_last: true
   every_n_train_steps: 1000
   save_top_k: 0
+progress_bar:              # a tqdm bar over steps (dropped when trainer.enable_progress_bar=false)
+  _target_: deepcurrents.callbacks.StepProgressBar
+  refresh_rate: 10
 lr_monitor:
   _target_: pytorch_lightning.callbacks.LearningRateMonitor
   logging_interval: step

@@ -40,6 +40,15 @@ def log_media(loggers, folder: Path, step: int, prefix: str = "surface") -> int:
     return len(media)
 
 
+class StepProgressBar(pl.callbacks.TQDMProgressBar):
+    """Lightning's tqdm bar, labelled by steps: every run here is one endless epoch bounded by
+    `trainer.max_steps` (the samplers draw fresh points each step), so "Epoch 0/-2" said nothing."""
+
+    def on_train_epoch_start(self, trainer, *args) -> None:
+        super().on_train_epoch_start(trainer, *args)
+        self.train_progress_bar.set_description(f"train steps (max {trainer.max_steps})")
+
+
 class SurfaceExport(pl.Callback):
     """At the end of training (and every `every_n_steps` if > 0) mesh the current and write a PNG of it.
 
@@ -66,7 +75,7 @@ class SurfaceExport(pl.Callback):
                            step=trainer.global_step)
         log_media(trainer.loggers, self.out_dir / name, trainer.global_step)
         log.info("surface at step %d: %s -> %s", trainer.global_step,
-                 {k: round(v, 6) for k, v in metrics.items()}, self.out_dir / name)
+                 {k: round(float(v), 6) if isinstance(v, float) else v for k, v in metrics.items()}, self.out_dir / name)
         return metrics
 
     def on_train_batch_end(self, trainer, pl_module, outputs, batch, batch_idx):

@@ -52,6 +52,8 @@ def build(cfg: DictConfig):
     loggers = _instantiate_dict(cfg.get("logger"))
     if not loggers:  # Lightning refuses a learning-rate monitor without a logger (logger=none)
         callbacks = [c for c in callbacks if not isinstance(c, pl.callbacks.LearningRateMonitor)]
+    if not cfg.trainer.get("enable_progress_bar", True):  # ... and a progress bar when bars are off
+        callbacks = [c for c in callbacks if not isinstance(c, pl.callbacks.ProgressBar)]
     trainer = hydra.utils.instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False,
                                       plugins=[AtomicCheckpointIO()])
     return datamodule, module, trainer
@@ -79,7 +81,7 @@ def train(cfg: DictConfig) -> dict:
         log.info("resuming from %s", ckpt_path)
     trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt_path)
     if trainer.checkpoint_callback is not None:  # `last.ckpt` is the final state, not the last multiple of n
-        trainer.save_checkpoint(Path(trainer.checkpoint_callback.dirpath) / "last.ckpt")
+        trainer.save_checkpoint(Path(trainer.checkpoint_callback.dirpath) / "last.ckpt", weights_only=False)  # full: resumable
     metrics = {k: float(v) for k, v in trainer.callback_metrics.items() if v.numel() == 1}
     for cb in trainer.callbacks:
         metrics.update(getattr(cb, "metrics", {}) or {})
