@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import pytorch_lightning as pl
 import torch
+from omegaconf import OmegaConf
 
 from deepcurrents.data.augmentation import (
     AugmentParams,
@@ -190,6 +191,20 @@ def test_paper_experiments_have_the_paper_settings(exp, loops, tmp_path):
     assert cfg.scheduler.step_size == 60_000 and cfg.scheduler.gamma == 0.5
     assert cfg.model.latent_dim == 256 and cfg.model.boundary_channels == 256 and cfg.model.num_loops == loops
     assert cfg.model._target_ == "deepcurrents.models.shape_space.ShapeSpaceField"
+
+
+@pytest.mark.parametrize("exp,loops", [("heads_cpu", 1), ("feet_cpu", 1), ("torsos_cpu", 5)])
+def test_cpu_presets_of_other_categories_keep_the_hands_cpu_budget(exp, loops, tmp_path):
+    from conftest import compose_config
+
+    ref = compose_config(["+exp=hands_cpu"], tmp_path / "hands")
+    cfg = compose_config([f"+exp={exp}"], tmp_path / exp)
+    category = exp.removesuffix("_cpu")
+    assert cfg.data.category == category and cfg.data.num_loops == cfg.model.num_loops == loops
+    assert cfg.task_name == f"shape_space_{category}_cpu"
+    for key in ("trainer.max_steps", "data.num_shapes", "data.points_per_shape", "model.width", "model.latent_dim",
+                "optimizer.lr", "scheduler.step_size", "data.heldout_shapes"):
+        assert OmegaConf.select(cfg, key) == OmegaConf.select(ref, key), key
 
 
 def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread):
