@@ -7,8 +7,9 @@
     python src/collect_results.py multirun/recon_table1/<time> --group-by data.category   # Table 1 per category
 
 Writes <out>.csv (every override and metric of every run), <out>.md (the overrides that vary, the chosen
-metrics), with --plot/--x <out>_<metric>_vs_<param>.png, and with --group-by PARAM <out>_by_<PARAM>.csv/.md
-(per value of PARAM: runs, mean ± std [min, max] of each metric). <out> defaults to <first folder>/results.
+metrics), with --plot/--x <out>_<metric>_vs_<param>.png, and with --group-by PARAM <out>_by_<PARAM, dots as _>.csv/.md
+(per value of PARAM: runs, mean ± std [min, max] of each metric), with --pictures <out>_pictures.png (every
+run's surface/comparison.png, titled by what varies). <out> defaults to <first folder>/results.
 Failed and unfinished runs are rows too, with their status and error.
 """
 
@@ -27,7 +28,7 @@ def _safe(name: str) -> str:
 
 def main(argv: list[str]) -> list[dict]:
     from deepcurrents.errors import ConfigError
-    from deepcurrents.results import collect, plot_metric, write_group_table, write_tables
+    from deepcurrents.results import collect, picture_sheet, plot_metric, write_group_table, write_tables
 
     ap = argparse.ArgumentParser(prog="python src/collect_results.py", description=__doc__.splitlines()[0])
     ap.add_argument("folders", nargs="+", help="multirun folders or run folders")
@@ -36,6 +37,7 @@ def main(argv: list[str]) -> list[dict]:
     ap.add_argument("--plot", metavar="METRIC", help="plot this metric ...")
     ap.add_argument("--x", metavar="PARAM", help="... against this override (e.g. model.encoding.sigma)")
     ap.add_argument("--group-by", metavar="PARAM", help="also a table per value of this override (e.g. data.category)")
+    ap.add_argument("--pictures", action="store_true", help="also <out>_pictures.png: every run's comparison.png")
     args = ap.parse_args(argv)
     if bool(args.plot) != bool(args.x):
         raise ConfigError("--plot METRIC and --x PARAM go together")
@@ -53,6 +55,8 @@ def main(argv: list[str]) -> list[dict]:
     if args.group_by:
         written.extend(write_group_table(rows, args.group_by, stem, metrics or None))
         print(written[-1].read_text())
+    if args.pictures:
+        written.append(picture_sheet(rows, stem.with_name(f"{stem.name}_pictures.png")))
     counts = {s: sum(r["status"] == s for r in rows) for s in ("ok", "failed", "unfinished")}
     print(f"{len(rows)} runs ({', '.join(f'{n} {s}' for s, n in counts.items() if n)}); wrote "
           + ", ".join(map(str, written)))

@@ -120,8 +120,18 @@ def test_group_table_gives_mean_std_min_max_per_value_and_counts_failed_runs(tmp
     assert (by["hands"]["chamfer/min"], by["hands"]["chamfer/max"]) == (0.01, 0.03)
     assert by["heads"]["n"] == 1 and by["heads"]["not_ok"] == 1 and by["heads"]["chamfer/std"] == 0.0
     assert by["feet"]["n"] == 0 and by["feet"]["chamfer/mean"] is None
-    _, md = write_group_table(rows, "data.category", tmp_path / "results", ["chamfer"])
+    csv_path, md = write_group_table(rows, "data.category", tmp_path / "results", ["chamfer"])
+    assert (csv_path.name, md.name) == ("results_by_data_category.csv", "results_by_data_category.md")
     text = md.read_text()
     assert "0.02 ± 0.014 [0.01, 0.03]" in text and "1 (+1 not ok)" in text and "0 (+1 not ok)" in text
     with pytest.raises(ConfigError, match="no run has the override 'model.width'"):
         group_summary(rows, "model.width")
+    from deepcurrents.results import picture_sheet
+
+    with pytest.raises(ConfigError, match="no run has a surface/comparison.png"):
+        picture_sheet(rows, tmp_path / "pics.png")
+    (tmp_path / "0" / "surface").mkdir()
+    import matplotlib.pyplot as plt
+
+    plt.imsave(tmp_path / "0" / "surface" / "comparison.png", np.full((40, 60, 3), 0.5))
+    assert picture_sheet(rows, tmp_path / "pics.png").stat().st_size > 1000

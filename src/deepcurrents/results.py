@@ -198,7 +198,7 @@ def group_summary(rows: list[dict], param: str, metrics: list[str] | None = None
 def write_group_table(rows: list[dict], param: str, out_stem: Path, metrics: list[str] | None = None) -> tuple[Path, Path]:
     """<out_stem>_by_<param>.csv (every statistic) and .md (mean ± std [min, max] per metric) of `group_summary`."""
     summary = group_summary(rows, param, metrics)
-    stem = out_stem.with_name(f"{out_stem.name}_by_{param.replace('/', '_')}")
+    stem = out_stem.with_name(f"{out_stem.name}_by_{param.replace('/', '_').replace('.', '_')}")  # no '.': not a suffix
     stem.parent.mkdir(parents=True, exist_ok=True)
     keys = list(summary[0])
     csv_path, md_path = stem.with_suffix(".csv"), stem.with_suffix(".md")
@@ -218,3 +218,28 @@ def write_group_table(rows: list[dict], param: str, out_stem: Path, metrics: lis
         lines.append("| " + " | ".join(cells) + " |")
     md_path.write_text("\n".join(lines) + "\n")
     return csv_path, md_path
+
+
+def picture_sheet(rows: list[dict], path: Path, columns: int = 3, label: list[str] | None = None) -> Path:
+    """One PNG of every run's `surface/comparison.png` (target above reconstruction), `columns` per row, each
+    titled by the run's values of the overrides `label` (default: those that vary) and its status."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from deepcurrents.render import save_figure
+
+    label = label or varying_params(rows)
+    cells = [(r, Path(r["run"]) / "surface" / "comparison.png") for r in rows]
+    cells = [(r, p) for r, p in cells if p.is_file()]
+    if not cells:
+        raise ConfigError(f"no run has a surface/comparison.png ({len(rows)} runs)")
+    n_rows = -(-len(cells) // columns)
+    fig, axes = plt.subplots(n_rows, columns, figsize=(4.2 * columns, 3.1 * n_rows), squeeze=False)
+    for ax in axes.flat:
+        ax.set_axis_off()
+    for ax, (r, png) in zip(axes.flat, cells):
+        ax.imshow(plt.imread(png))
+        ax.set_title(" ".join(f"{k.split('.')[-1]}={r['params'].get(k, '')}" for k in label), fontsize=8)
+    return save_figure(fig, path, title=f"{len(cells)} runs")
