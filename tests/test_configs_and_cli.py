@@ -99,3 +99,21 @@ def test_a_failing_job_in_a_multirun_leaves_the_other_jobs_and_their_results(tmp
     assert "unknown boundary 'trefoyl'" in (tmp_path / "0" / "error.txt").read_text()
     assert (tmp_path / "1" / "metrics.json").is_file()  # ...after the other job ran to the end
     assert (tmp_path / "1" / "surface" / "surface.png").is_file()
+
+
+def test_the_progress_bar_counts_steps_and_is_dropped_when_bars_are_off(tmp_path, capsys):
+    from conftest import compose_config
+
+    from deepcurrents.callbacks import StepProgressBar
+    from deepcurrents.training import build, train
+
+    cfg = compose_config(["model=tiny", "trainer.max_steps=3", "data.points_per_step=64", "mesh.resolution=16",
+                          "mesh.mass_samples=512", "trainer.enable_progress_bar=true"], tmp_path / "bar")
+    _, _, trainer = build(cfg)
+    assert isinstance(trainer.progress_bar_callback, StepProgressBar)
+    train(cfg)
+    captured = capsys.readouterr()  # Lightning writes its tqdm bar to stdout
+    assert "train steps (max 3)" in captured.out + captured.err
+    cfg = compose_config(["model=tiny", "trainer.max_steps=3"], tmp_path / "nobar")  # the tests' default: off
+    _, _, trainer = build(cfg)
+    assert trainer.progress_bar_callback is None
