@@ -222,7 +222,7 @@ def write_group_table(rows: list[dict], param: str, out_stem: Path, metrics: lis
 
 def picture_sheet(rows: list[dict], path: Path, columns: int = 3, label: list[str] | None = None) -> Path:
     """One PNG of every run's `surface/comparison.png` (target above reconstruction), `columns` per row, each
-    titled by the run's values of the overrides `label` (default: those that vary) and its status."""
+    titled by the run's values of the overrides `label` (default: those that vary); runs without one are left out."""
     import matplotlib
 
     matplotlib.use("Agg")
