@@ -97,3 +97,32 @@ def test_precision_names():
         resolve_precision("fp8", torch.device("cpu"))
     with pytest.raises(ValueError, match="unknown grad mode"):
         build_field(RandomFourierFeatures(3, 8), 8, 1, "softplus", grad="forward")
+
+
+@pytest.mark.parametrize("activation", ["softplus", "relu", "silu", "tanh"])
+@pytest.mark.parametrize("cdim", [0, 7])
+def test_forward_with_condition_as_bias_equals_the_concatenated_form(activation, cdim):
+    """field(x, c) of an explicit-mode field (condition as a first-layer bias) = MLP([c | γ(x)]) of autograd
+    mode, in value and in the gradients of the parameters and the condition."""
+    field = _field(activation, cdim)
+    x, _, cond = _inputs(cdim)
+    results = []
+    for mode in ("autograd", "explicit"):
+        field.grad_mode = mode
+        f = field(x, cond)
+        params = list(field.parameters()) + ([cond] if cond is not None else [])
+        results.append((f, torch.autograd.grad((f * torch.linspace(-1, 2, f.numel()).reshape(f.shape)).sum(), params)))
+    (f_ref, g_ref), (f_fast, g_fast) = results
+    assert f_fast.shape == f_ref.shape == x.shape[:-1]
+    torch.testing.assert_close(f_fast, f_ref, rtol=1e-12, atol=1e-12)
+    for a, b in zip(g_fast, g_ref):
+        torch.testing.assert_close(a, b, rtol=1e-11, atol=1e-11 * b.abs().max().item())
+
+
+def test_forward_keeps_the_autograd_form_for_points_that_require_grad():
+    field = _field("softplus", 0)
+    x = torch.rand(20, 3, dtype=torch.float64, requires_grad=True)
+    (g,) = torch.autograd.grad(field(x).sum(), x)
+    field.grad_mode = "autograd"
+    (g_ref,) = torch.autograd.grad(field(x).sum(), x)
+    torch.testing.assert_close(g, g_ref)

@@ -13,7 +13,8 @@ forward activations (d sin = cos, d cos = −sin, softplus' = sigmoid, relu' = s
 The points x carry no gradient, so sin p and cos p are constants and this is an ordinary first-order
 graph in θ (and in the condition c): one backward gives the parameter gradient. The condition has no
 x-dependence, so it enters only z_1, as a per-item bias W_1ᶜ c (no expansion to every point), and
-receives its gradient through that bias.
+receives its gradient through that bias. `rff_mlp_value` is the same forward without ∇f: what
+`NeuralField.forward` runs for such a field (the surface loss, meshing).
 
 Precision: ``mm_dtype=torch.bfloat16`` runs the matrix products of the decoder (and their backward) in
 bf16 with fp32 accumulation (AMX on CPU, tensor cores on CUDA). p = 2π x B, sin/cos, the input gradient's
@@ -45,6 +46,16 @@ def _act_and_slope(z: torch.Tensor, name: str) -> tuple[torch.Tensor, torch.Tens
         t = torch.tanh(z)
         return t, 1 - t * t
     raise ValueError(f"no explicit input gradient for activation {name!r}; known: {_SUPPORTED_ACTIVATIONS}")
+
+
+_ACTIVATIONS = {"softplus": F.softplus, "relu": F.relu, "silu": F.silu, "tanh": torch.tanh}
+
+
+def _act(z: torch.Tensor, name: str) -> torch.Tensor:
+    """σ(z) alone (a forward without the input gradient)."""
+    if name not in _ACTIVATIONS:
+        raise ValueError(f"unknown activation {name!r}; known: {_SUPPORTED_ACTIVATIONS}")
+    return _ACTIVATIONS[name](z)
 
 
 def _rff_features(x: torch.Tensor, B: torch.Tensor, dtype: torch.dtype) -> tuple[torch.Tensor, torch.Tensor]:
@@ -110,6 +121,56 @@ class _RFFInputGrad(torch.autograd.Function):
         return d_delta, d_ws, d_wk, None, None, None
 
 
+def _decoder_forward(x: torch.Tensor, B: torch.Tensor, weights: list[torch.Tensor], biases: list[torch.Tensor],
+                     activation: str, condition: torch.Tensor | None, mm: torch.dtype, slopes: bool):
+    """The forward pass shared by `rff_mlp_value` and `rff_mlp_value_and_grad`.
+
+    The condition enters z₁ as a per-item bias W₁ᶜ c (..., 1, W), never expanded to every point.
+    Returns f (..., N) in x's dtype, the activations' slopes σ'(z_l) (empty unless `slopes`), and what the
+    input gradient reuses: sin p, cos p (..., N, m) and the RFF blocks w_s, w_k (W, m) of W₁ in `mm`.
+    """
+    x = x.detach()
+    m = B.shape[1]
+    cdim = weights[0].shape[1] - 2 * m
+    sin_p, cos_p = _KERNELS["features"](x, B, mm)
+    w1 = weights[0]
+    w_s, w_k = w1[:, cdim : cdim + m].to(mm), w1[:, cdim + m :].to(mm)
+    z = sin_p @ w_s.t() + cos_p @ w_k.t()
+    bias1 = biases[0]
+    if cdim:
+        if condition is None or condition.shape[-1] != cdim:
+            raise ValueError(f"this field needs a condition of size {cdim}")
+        bias1 = (condition @ w1[:, :cdim].t() + bias1)[..., None, :]  # (Bt, 1, W): same for every point
+    z = z + bias1.to(mm)
+    saved = []
+
+    def activate(z):
+        if not slopes:
+            return _act(z, activation)
+        a, s = _act_and_slope(z, activation)
+        saved.append(s)
+        return a
+
+    for w, b in zip(weights[1:-1], biases[1:-1]):
+        z = activate(z) @ w.to(mm).t() + b.to(mm)
+    a = activate(z)
+    # The output layer (W → 1, negligible work) in fp32: f itself enters losses through small differences.
+    f = (a.to(x.dtype) @ weights[-1].t()).squeeze(-1) + biases[-1]
+    return f, saved, sin_p, cos_p, w_s, w_k
+
+
+def rff_mlp_value(x: torch.Tensor, B: torch.Tensor, weights: list[torch.Tensor], biases: list[torch.Tensor],
+                  activation: str, condition: torch.Tensor | None = None,
+                  mm_dtype: torch.dtype | None = None) -> torch.Tensor:
+    """f alone (the surface loss, meshing): as `rff_mlp_value_and_grad` without ∇f. (..., N, 3) → (..., N).
+
+    Same function as MLP([condition | sin | cos]); the saving is the condition's per-point product (and,
+    while training, its per-point gradient) of the concatenated form.
+    """
+    f, *_ = _decoder_forward(x, B, weights, biases, activation, condition, mm_dtype or weights[0].dtype, False)
+    return f
+
+
 def rff_mlp_value_and_grad(x: torch.Tensor, B: torch.Tensor, weights: list[torch.Tensor],
                            biases: list[torch.Tensor], activation: str, condition: torch.Tensor | None = None,
                            mm_dtype: torch.dtype | None = None) -> tuple[torch.Tensor, torch.Tensor]:
@@ -125,46 +186,32 @@ def rff_mlp_value_and_grad(x: torch.Tensor, B: torch.Tensor, weights: list[torch
     Returns:
         f (..., N) and ∇f (..., N, 3), both in x's dtype, differentiable in the weights and the condition.
     """
-    x = x.detach()
-    m = B.shape[1]
-    cdim = weights[0].shape[1] - 2 * m
-    out_dtype = x.dtype
     mm = mm_dtype or weights[0].dtype
-    sin_p, cos_p = _KERNELS["features"](x, B, mm)
-
-    w1 = weights[0]
-    w_s, w_k = w1[:, cdim : cdim + m].to(mm), w1[:, cdim + m :].to(mm)
-    z = sin_p @ w_s.t() + cos_p @ w_k.t()
-    bias1 = biases[0]
-    if cdim:
-        if condition is None or condition.shape[-1] != cdim:
-            raise ValueError(f"this field needs a condition of size {cdim}")
-        bias1 = (condition @ w1[:, :cdim].t() + bias1)[..., None, :]  # (Bt, 1, W): same for every point
-    z = z + bias1.to(mm)
-    slopes = []
-    for w, b in zip(weights[1:-1], biases[1:-1]):
-        a, s = _act_and_slope(z, activation)
-        slopes.append(s)
-        z = a @ w.to(mm).t() + b.to(mm)
-    a, s = _act_and_slope(z, activation)
-    slopes.append(s)
-    # The output layer (W → 1, negligible work) in fp32: f itself enters losses through small differences.
-    f = (a.to(out_dtype) @ weights[-1].t()).squeeze(-1) + biases[-1]
-
+    f, slopes, sin_p, cos_p, w_s, w_k = _decoder_forward(x, B, weights, biases, activation, condition, mm, True)
     # Input gradient, from the output back to the Fourier features, reusing the forward slopes.
     g = weights[-1].to(mm)  # (1, W): ∂f/∂h_L
     for w, s in zip(reversed(weights[1:-1]), reversed(slopes[1:])):
         g = (g * s) @ w.to(mm)
     grad = _RFFInputGrad.apply(g * slopes[0], w_s, w_k, sin_p, cos_p, B)
-    return f, grad.to(out_dtype)
+    return f, grad.to(x.dtype)
+
+
+def _layers(field) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
+    linears = field.decoder.linears
+    return [lin.weight for lin in linears], [lin.bias for lin in linears]
+
+
+def field_value(field, x: torch.Tensor, condition: torch.Tensor | None = None,
+                mm_dtype: torch.dtype | None = None) -> torch.Tensor:
+    """`rff_mlp_value` for a `NeuralField` with a `RandomFourierFeatures` encoding and `MLP` decoder."""
+    return rff_mlp_value(x, field.encoding.B, *_layers(field), field.decoder.activation,
+                         condition if field.condition_dim else None, mm_dtype)
 
 
 def field_value_and_grad(field, x: torch.Tensor, condition: torch.Tensor | None = None,
                          mm_dtype: torch.dtype | None = None) -> tuple[torch.Tensor, torch.Tensor]:
     """`rff_mlp_value_and_grad` for a `NeuralField` with a `RandomFourierFeatures` encoding and `MLP` decoder."""
-    linears = field.decoder.linears
-    return rff_mlp_value_and_grad(x, field.encoding.B, [lin.weight for lin in linears],
-                                  [lin.bias for lin in linears], field.decoder.activation,
+    return rff_mlp_value_and_grad(x, field.encoding.B, *_layers(field), field.decoder.activation,
                                   condition if field.condition_dim else None, mm_dtype)
 
 

@@ -62,6 +62,13 @@ class NeuralField(nn.Module):
         self.grad_mode, self.precision, self.compile_kernels = grad, precision, bool(compile)
 
     def forward(self, x: torch.Tensor, condition: torch.Tensor | None = None) -> torch.Tensor:
+        if self.has_explicit_grad and not x.requires_grad:
+            # Same function, with the condition as a per-item bias of the first layer instead of a
+            # per-point concatenation (fp32 always: f enters the surface loss through small differences).
+            # Points that require grad (an autograd ∇f) take the concatenated form below.
+            from deepcurrents.fast_current import field_value
+
+            return field_value(self, x, condition)
         h = self.encoding(x)
         if self.condition_dim:
             if condition is None or condition.shape[-1] != self.condition_dim:
