@@ -14,6 +14,7 @@ import trimesh
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from deepcurrents.current import EuclideanMetric
 from deepcurrents.data.reconstruction import (
     ReconstructionDataError,
     ReconstructionStream,
@@ -422,3 +423,46 @@ def test_an_obj_with_bad_numbers_or_indices_gives_only_the_projects_error(tmp_pa
     else:
         assert target.loops and torch.isfinite(target.vertices).all()
         assert float(target.vertices.abs().max()) <= 0.5
+
+
+@pytest.mark.parametrize("screen", [True, False])
+@pytest.mark.parametrize("cdim", [0, 5])
+def test_surface_hinge_with_a_graph_only_at_active_points_equals_the_dense_hinge(cdim, screen):
+    """The hinge re-evaluates only its active points with a graph; value and gradients (parameters and
+    condition) must equal differentiating every point, for a mix of active and inactive points."""
+    from deepcurrents.models.field import build_field
+    from deepcurrents.models.fourier import RandomFourierFeatures
+
+    torch.manual_seed(0)
+    field = build_field(RandomFourierFeatures(3, 16, 2.0, seed=0), 24, 2, "softplus", cdim).double()
+    g = torch.Generator().manual_seed(3)
+    batch = 3 if cdim else 1
+    pts = torch.rand(batch, 200, 3, generator=g, dtype=torch.float64) - 0.5
+    nrm = torch.nn.functional.normalize(torch.randn(batch, 200, 3, generator=g, dtype=torch.float64), dim=-1)
+    eps = torch.full((batch, 200), 0.02, dtype=torch.float64)
+    cond = torch.randn(batch, cdim, generator=g, dtype=torch.float64).requires_grad_() if cdim else None
+    off = eps[..., None] * nrm
+    with torch.no_grad():
+        drop = field(pts - off, cond) - field(pts + off, cond)
+    margin = float(drop.median())  # about half the points active
+    params = list(field.parameters()) + ([cond] if cond is not None else [])
+    weight = torch.rand(batch, 200, generator=g, dtype=torch.float64)
+
+    hinge = surface_hinge(field, pts, nrm, eps, margin, cond, screen=screen)
+    dense = torch.relu(margin - field(pts - off, cond) + field(pts + off, cond))
+    active = dense > 0
+    assert 0.3 < float(active.double().mean()) < 0.7
+    assert torch.equal(hinge == 0, ~active)
+    torch.testing.assert_close(hinge, dense, rtol=1e-12, atol=1e-14)
+    for a, b in zip(torch.autograd.grad((weight * hinge).sum(), params),
+                    torch.autograd.grad((weight * dense).sum(), params)):
+        torch.testing.assert_close(a, b, rtol=1e-10, atol=1e-12)
+    if not cdim:  # unbatched points, as a single-surface caller may pass them
+        flat = surface_hinge(field, pts[0], nrm[0], eps[0], margin, screen=screen)
+        torch.testing.assert_close(flat, dense[0], rtol=1e-12, atol=1e-14)
+    # the reconstruction objective screens once fewer than 2/3 of the last step's hinges were active
+    if cond is None:
+        objective = ReconstructionObjective(metric=EuclideanMetric(), margin=margin)
+        objective(field, {"points": pts, "segments": torch.zeros(1, 1, 2, 3, dtype=torch.float64),
+                          "surface_points": pts, "surface_normals": nrm, "surface_eps": eps})
+        assert objective.active_share == pytest.approx(float(active.double().mean()))

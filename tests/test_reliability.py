@@ -177,6 +177,31 @@ def test_resume_is_exact_for_the_data_driven_applications(tmp_path, app):
     assert _same(full, resumed)
 
 
+def test_the_surface_loss_state_travels_with_the_checkpoint(tmp_path):
+    """The hinge's screening choice depends on the last step's share of active points; a resumed run must
+    start from the saved share (not from 'all active'), or it would evaluate its first step differently."""
+    import functools
+
+    from deepcurrents.models.field import build_field
+    from deepcurrents.models.fourier import RandomFourierFeatures
+    from deepcurrents.objectives import ReconstructionObjective
+    from deepcurrents.systems.current_module import CurrentModule
+
+    def module():
+        field = build_field(RandomFourierFeatures(3, 8), 8, 1, "softplus")
+        return CurrentModule(field, ReconstructionObjective(), functools.partial(torch.optim.Adam, lr=1e-3))
+
+    saved = module()
+    saved.objective.active_share = 0.07
+    ckpt = {"state_dict": saved.state_dict()}
+    saved.on_save_checkpoint(ckpt)
+    torch.save(ckpt, tmp_path / "c.ckpt")
+    resumed = module()
+    assert resumed.objective.active_share == 1.0
+    resumed.on_load_checkpoint(torch.load(tmp_path / "c.ckpt", weights_only=True))
+    assert resumed.objective.active_share == 0.07
+
+
 def test_a_training_step_that_cannot_fit_fails_before_training_with_the_estimate(tmp_path):
     """10⁸ points per step of the paper network would need ~1 TB: refused at build time with the numbers."""
     r = subprocess.run([sys.executable, str(ROOT / "src" / "train.py"), "data.points_per_step=100000000",

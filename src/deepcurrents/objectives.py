@@ -56,21 +56,72 @@ PAPER_SURFACE_EPS_RANGE = (0.0199, 0.0201)
 
 
 def surface_hinge(field, points: torch.Tensor, normals: torch.Tensor, eps: torch.Tensor,
-                  margin: float = PAPER_SURFACE_MARGIN, condition: torch.Tensor | None = None) -> torch.Tensor:
+                  margin: float = PAPER_SURFACE_MARGIN, condition: torch.Tensor | None = None,
+                  screen: bool = True) -> torch.Tensor:
     """(δ − f(x − εn) + f(x + εn))⁺ per point (eq. 24): zero where f drops by at least δ along n.
 
     Orientation: with α of eq. 15 (r from x to the vertices) a loop gives a current ω pointing *against* the
     right-hand (Stokes) normal of the loop, i.e. f decreases along the normal of faces oriented like the
     loops (data_prep's convention). So n here is the face normal as stored, unflipped
     (`tests/test_reconstruction.py` checks this against the exact current of a disk).
-    Shapes: points, normals (B, M, 3); eps (B, M) → (B, M).
+
+    With gradients on and `screen`, the hinge is first evaluated without a graph; only the points where it
+    is active (positive, where its gradient is not zero) are evaluated again with one (`_active_hinge`).
+    Value and gradient are the same as differentiating every point; a trained surface leaves few points
+    active (≈ 8 % after 600 reconstruction steps), so the backward and the saved activations shrink with
+    it. Without `screen` every point is evaluated once with a graph (cheaper while most are active).
+    Shapes: points, normals (B, M, 3) or (M, 3); eps (B, M) or (M,); condition (B, C) or None → eps's shape.
     """
     offset = eps[..., None] * normals
-    x = torch.cat([points - offset, points + offset], dim=-2)
-    f = field(x, condition)
     m = points.shape[-2]
-    f_minus, f_plus = f[..., :m], f[..., m:]
-    return torch.relu(margin - f_minus + f_plus)
+    grad = torch.is_grad_enabled()
+    if grad and not screen:
+        f = field(torch.cat([points - offset, points + offset], dim=-2), condition)
+        return torch.relu(margin - f[..., :m] + f[..., m:])
+    with torch.no_grad():
+        f = _chunked(field, torch.cat([points - offset, points + offset], dim=-2), condition)
+    gap = margin - f[..., :m] + f[..., m:]
+    if not grad:
+        return torch.relu(gap)
+    return _active_hinge(field, points, offset, gap > 0, margin, condition)
+
+
+# Points per no-grad evaluation of the hinge's first pass (all items of a batch together): its features
+# (points × 2048 floats) stay at 64 MiB instead of growing with the batch; nothing is saved for a backward.
+SCREEN_CHUNK_POINTS = 8192
+
+
+def _chunked(field, x: torch.Tensor, condition: torch.Tensor | None) -> torch.Tensor:
+    """field(x, condition) in slices along the point axis. x (..., N, 3) → (..., N)."""
+    items = x[..., 0, 0].numel()
+    step = max(1, SCREEN_CHUNK_POINTS // max(items, 1))
+    n = x.shape[-2]
+    if n <= step:
+        return field(x, condition)
+    return torch.cat([field(x[..., i : i + step, :], condition) for i in range(0, n, step)], dim=-1)
+
+
+def _active_hinge(field, points: torch.Tensor, offset: torch.Tensor, active: torch.Tensor, margin: float,
+                  condition: torch.Tensor | None) -> torch.Tensor:
+    """The hinge with a graph at the `active` points (A of them) and exact zeros elsewhere.
+
+    The active pairs x ∓ εn are evaluated as A items of 2 points each, so that a conditioned field gets each
+    point's own condition (its item's row). Shapes: points, offset (..., M, 3); active (..., M) → (..., M).
+    """
+    idx = active.nonzero(as_tuple=True)
+    p, o = points[idx], offset[idx]  # (A, 3)
+    pairs = torch.stack([p - o, p + o], dim=-2)  # (A, 2, 3)
+    cond = None
+    if condition is not None:
+        cond = condition[idx[0]] if points.dim() == 3 else condition.expand(len(p), -1)
+    f = field(pairs, cond)  # (A, 2)
+    hinge = torch.relu(margin - f[:, 0] + f[:, 1])
+    return torch.zeros(active.shape, dtype=hinge.dtype, device=hinge.device).index_put(idx, hinge)
+
+
+# Screening the hinge costs one graph-free forward over every point and saves a forward + backward (≈ 3
+# forwards) per inactive point: worth it while fewer than 2/3 of the points are active.
+SCREEN_BELOW_ACTIVE_SHARE = 2 / 3
 
 
 class ReconstructionObjective(CurrentObjective):
@@ -94,11 +145,21 @@ class ReconstructionObjective(CurrentObjective):
             metric = AnisotropicMetric()
         super().__init__(metric)
         self.surface_loss, self.margin = surface_loss, margin
+        self.active_share = 1.0  # of the last step's hinges (all active at the start of training)
 
     def __call__(self, field, batch: dict) -> dict[str, torch.Tensor]:
         terms = super().__call__(field, batch)
         if self.surface_loss:
             hinge = surface_hinge(field, batch["surface_points"], batch["surface_normals"], batch["surface_eps"],
-                                  self.margin, condition_of(field, batch))
+                                  self.margin, condition_of(field, batch),
+                                  screen=self.active_share < SCREEN_BELOW_ACTIVE_SHARE)
+            self.active_share = float((hinge.detach() > 0).float().mean())
             terms["surface"] = hinge.mean()
         return terms
+
+    def state_dict(self) -> dict:
+        """What a resumed run needs to evaluate the next step exactly as an uninterrupted one would."""
+        return {"active_share": self.active_share}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.active_share = float(state["active_share"])

@@ -84,3 +84,9 @@ class CurrentModule(pl.LightningModule):
         if bad:  # never write a poisoned checkpoint
             raise RuntimeError(f"refusing to save a checkpoint with non-finite parameters: {bad[:5]}")
         checkpoint["config"] = self.run_config
+        if hasattr(self.objective, "state_dict"):  # e.g. the surface loss's choice of evaluation (exact resume)
+            checkpoint["objective_state"] = self.objective.state_dict()
+
+    def on_load_checkpoint(self, checkpoint: dict) -> None:
+        if "objective_state" in checkpoint and hasattr(self.objective, "load_state_dict"):
+            self.objective.load_state_dict(checkpoint["objective_state"])
