@@ -67,7 +67,7 @@ class LiteralDeepCurrents:
             h = torch.cat([code[:, None, :].expand(*h.shape[:-1], code.shape[-1]), h], dim=-1)
         return self.model(h).squeeze(-1)
 
-    def train_step(self, x, v0, v1, normals=None, surf=None, surf_n=None, idx=None):
+    def train_step(self, x, v0, v1, normals=None, surf=None, surf_n=None, idx=None, margin=0.01):
         alpha = biot_savart(x, v0, v1)
         x = x.clone().requires_grad_(True)
         code = self.codes[idx] if self.codes is not None else None
@@ -79,7 +79,7 @@ class LiteralDeepCurrents:
         loss = omega.norm(dim=-1).mean()
         if surf is not None:  # surface loss, eq. 24
             eps = 0.02
-            loss = loss + torch.relu(0.01 - self.f(surf - eps * surf_n, code) + self.f(surf + eps * surf_n, code)).mean()
+            loss = loss + torch.relu(margin - self.f(surf - eps * surf_n, code) + self.f(surf + eps * surf_n, code)).mean()
         self.opt.zero_grad()
         loss.backward()
         self.opt.step()

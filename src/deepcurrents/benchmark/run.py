@@ -72,6 +72,7 @@ def time_scenario(scenario: str, impls, device: torch.device, rounds: int, steps
             st.run()
         sync(device)
         compile_s[impl] = time.perf_counter() - t  # warm-up (includes torch.compile where enabled)
+    counted = count_matmul_flops(steps)
     wall = {k: [] for k in steps}
     cpu = {k: [] for k in steps}
     for _ in range(rounds):
@@ -88,8 +89,34 @@ def time_scenario(scenario: str, impls, device: torch.device, rounds: int, steps
         out[impl] = {"step_s": statistics.median(wall[impl]), "step_s_min": min(wall[impl]),
                      "step_s_rounds": wall[impl], "cpu_s_per_step": statistics.median(cpu[impl]),
                      "warmup_s": compile_s[impl], "points": st.points, "flops_per_step": st.flops,
-                     "last_loss": losses.get(impl)}
+                     "matmul_flops_counted": counted.get(impl), "last_loss": losses.get(impl)}
     return out
+
+
+def count_matmul_flops(steps: dict) -> dict:
+    """Matrix-product FLOPs of one step of each implementation, counted as they run (`MatmulFlops`).
+
+    A compiled row runs the same products as its eager twin (only elementwise kernels are compiled), and a
+    dispatch mode would force recompilation, so it takes the twin's count.
+    """
+    from deepcurrents.benchmark.flop_count import MatmulFlops
+
+    counted = {}
+    for impl, st in steps.items():
+        if impl.endswith("_compiled"):
+            continue
+        with MatmulFlops() as c:
+            st.run()
+        counted[impl] = c.flops
+    for impl in steps:
+        if impl.endswith("_compiled"):
+            counted[impl] = counted.get(impl.removesuffix("_compiled"))
+    return counted
+
+
+def row_precision(impl: str) -> str:
+    """The matmul precision a row runs at: bf16 rows are named so; every other row is fp32."""
+    return "bf16" if "bf16" in impl else "fp32"
 
 
 def measure_memory(scenario: str, impl: str, device: str, steps: int = 3) -> dict:
@@ -213,11 +240,17 @@ def _annotate(result: dict) -> None:
     """Throughput, FLOP/s, fraction of the matmul peaks, speed-ups over framework and literal."""
     pk = result["matmul_peak_flops"]
     for rows in result["scenarios"].values():
-        for r in rows.values():
+        for impl, r in rows.items():
             r["points_per_s"] = r["points"] / r["step_s"]
             r["flop_per_s"] = r["flops_per_step"] / r["step_s"]
             r["fraction_of_fp32_peak"] = r["flop_per_s"] / pk["fp32"]
             r["fraction_of_bf16_peak"] = r["flop_per_s"] / pk["bf16"]
+            if r.get("matmul_flops_counted"):  # the bound by the peak of the row's own precision
+                r["precision"] = row_precision(impl)
+                r["matmul_bound_s"] = r["matmul_flops_counted"] / pk[r["precision"]]
+                r["counted_fraction_of_peak"] = r["matmul_bound_s"] / r["step_s"]
+                if "framework" in rows:
+                    r["ceiling_vs_framework"] = rows["framework"]["step_s"] / r["matmul_bound_s"]
             for base in ("framework", "literal"):
                 if base in rows:
                     r[f"speedup_vs_{base}"] = rows[base]["step_s"] / r["step_s"]
@@ -230,8 +263,12 @@ def print_table(result: dict) -> None:
           f"{result['torch']}, {result['threads']} threads, load {result['loadavg_start']} → "
           f"{result['loadavg_end']}")
     print(f"matmul peak {MATMUL_SHAPE}: fp32 {pk['fp32'] / 1e9:.0f} GFLOP/s, bf16 {pk['bf16'] / 1e9:.0f} GFLOP/s")
+    print("GFLOP/s and %pk: the paper's FLOP count per step; mm GFLOP: products counted as run; %own: their "
+          "time at the row's own peak over the step; ceiling: framework step / that time (the most this row "
+          "could gain at its precision on this device)")
     hdr = (f"{'scenario':8} {'implementation':20} {'step ms':>8} {'cpu ms':>8} {'kpts/s':>8} {'GFLOP/s':>8} "
-           f"{'%fp32pk':>7} {'%bf16pk':>7} {'×frame':>6} {'×lit':>6} {'mem MiB':>8}")
+           f"{'%fp32pk':>7} {'%bf16pk':>7} {'mm GFLOP':>8} {'%own':>5} {'ceiling':>7} {'×frame':>6} {'×lit':>6} "
+           f"{'mem MiB':>8}")
     print(hdr)
     print("-" * len(hdr))
     for sc, rows in result["scenarios"].items():
@@ -240,6 +277,9 @@ def print_table(result: dict) -> None:
             print(f"{sc:8} {impl:20} {1e3 * r['step_s']:8.1f} {1e3 * r['cpu_s_per_step']:8.1f} "
                   f"{r['points_per_s'] / 1e3:8.1f} {r['flop_per_s'] / 1e9:8.1f} "
                   f"{100 * r['fraction_of_fp32_peak']:7.1f} {100 * r['fraction_of_bf16_peak']:7.1f} "
+                  f"{(r.get('matmul_flops_counted') or float('nan')) / 1e9:8.1f} "
+                  f"{100 * r.get('counted_fraction_of_peak', float('nan')):5.0f} "
+                  f"{r.get('ceiling_vs_framework', float('nan')):7.2f} "
                   f"{r.get('speedup_vs_framework', float('nan')):6.2f} {r.get('speedup_vs_literal', float('nan')):6.2f} "
                   f"{'-' if mem is None else round(mem):>8}")
     for q in result.get("quality", []):

@@ -3,9 +3,10 @@
 Scenarios (points per step, conditioning):
     minimal  §5.1: 4096 uniform points, trefoil (100 segments), Euclidean metric.
     recon    §5.2: 4000 uniform points with a projected metric B_x = I − n nᵀ (synthetic normals) and
-             4000 surface points for the hinge surface loss (2 × 4000 extra forwards).
-    shape    §5.3: batch 8 × 4000 points, decoder input [z (256) | z_Γ1 (128) | z_Γ2 (128) | RFF (2048)]
-             = 2048 + 512, trainable codes (a stand-in for latent codes and boundary encoders).
+             4000 surface points for the hinge surface loss (2 × 4000 extra evaluations of f).
+    shape    §5.3: batch 8 × (4000 points + 4000 surface points), decoder input
+             [z (256) | z_Γ1 (128) | z_Γ2 (128) | RFF (2048)] = 2048 + 512, trainable codes (a stand-in for
+             latent codes and boundary encoders).
 
 Implementations:
     literal      the paper written out (`benchmark/literal.py`): autograd with create_graph.
@@ -27,14 +28,21 @@ from deepcurrents.benchmark import literal
 from deepcurrents.geometry.curves import Boundary
 from deepcurrents.models.field import NeuralField, build_field
 from deepcurrents.models.fourier import RandomFourierFeatures
-from deepcurrents.objectives import CurrentObjective
+from deepcurrents.objectives import CurrentObjective, condition_of, surface_hinge
 from deepcurrents.systems.current_module import CurrentModule
 
 SCENARIOS = {
     "minimal": {"batch": 1, "points": 4096, "surface_points": 0, "cond_dim": 0, "metric": False},
-    "recon": {"batch": 1, "points": 4000, "surface_points": 4000, "cond_dim": 0, "metric": True},
-    "shape": {"batch": 8, "points": 4000, "surface_points": 0, "cond_dim": 512, "metric": False},
+    "recon": {"batch": 1, "points": 4000, "surface_points": 4000, "cond_dim": 0, "metric": True,
+              "surface_active": 0.08},
+    "shape": {"batch": 8, "points": 4000, "surface_points": 4000, "cond_dim": 512, "metric": False,
+              "surface_active": 0.4},
 }
+# "surface_active": the share of surface points whose hinge (eq. 24) is active, as measured in training
+# (recon_hand after 300 and 600 steps: 7–10 %; hands_cpu shape space after 2000 steps: 39–47 %). The
+# benchmark's margin is set at that quantile of the initial network's drop f(x − εn) − f(x + εn), so that
+# the fast rows (which differentiate active points only) do the work they do mid-training; the literal and
+# framework rows differentiate every point whatever the share.
 IMPLEMENTATIONS = ("literal", "framework", "fast_fp32", "fast_bf16", "fast_bf16_compiled")
 PAPER_LR = 5e-4
 # Surface loss (eq. 24): margin δ and offset ε.
@@ -62,19 +70,36 @@ class ProjectedMetric:
         return (omega - (omega * n).sum(-1, keepdim=True) * n).norm(dim=-1)
 
 
-class ReconObjective:
-    """Current loss with the projected metric plus the surface hinge loss (eq. 24), through the framework."""
+class SurfaceObjective:
+    """Current loss (optionally with the projected metric) plus the surface hinge loss (eq. 24).
 
-    def __init__(self, biot_savart_method: str = "fused"):
-        self.current = CurrentObjective(ProjectedMetric(), biot_savart_method)
+    dense: the straightforward form (every surface point differentiated, the concatenated conditioned
+    forward of autograd mode); otherwise `deepcurrents.objectives.surface_hinge` (active points only).
+    """
+
+    def __init__(self, biot_savart_method: str, metric: bool, dense: bool, margin: float = SURFACE_MARGIN):
+        self.current = CurrentObjective(ProjectedMetric() if metric else None, biot_savart_method)
+        self.dense, self.margin = dense, margin
 
     def __call__(self, field, batch):
         terms = self.current(field, batch)
         s, n = batch["surface"], batch["surface_normals"]
-        cond = None
-        gap = SURFACE_MARGIN - field(s - SURFACE_EPS * n, cond) + field(s + SURFACE_EPS * n, cond)
-        terms["surface"] = torch.relu(gap).mean()
+        cond = condition_of(field, batch)
+        if self.dense:
+            gap = self.margin - field(s - SURFACE_EPS * n, cond) + field(s + SURFACE_EPS * n, cond)
+            terms["surface"] = torch.relu(gap).mean()
+        else:
+            eps = torch.full(s.shape[:-1], SURFACE_EPS, dtype=s.dtype, device=s.device)
+            terms["surface"] = surface_hinge(field, s, n, eps, self.margin, cond).mean()
         return terms
+
+
+def margin_for_active_share(f, batch: dict, share: float) -> float:
+    """The hinge margin at which `share` of the batch's surface points are active for field f(x, cond)."""
+    s, n = batch["surface"], batch["surface_normals"]
+    with torch.no_grad():
+        drop = f(s - SURFACE_EPS * n) - f(s + SURFACE_EPS * n)
+    return float(torch.quantile(drop.flatten().double(), share))
 
 
 class CodedField(NeuralField):
@@ -117,8 +142,13 @@ class Step:
         self.generator = torch.Generator().manual_seed(seed)
         self.points = sc["batch"] * sc["points"]
         self.flops = step_flops(self.points, sc["batch"] * sc["surface_points"], sc["cond_dim"])
+        self.margin = SURFACE_MARGIN
+        probe = make_batch(scenario, self.segments.cpu(), torch.Generator().manual_seed(seed + 1), self.device)
         if impl == "literal":
             self.lit = literal.LiteralDeepCurrents(sc["cond_dim"], PAPER_LR, self.device)
+            if sc["surface_points"]:
+                code = self.lit.codes[probe["index"]] if self.lit.codes is not None else None
+                self.margin = margin_for_active_share(lambda x: self.lit.f(x, code), probe, sc["surface_active"])
             return
         grad = "autograd" if impl == "framework" else "explicit"
         precision = "fp32" if impl in ("framework", "fast_fp32") else "bf16"
@@ -133,7 +163,13 @@ class Step:
             field = build_field(enc, 256, 4, "softplus", 0, **kw)
         # The straightforward path evaluates eq. 15 as written; the fast rows use the fused form.
         method = "reference" if impl == "framework" else "fused"
-        objective = ReconObjective(method) if scenario == "recon" else CurrentObjective(biot_savart_method=method)
+        field = field.to(self.device)
+        if sc["surface_points"]:
+            cond = condition_of(field, probe)
+            self.margin = margin_for_active_share(lambda x: field(x, cond), probe, sc["surface_active"])
+            objective = SurfaceObjective(method, sc["metric"], dense=impl == "framework", margin=self.margin)
+        else:
+            objective = CurrentObjective(biot_savart_method=method)
         self.module = CurrentModule(field, objective, functools.partial(torch.optim.Adam, lr=PAPER_LR)).to(self.device)
         self.opt = self.module.configure_optimizers()
 
@@ -145,7 +181,7 @@ class Step:
             if "normals" in batch:
                 kw["normals"] = batch["normals"]
             if "surface" in batch:
-                kw.update(surf=batch["surface"], surf_n=batch["surface_normals"])
+                kw.update(surf=batch["surface"], surf_n=batch["surface_normals"], margin=self.margin)
             if self.lit.codes is not None:
                 kw["idx"] = batch["index"]
             return float(self.lit.train_step(batch["points"], seg[..., 0, :], seg[..., 1, :], **kw))
