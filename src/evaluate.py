@@ -38,11 +38,11 @@ def evaluate(argv: list[str]) -> dict:
     target = cfg.data.get("_target_", "?")
     application = APPLICATIONS.get(target, f"an application with datamodule {target}")
     mesh = OmegaConf.to_container(cfg.get("mesh") or {})
-    kw = dict(resolution=int(args.get("resolution", mesh.get("resolution", 128))),
-              prune_delta=float(args.get("prune_delta", mesh.get("prune_delta", 5e-3))),
-              trim_outside_boundary=str(args.get("trim_outside_boundary",
-                                                 mesh.get("trim_outside_boundary", True))).lower() == "true",
-              mass_samples=int(args.get("mass_samples", mesh.get("mass_samples", 0))))
+    kw = {"resolution": int(args.get("resolution", mesh.get("resolution", 128))),
+          "prune_delta": float(args.get("prune_delta", mesh.get("prune_delta", 5e-3))),
+          "trim_outside_boundary": str(args.get("trim_outside_boundary",
+                                             mesh.get("trim_outside_boundary", True))).lower() == "true",
+          "mass_samples": int(args.get("mass_samples", mesh.get("mass_samples", 0)))}
     out = Path(args.get("out_dir") or ckpt.parent.parent / f"eval_{ckpt.stem}")
     print(f"{ckpt}: a checkpoint of a {application} run ({cfg.get('task_name', '?')}); evaluating into {out}")
     datamodule = hydra.utils.instantiate(cfg.data)

@@ -62,8 +62,8 @@ class SurfaceExport(pl.Callback):
     def __init__(self, out_dir: str, resolution: int = 128, prune_delta: float = 5e-3,
                  trim_outside_boundary: bool = True, mass_samples: int = 2**18, every_n_steps: int = 0):
         self.out_dir = Path(out_dir)
-        self.kw = dict(resolution=resolution, prune_delta=prune_delta,
-                       trim_outside_boundary=trim_outside_boundary, mass_samples=mass_samples)
+        self.kw = {"resolution": resolution, "prune_delta": prune_delta,
+                   "trim_outside_boundary": trim_outside_boundary, "mass_samples": mass_samples}
         self.every_n_steps = every_n_steps
         self.metrics: dict = {}
 

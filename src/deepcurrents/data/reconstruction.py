@@ -305,9 +305,9 @@ class ReconstructionData(pl.LightningDataModule):
             raise ReconstructionDataError(f"data.domain {list(self.domain)} must contain the target box "
                                           f"[-{TARGET_HALF_EXTENT}, {TARGET_HALF_EXTENT}]³")
         self.eval_samples, self.fscore_tau, self.num_workers = eval_samples, fscore_tau, num_workers
-        self.stream_kw = dict(points_per_step=points_per_step, surface_points_per_step=surface_points_per_step,
-                              domain=self.domain, boundary_weighted_fraction=boundary_weighted_fraction,
-                              boundary_sigma=boundary_sigma, surface_eps=surface_eps, seed=seed)
+        self.stream_kw = {"points_per_step": points_per_step, "surface_points_per_step": surface_points_per_step,
+                          "domain": self.domain, "boundary_weighted_fraction": boundary_weighted_fraction,
+                          "boundary_sigma": boundary_sigma, "surface_eps": surface_eps, "seed": seed}
 
     def train_dataloader(self) -> DataLoader:
         start = self.trainer.global_step if self.trainer is not None else 0  # restored before this call

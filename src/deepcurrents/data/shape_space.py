@@ -183,10 +183,11 @@ class ShapeSpaceData(pl.LightningDataModule):
         self.category_name, self.num_shapes, self.num_loops = category, num_shapes, num_loops
         self.items = [self.category[i] for i in range(num_shapes)]
         self.shapes_per_batch, self.augment = shapes_per_batch, augment
-        self.aug_kw = dict(rotation_deg=rotation_deg, loop_scale=tuple(loop_scale), shift=shift, max_extent=max_extent)
-        self.sample_kw = dict(points_per_step=points_per_shape, surface_points_per_step=surface_points_per_shape,
-                              domain=tuple(domain), boundary_weighted_fraction=boundary_weighted_fraction,
-                              boundary_sigma=boundary_sigma, surface_eps=tuple(surface_eps))
+        self.aug_kw = {"rotation_deg": rotation_deg, "loop_scale": tuple(loop_scale), "shift": shift,
+                       "max_extent": max_extent}
+        self.sample_kw = {"points_per_step": points_per_shape, "surface_points_per_step": surface_points_per_shape,
+                          "domain": tuple(domain), "boundary_weighted_fraction": boundary_weighted_fraction,
+                          "boundary_sigma": boundary_sigma, "surface_eps": tuple(surface_eps)}
         self.mesh_bounds, self.eval_samples, self.fscore_tau = tuple(mesh_bounds), eval_samples, fscore_tau
         self.eval_shapes = [int(i) for i in eval_shapes]
         self.seed, self.num_workers = seed, num_workers
