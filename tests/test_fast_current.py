@@ -126,3 +126,13 @@ def test_forward_keeps_the_autograd_form_for_points_that_require_grad():
     field.grad_mode = "autograd"
     (g_ref,) = torch.autograd.grad(field(x).sum(), x)
     torch.testing.assert_close(g, g_ref)
+
+
+def test_a_condition_that_does_not_match_the_points_batch_is_an_error():
+    field = _field("softplus", 7)
+    cond = torch.randn(3, 7, dtype=torch.float64)
+    for x in (torch.rand(20, 3, dtype=torch.float64), torch.rand(2, 20, 3, dtype=torch.float64)):
+        with pytest.raises(ValueError, match="needs batched points"):
+            field(x, cond)
+    assert field(torch.rand(3, 20, 3, dtype=torch.float64), cond).shape == (3, 20)
+    assert field(torch.rand(3, 20, 3, dtype=torch.float64), cond[:1]).shape == (3, 20)  # shared by all

@@ -425,44 +425,85 @@ def test_an_obj_with_bad_numbers_or_indices_gives_only_the_projects_error(tmp_pa
         assert float(target.vertices.abs().max()) <= 0.5
 
 
-@pytest.mark.parametrize("screen", [True, False])
-@pytest.mark.parametrize("cdim", [0, 5])
-def test_surface_hinge_with_a_graph_only_at_active_points_equals_the_dense_hinge(cdim, screen):
-    """The hinge re-evaluates only its active points with a graph; value and gradients (parameters and
-    condition) must equal differentiating every point, for a mix of active and inactive points."""
+def _hinge_case(cdim, batch=None, n=200):
+    """A small explicit-mode field, surface samples with about half the hinges active, and the dense
+    reference hinge evaluated by the plain autograd path (grad_mode="autograd": concatenated condition)."""
     from deepcurrents.models.field import build_field
     from deepcurrents.models.fourier import RandomFourierFeatures
 
     torch.manual_seed(0)
     field = build_field(RandomFourierFeatures(3, 16, 2.0, seed=0), 24, 2, "softplus", cdim).double()
     g = torch.Generator().manual_seed(3)
-    batch = 3 if cdim else 1
-    pts = torch.rand(batch, 200, 3, generator=g, dtype=torch.float64) - 0.5
-    nrm = torch.nn.functional.normalize(torch.randn(batch, 200, 3, generator=g, dtype=torch.float64), dim=-1)
-    eps = torch.full((batch, 200), 0.02, dtype=torch.float64)
+    batch = batch or (3 if cdim else 1)
+    pts = torch.rand(batch, n, 3, generator=g, dtype=torch.float64) - 0.5
+    nrm = torch.nn.functional.normalize(torch.randn(batch, n, 3, generator=g, dtype=torch.float64), dim=-1)
+    eps = torch.full((batch, n), 0.02, dtype=torch.float64)
     cond = torch.randn(batch, cdim, generator=g, dtype=torch.float64).requires_grad_() if cdim else None
     off = eps[..., None] * nrm
-    with torch.no_grad():
-        drop = field(pts - off, cond) - field(pts + off, cond)
-    margin = float(drop.median())  # about half the points active
-    params = list(field.parameters()) + ([cond] if cond is not None else [])
-    weight = torch.rand(batch, 200, generator=g, dtype=torch.float64)
 
-    hinge = surface_hinge(field, pts, nrm, eps, margin, cond, screen=screen)
-    dense = torch.relu(margin - field(pts - off, cond) + field(pts + off, cond))
-    active = dense > 0
+    def dense(margin, cond=cond, pts=pts, off=off):
+        field.grad_mode = "autograd"
+        try:
+            return torch.relu(margin - field(pts - off, cond) + field(pts + off, cond))
+        finally:
+            field.grad_mode = "explicit"
+
+    with torch.no_grad():  # about half the points active; no point's gap at 0, where relu's slope jumps
+        drops = (field(pts - off, cond) - field(pts + off, cond)).flatten().sort().values
+        k = len(drops) // 2
+        margin = float(drops[k] + drops[k + 1]) / 2
+    return field, pts, nrm, eps, cond, margin, dense
+
+
+def _assert_same_value_and_grads(a, b, params):
+    torch.testing.assert_close(a, b, rtol=1e-12, atol=1e-14)
+    w = torch.linspace(0.5, 2.0, a.numel(), dtype=a.dtype).reshape(a.shape)
+    for ga, gb in zip(torch.autograd.grad((w * a).sum(), params), torch.autograd.grad((w * b).sum(), params)):
+        torch.testing.assert_close(ga, gb, rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.parametrize("screen", [True, False])
+@pytest.mark.parametrize("cdim", [0, 5])
+def test_surface_hinge_with_a_graph_only_at_active_points_equals_the_dense_hinge(cdim, screen):
+    """The hinge re-evaluates only its active points with a graph; value and gradients (parameters and
+    condition) must equal differentiating every point by plain autograd, for a mix of active and inactive."""
+    field, pts, nrm, eps, cond, margin, dense = _hinge_case(cdim)
+    params = list(field.parameters()) + ([cond] if cond is not None else [])
+    hinge, ref = surface_hinge(field, pts, nrm, eps, margin, cond, screen=screen), dense(margin)
+    active = ref > 0
     assert 0.3 < float(active.double().mean()) < 0.7
     assert torch.equal(hinge == 0, ~active)
-    torch.testing.assert_close(hinge, dense, rtol=1e-12, atol=1e-14)
-    for a, b in zip(torch.autograd.grad((weight * hinge).sum(), params),
-                    torch.autograd.grad((weight * dense).sum(), params)):
-        torch.testing.assert_close(a, b, rtol=1e-10, atol=1e-12)
+    _assert_same_value_and_grads(hinge, ref, params)
     if not cdim:  # unbatched points, as a single-surface caller may pass them
         flat = surface_hinge(field, pts[0], nrm[0], eps[0], margin, screen=screen)
-        torch.testing.assert_close(flat, dense[0], rtol=1e-12, atol=1e-14)
-    # the reconstruction objective screens once fewer than 2/3 of the last step's hinges were active
-    if cond is None:
-        objective = ReconstructionObjective(metric=EuclideanMetric(), margin=margin)
-        objective(field, {"points": pts, "segments": torch.zeros(1, 1, 2, 3, dtype=torch.float64),
-                          "surface_points": pts, "surface_normals": nrm, "surface_eps": eps})
-        assert objective.active_share == pytest.approx(float(active.double().mean()))
+        _assert_same_value_and_grads(flat, dense(margin)[0], params)
+    else:  # one conditioned shape given unbatched, and a (1, C) condition shared by every item
+        one = surface_hinge(field, pts[1], nrm[1], eps[1], margin, cond[1:2], screen=screen)
+        _assert_same_value_and_grads(one, dense(margin, cond[1:2], pts[1:2], (eps[..., None] * nrm)[1:2])[0], params)
+        shared = surface_hinge(field, pts, nrm, eps, margin, cond[:1], screen=screen)
+        _assert_same_value_and_grads(shared, dense(margin, cond[:1]), params)
+
+
+def test_reconstruction_objective_screens_once_few_hinges_are_active_with_the_same_loss():
+    field, pts, nrm, eps, _, margin, dense = _hinge_case(0)
+    objective = ReconstructionObjective(metric=EuclideanMetric(), margin=margin)
+    batch = {"points": pts, "segments": torch.zeros(1, 1, 2, 3, dtype=torch.float64), "surface_points": pts,
+             "surface_normals": nrm, "surface_eps": eps}
+    params = list(field.parameters())
+    for _ in range(2):  # 1st step: all assumed active, dense; 2nd: about half were active, screened
+        share_before = objective.active_share
+        surface = objective(field, batch)["surface"]
+        _assert_same_value_and_grads(surface, dense(margin).mean(), params)
+    assert share_before < 2 / 3
+    assert objective.active_share == pytest.approx(float((dense(margin) > 0).double().mean()))
+
+
+def test_surface_hinge_passes_nan_on_and_accepts_no_points():
+    field, pts, nrm, eps, _, margin, _ = _hinge_case(0)
+    pts = pts.clone()
+    pts[0, 7] = float("nan")
+    hinge = surface_hinge(field, pts, nrm, eps, margin)
+    assert torch.isnan(hinge[0, 7]) and torch.isnan(hinge.mean())  # the non-finite guard must see it
+    assert torch.isfinite(torch.cat([hinge[0, :7], hinge[0, 8:]])).all()
+    empty = surface_hinge(field, pts[:, :0], nrm[:, :0], eps[:, :0], margin)
+    assert empty.shape == (1, 0)

@@ -132,7 +132,10 @@ def _decoder_forward(x: torch.Tensor, B: torch.Tensor, weights: list[torch.Tenso
     x = x.detach()
     m = B.shape[1]
     cdim = weights[0].shape[1] - 2 * m
-    sin_p, cos_p = _KERNELS["features"](x, B, mm)
+    # f alone runs eager: its shapes change every step (active hinge points, meshing chunks), and a
+    # compiled kernel (`set_compile`) would be recompiled for each new shape.
+    features = _KERNELS["features"] if slopes else _rff_features
+    sin_p, cos_p = features(x, B, mm)
     w1 = weights[0]
     w_s, w_k = w1[:, cdim : cdim + m].to(mm), w1[:, cdim + m :].to(mm)
     z = sin_p @ w_s.t() + cos_p @ w_k.t()
@@ -140,6 +143,9 @@ def _decoder_forward(x: torch.Tensor, B: torch.Tensor, weights: list[torch.Tenso
     if cdim:
         if condition is None or condition.shape[-1] != cdim:
             raise ValueError(f"this field needs a condition of size {cdim}")
+        if condition.dim() != 2 or x.dim() < 3 or condition.shape[0] not in (1, x.shape[0]):
+            raise ValueError(f"a condition {tuple(condition.shape)} needs batched points (Bt, N, 3) with Bt = "
+                             f"{condition.shape[0]} (or a (1, C) condition shared by all), got x {tuple(x.shape)}")
         bias1 = (condition @ w1[:, :cdim].t() + bias1)[..., None, :]  # (Bt, 1, W): same for every point
     z = z + bias1.to(mm)
     saved = []

@@ -12,6 +12,8 @@ Batch keys (B shapes, N points, S segments):
 
 from __future__ import annotations
 
+import math
+
 import torch
 
 from deepcurrents.current import EuclideanMetric, evaluate_current, mass_density
@@ -72,6 +74,8 @@ def surface_hinge(field, points: torch.Tensor, normals: torch.Tensor, eps: torch
     it. Without `screen` every point is evaluated once with a graph (cheaper while most are active).
     Shapes: points, normals (B, M, 3) or (M, 3); eps (B, M) or (M,); condition (B, C) or None → eps's shape.
     """
+    if points.dim() == 2 and condition is not None:  # unbatched points of one conditioned shape: one item
+        return surface_hinge(field, points[None], normals[None], eps[None], margin, condition, screen)[0]
     offset = eps[..., None] * normals
     m = points.shape[-2]
     grad = torch.is_grad_enabled()
@@ -83,7 +87,8 @@ def surface_hinge(field, points: torch.Tensor, normals: torch.Tensor, eps: torch
     gap = margin - f[..., :m] + f[..., m:]
     if not grad:
         return torch.relu(gap)
-    return _active_hinge(field, points, offset, gap > 0, margin, condition)
+    # NaN counts as active, so that it reaches the loss (and the non-finite guard) as in the dense form
+    return _active_hinge(field, points, offset, ~(gap <= 0), margin, condition)
 
 
 # Points per no-grad evaluation of the hinge's first pass (all items of a batch together): its features
@@ -93,7 +98,7 @@ SCREEN_CHUNK_POINTS = 8192
 
 def _chunked(field, x: torch.Tensor, condition: torch.Tensor | None) -> torch.Tensor:
     """field(x, condition) in slices along the point axis. x (..., N, 3) → (..., N)."""
-    items = x[..., 0, 0].numel()
+    items = math.prod(x.shape[:-2])
     step = max(1, SCREEN_CHUNK_POINTS // max(items, 1))
     n = x.shape[-2]
     if n <= step:
@@ -106,14 +111,16 @@ def _active_hinge(field, points: torch.Tensor, offset: torch.Tensor, active: tor
     """The hinge with a graph at the `active` points (A of them) and exact zeros elsewhere.
 
     The active pairs x ∓ εn are evaluated as A items of 2 points each, so that a conditioned field gets each
-    point's own condition (its item's row). Shapes: points, offset (..., M, 3); active (..., M) → (..., M).
+    point's own condition (its item's row; a (1, C) condition is shared by every item). Shapes: points,
+    offset (B, M, 3) or, without a condition, (M, 3); active (B, M) or (M,) → active's shape.
+    (Each active pair repeats its item's condition product W₁ᶜ c, about C / (C + 2m) of its first layer.)
     """
     idx = active.nonzero(as_tuple=True)
     p, o = points[idx], offset[idx]  # (A, 3)
     pairs = torch.stack([p - o, p + o], dim=-2)  # (A, 2, 3)
     cond = None
     if condition is not None:
-        cond = condition[idx[0]] if points.dim() == 3 else condition.expand(len(p), -1)
+        cond = condition.expand(points.shape[0], -1)[idx[0]]
     f = field(pairs, cond)  # (A, 2)
     hinge = torch.relu(margin - f[:, 0] + f[:, 1])
     return torch.zeros(active.shape, dtype=hinge.dtype, device=hinge.device).index_put(idx, hinge)

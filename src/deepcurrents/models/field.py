@@ -64,7 +64,8 @@ class NeuralField(nn.Module):
     def forward(self, x: torch.Tensor, condition: torch.Tensor | None = None) -> torch.Tensor:
         if self.has_explicit_grad and not x.requires_grad:
             # Same function, with the condition as a per-item bias of the first layer instead of a
-            # per-point concatenation (fp32 always: f enters the surface loss through small differences).
+            # per-point concatenation; in the parameters' dtype whatever `precision` says (f enters the
+            # surface loss through small differences).
             # Points that require grad (an autograd ∇f) take the concatenated form below.
             from deepcurrents.fast_current import field_value
 
