@@ -29,8 +29,9 @@ import math
 import torch
 import torch.nn.functional as F
 
-# Activations with a closed-form derivative written in terms of the pre-activation z.
-_SUPPORTED_ACTIVATIONS = ("softplus", "relu", "silu", "tanh")
+# Activations with a closed-form derivative written in terms of the pre-activation z (`_act_and_slope`).
+_ACTIVATIONS = {"softplus": F.softplus, "relu": F.relu, "silu": F.silu, "tanh": torch.tanh}
+_SUPPORTED_ACTIVATIONS = tuple(_ACTIVATIONS)
 
 
 def _act_and_slope(z: torch.Tensor, name: str) -> tuple[torch.Tensor, torch.Tensor]:
@@ -46,9 +47,6 @@ def _act_and_slope(z: torch.Tensor, name: str) -> tuple[torch.Tensor, torch.Tens
         t = torch.tanh(z)
         return t, 1 - t * t
     raise ValueError(f"no explicit input gradient for activation {name!r}; known: {_SUPPORTED_ACTIVATIONS}")
-
-
-_ACTIVATIONS = {"softplus": F.softplus, "relu": F.relu, "silu": F.silu, "tanh": torch.tanh}
 
 
 def _act(z: torch.Tensor, name: str) -> torch.Tensor:

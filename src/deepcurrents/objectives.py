@@ -78,14 +78,15 @@ def surface_hinge(field, points: torch.Tensor, normals: torch.Tensor, eps: torch
         return surface_hinge(field, points[None], normals[None], eps[None], margin, condition, screen)[0]
     offset = eps[..., None] * normals
     m = points.shape[-2]
-    grad = torch.is_grad_enabled()
-    if grad and not screen:
-        f = field(torch.cat([points - offset, points + offset], dim=-2), condition)
-        return torch.relu(margin - f[..., :m] + f[..., m:])
-    with torch.no_grad():
-        f = _chunked(field, torch.cat([points - offset, points + offset], dim=-2), condition)
+    x = torch.cat([points - offset, points + offset], dim=-2)
+    screen = screen and torch.is_grad_enabled()
+    if screen:
+        with torch.no_grad():
+            f = _chunked(field, x, condition)
+    else:  # one evaluation, with a graph if gradients are on
+        f = field(x, condition)
     gap = margin - f[..., :m] + f[..., m:]
-    if not grad:
+    if not screen:
         return torch.relu(gap)
     # NaN counts as active, so that it reaches the loss (and the non-finite guard) as in the dense form
     return _active_hinge(field, points, offset, ~(gap <= 0), margin, condition)

@@ -73,8 +73,8 @@ class ProjectedMetric:
 class SurfaceObjective:
     """Current loss (optionally with the projected metric) plus the surface hinge loss (eq. 24).
 
-    dense: the straightforward form (every surface point differentiated, the concatenated conditioned
-    forward of autograd mode); otherwise `deepcurrents.objectives.surface_hinge` (active points only).
+    dense: the straightforward form (every surface point differentiated; with autograd mode's concatenated
+    conditioned forward in the framework row); otherwise active points only (`objectives.surface_hinge`).
     """
 
     def __init__(self, biot_savart_method: str, metric: bool, dense: bool, margin: float = SURFACE_MARGIN):
@@ -84,13 +84,9 @@ class SurfaceObjective:
     def __call__(self, field, batch):
         terms = self.current(field, batch)
         s, n = batch["surface"], batch["surface_normals"]
-        cond = condition_of(field, batch)
-        if self.dense:
-            gap = self.margin - field(s - SURFACE_EPS * n, cond) + field(s + SURFACE_EPS * n, cond)
-            terms["surface"] = torch.relu(gap).mean()
-        else:
-            eps = torch.full(s.shape[:-1], SURFACE_EPS, dtype=s.dtype, device=s.device)
-            terms["surface"] = surface_hinge(field, s, n, eps, self.margin, cond).mean()
+        eps = torch.full(s.shape[:-1], SURFACE_EPS, dtype=s.dtype, device=s.device)
+        hinge = surface_hinge(field, s, n, eps, self.margin, condition_of(field, batch), screen=not self.dense)
+        terms["surface"] = hinge.mean()
         return terms
 
 
@@ -143,7 +139,8 @@ class Step:
         self.points = sc["batch"] * sc["points"]
         self.flops = step_flops(self.points, sc["batch"] * sc["surface_points"], sc["cond_dim"])
         self.margin = SURFACE_MARGIN
-        probe = make_batch(scenario, self.segments.cpu(), torch.Generator().manual_seed(seed + 1), self.device)
+        if sc["surface_points"]:  # a batch apart from the timed ones, to set the margin (see SCENARIOS)
+            probe = make_batch(scenario, self.segments.cpu(), torch.Generator().manual_seed(seed + 1), self.device)
         if impl == "literal":
             self.lit = literal.LiteralDeepCurrents(sc["cond_dim"], PAPER_LR, self.device)
             if sc["surface_points"]:
