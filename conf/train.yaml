@@ -24,6 +24,10 @@ matmul_precision: highest   # torch.set_float32_matmul_precision: highest | high
 loss_weights: {}            # weight per loss term name (default 1)
 num_threads: null           # torch intra-op threads (null: torch's default, all cores)
 
+budget:                     # time-to-quality (python -m deepcurrents.benchmark.time_to_quality)
+  train_seconds: null       # stop after this many seconds of training, evaluations excluded (null: max_steps)
+  eval_at_seconds: []       # mesh and score the surface at these training times → quality_curve.json
+
 mesh:
   resolution: 128           # marching-cubes grid per axis over the domain
   prune_delta: 5.0e-3       # δ: drop vertices with |ω| < δ (paper §5.2)

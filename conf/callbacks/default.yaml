@@ -18,3 +18,12 @@ surface:
   trim_outside_boundary: ${mesh.trim_outside_boundary}
   mass_samples: ${mesh.mass_samples}
   every_n_steps: 0          # > 0: also mesh every n steps
+clock:                     # training wall-clock (evaluation excluded), an optional time budget and quality curve
+  _target_: deepcurrents.callbacks.TrainingClock
+  out_dir: ${paths.output_dir}
+  train_seconds: ${budget.train_seconds}
+  eval_at_seconds: ${budget.eval_at_seconds}
+  resolution: ${mesh.resolution}
+  prune_delta: ${mesh.prune_delta}
+  trim_outside_boundary: ${mesh.trim_outside_boundary}
+  mass_samples: ${mesh.mass_samples}

@@ -86,3 +86,114 @@ class SurfaceExport(pl.Callback):
     def on_train_end(self, trainer, pl_module):
         if trainer.is_global_zero:
             self.metrics = self._export(trainer, pl_module, "surface")
+
+
+def _write_json_atomic(path: Path, payload) -> None:
+    """json.dumps(payload) to `path` through `<path>.tmp` + rename (a reader never sees half a file)."""
+    import json
+    import os
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(payload, indent=2, allow_nan=False, default=_json_safe))
+    os.replace(tmp, path)
+
+
+def _json_safe(v):
+    return float(v)
+
+
+def _finite_or_none(v):
+    import math
+
+    return v if not isinstance(v, float) or math.isfinite(v) else None
+
+
+class TrainingClock(pl.Callback):
+    """Wall-clock of training alone, a training-time budget, and the surface evaluated at fixed training times.
+
+    Training time counts from the start of fitting, less the time spent in this callback's evaluations (the
+    time-to-quality curve's x axis). With `eval_at_seconds`, the datamodule's `evaluate` runs the first time
+    the training clock passes each of those times; each point (step, training seconds, evaluation seconds,
+    metrics) is appended to `<out_dir>/quality_curve.json` as it is measured. With `train_seconds`, training
+    stops at the first step past that time, after a last evaluation (written to `<out_dir>/surface_budget/`
+    with its picture) when evaluations were asked for. Both null: the clock only reports `train_seconds`
+    and `steps_per_second` to metrics.json.
+
+    Args:
+        out_dir: the run's output folder.
+        train_seconds: budget of training time (> 0), or None (max_steps alone decides).
+        eval_at_seconds: increasing training times (> 0) at which to evaluate.
+        resolution, prune_delta, trim_outside_boundary, mass_samples: the meshing of each evaluation.
+    """
+
+    def __init__(self, out_dir: str, train_seconds: float | None = None, eval_at_seconds=(),
+                 resolution: int = 128, prune_delta: float = 5e-3, trim_outside_boundary: bool = True,
+                 mass_samples: int = 2**18):
+        from deepcurrents.errors import ConfigError
+
+        times = [float(t) for t in (eval_at_seconds or ())]
+        if train_seconds is not None and not float(train_seconds) > 0:
+            raise ConfigError(f"budget.train_seconds={train_seconds}: must be a positive number of seconds or null")
+        if any(not t > 0 for t in times) or times != sorted(set(times)):
+            raise ConfigError(f"budget.eval_at_seconds={list(eval_at_seconds)}: must be increasing positive seconds")
+        self.out_dir = Path(out_dir)
+        self.budget = None if train_seconds is None else float(train_seconds)
+        self.budget_total = self.budget  # as asked (self.budget is cleared once it has stopped training)
+        self.eval_at = times
+        self.kw = {"resolution": resolution, "prune_delta": prune_delta,
+                   "trim_outside_boundary": trim_outside_boundary, "mass_samples": mass_samples}
+        self.curve: list[dict] = []
+        self.metrics: dict = {}
+        self._t0 = self._eval_s = 0.0
+        self._steps0 = 0
+
+    def training_seconds(self) -> float:
+        import time
+
+        return time.perf_counter() - self._t0 - self._eval_s
+
+    def on_train_start(self, trainer, pl_module) -> None:
+        import time
+
+        self._t0, self._eval_s, self._steps0 = time.perf_counter(), 0.0, trainer.global_step
+        self._next, self._last_t = 0, 0.0
+
+    def _evaluate(self, trainer, pl_module, name: str | None) -> None:
+        import time
+
+        t_train = self.training_seconds()
+        t = time.perf_counter()
+        out = self.out_dir / name if name else None
+        metrics = trainer.datamodule.evaluate(pl_module.field, out, title=f"step {trainer.global_step}, "
+                                              f"{t_train:.0f} s of training", **self.kw)
+        dt = time.perf_counter() - t
+        self._eval_s += dt
+        point = {"step": trainer.global_step, "train_seconds": t_train, "eval_seconds": dt,
+                 **{k: _finite_or_none(float(v)) for k, v in metrics.items() if isinstance(v, (int, float))}}
+        self.curve.append(point)
+        _write_json_atomic(self.out_dir / "quality_curve.json", {"points": self.curve, "budget_s": self.budget_total,
+                                                                 "threads": __import__("torch").get_num_threads()})
+        log.info("quality at %.0f s of training (step %d, evaluation %.1f s): %s", t_train, trainer.global_step, dt,
+                 {k: round(v, 6) for k, v in point.items() if isinstance(v, float) and k not in ("train_seconds",)})
+
+    def on_train_batch_end(self, trainer, pl_module, outputs, batch, batch_idx) -> None:
+        t = self._last_t = self.training_seconds()
+        over_budget = self.budget is not None and t >= self.budget
+        while self._next < len(self.eval_at) and t >= self.eval_at[self._next]:
+            self._next += 1
+            if not over_budget:  # the budget's own evaluation below covers a time reached at the end
+                self._evaluate(trainer, pl_module, None)
+        if over_budget:
+            if self.eval_at:
+                self._evaluate(trainer, pl_module, "surface_budget")
+            trainer.should_stop = True
+            self.budget = None  # once
+
+    def on_train_end(self, trainer, pl_module) -> None:
+        # the clock at the last step: other callbacks' end-of-training exports (run before this) are not training
+        t = self._last_t
+        steps = trainer.global_step - self._steps0
+        if self.eval_at and (not self.curve or self.curve[-1]["step"] != trainer.global_step):
+            self._evaluate(trainer, pl_module, "surface_budget")  # max_steps came before the budget
+        self.metrics = {"train_seconds": t, "steps_per_second": steps / t if t > 0 else 0.0}

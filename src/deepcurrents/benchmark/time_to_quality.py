@@ -1,0 +1,212 @@
+"""Time to quality: surface error against seconds of training, for several configurations of one case.
+
+    python -m deepcurrents.benchmark.time_to_quality --case hand0 --configs paper,paper_bf16,fast --budget 1200
+    python -m deepcurrents.benchmark.time_to_quality --case disk --configs paper,fast --budget 180 --jobs 2
+    python src/bench.py --time-to-quality hand0 ...        (the same, from the benchmark entry)
+
+Each configuration is one `src/train.py` run of the case's experiment plus the configuration's overrides, with
+a training-time budget (`budget.train_seconds`) and evaluations at fixed training times
+(`budget.eval_at_seconds`; `deepcurrents.callbacks.TrainingClock`): the evaluation time is excluded from the x
+axis and reported apart. Runs go one after another with `--threads` threads each, or `--jobs` at a time with
+one thread each (the same load on every run); the thread count is written with the results. Writes
+`ttq_<case>_<time>.json` (every curve, the machine, the commands) and `ttq_<case>_<time>.png` (every
+configuration on one plot per metric) to `--out`, and keeps every run folder (meshes, pictures, configs) under
+`<runs>/ttq_<case>_<time>/<config>/` (`--runs`, default outputs/ttq).
+
+Cases: hand0 / head0 (reconstruction, `recon_*`: Chamfer Σ→Σ*, symmetric Chamfer, boundary error), disk and
+catenoid (minimal surfaces: mesh-area error, mass-derived area error, mean distance to the exact surface).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shlex
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[3]
+
+# Each case: the experiment's overrides and the metrics of its curve (first = the headline metric).
+CASES = {
+    "hand0": {"overrides": ["+exp=recon_hand", "data.index=0"],
+              "metrics": ["chamfer_target_to_recon", "chamfer_symmetric", "boundary_error"]},
+    "head0": {"overrides": ["+exp=recon_head", "data.index=0"],
+              "metrics": ["chamfer_target_to_recon", "chamfer_symmetric", "boundary_error"]},
+    "disk": {"overrides": ["boundary=circle"],
+             "metrics": ["mesh_area_rel_error", "mass_area_rel_error", "mean_distance"]},
+    "catenoid": {"overrides": ["boundary=coaxial_circles"],
+                 "metrics": ["mesh_area_rel_error", "mass_area_rel_error", "mean_distance"]},
+}
+RECONSTRUCTION_CASES = ("hand0", "head0")
+
+# Named configurations: overrides on top of the case. The paper's configuration is the case itself.
+# `fast` is the case's fast preset (`+exp=recon_<part>_fast` / `+exp=minimal_fast`).
+CONFIGS = {
+    "paper": [],
+    "paper_bf16": ["model.precision=bf16"],
+    "paper_small_batch": ["data.points_per_step=1000", "data.surface_points_per_step=1000"],
+    "grid": ["model=grid"],
+    "grid_bf16": ["model=grid", "model.precision=bf16"],
+}
+FAST_PRESETS = {"hand0": "+exp=recon_hand_fast", "head0": "+exp=recon_head_fast", "disk": "+exp=minimal_fast",
+                "catenoid": "+exp=minimal_fast"}
+# Every benchmark run: no wandb, no bars, no intermediate checkpoints (last.ckpt stays), no second final export
+# (the clock's last evaluation is the final one), no sweep metric.
+RUN_OVERRIDES = ["logger=csv", "trainer.enable_progress_bar=false", "callbacks.checkpoint.every_n_train_steps=1000000",
+                 "callbacks.surface=null", "optimized_metric=null"]
+# Evaluations per run, at these fractions of the budget (denser early, where the curves move fastest).
+EVAL_FRACTIONS = (1 / 8, 1 / 4, 1 / 2, 3 / 4, 1.0)
+
+
+def config_overrides(case: str, name: str) -> list[str]:
+    """The overrides of configuration `name` for `case` (a known name, `fast`, or `+exp=...`-style 'a b c')."""
+    if name == "fast":
+        return [FAST_PRESETS[case]]
+    if name == "fast_bf16":
+        return [FAST_PRESETS[case], "model.precision=bf16"]
+    if name in CONFIGS:  # minimal surfaces have no surface loss: its keys are dropped there
+        return [o for o in CONFIGS[name] if case in RECONSTRUCTION_CASES or not o.startswith("data.surface_")]
+    raise SystemExit(f"unknown configuration {name!r}; known: {', '.join([*CONFIGS, 'fast', 'fast_bf16'])} "
+                     "(or give your own with --config NAME='override override ...')")
+
+
+def case_overrides(case: str, config: list[str]) -> list[str]:
+    """The case's experiment, unless the configuration names its own experiment (a fast preset includes it)."""
+    base = CASES[case]["overrides"]
+    if any(o.startswith("+exp=") for o in config):
+        base = [o for o in base if not o.startswith("+exp=")]
+    return [*base, *config]
+
+
+def run_one(case: str, name: str, overrides: list[str], budget: float, threads: int, out: Path,
+            resolution: int | None) -> dict:
+    """Train one configuration for `budget` seconds; its curve (quality_curve.json) and wall time."""
+    evals = [round(budget * f, 3) for f in EVAL_FRACTIONS]
+    run_dir = out / name
+    cmd = [sys.executable, str(REPO / "src" / "train.py"), *case_overrides(case, overrides), *RUN_OVERRIDES,
+           f"budget.train_seconds={budget}", f"budget.eval_at_seconds=[{','.join(map(str, evals))}]",
+           f"num_threads={threads}", f"hydra.run.dir={run_dir}", f"task_name=ttq_{case}_{name}"]
+    if resolution:
+        cmd.append(f"mesh.resolution={resolution}")
+    env = dict(os.environ, OMP_NUM_THREADS=str(threads))
+    t0 = time.perf_counter()
+    print(f"[{name}] {shlex.join(cmd[1:])}", flush=True)
+    proc = subprocess.run(cmd, cwd=REPO, env=env, capture_output=True, text=True, check=False)
+    wall = time.perf_counter() - t0
+    curve_file = run_dir / "quality_curve.json"
+    row = {"config": name, "overrides": overrides, "command": shlex.join(cmd[1:]), "threads": threads,
+           "wall_s": wall, "returncode": proc.returncode, "run_dir": str(run_dir)}
+    if curve_file.is_file():
+        row["points"] = json.loads(curve_file.read_text())["points"]
+    if proc.returncode != 0:
+        row["error"] = proc.stderr.strip().splitlines()[-1:] or ["(no message)"]
+        print(f"[{name}] failed: {row['error'][0]}", file=sys.stderr, flush=True)
+    else:
+        last = (row.get("points") or [{}])[-1]
+        headline = CASES[case]["metrics"][0]
+        print(f"[{name}] done in {wall:.0f} s: {headline} {last.get(headline)} at step {last.get('step')}", flush=True)
+    return row
+
+
+def machine() -> dict:
+    """What the figures depend on: CPU model and flags that matter (AMX), cores, torch."""
+    import torch
+
+    cpu = ""
+    flags = ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name") and not cpu:
+                cpu = line.split(":", 1)[1].strip()
+            if line.startswith("flags") and not flags:
+                flags = line
+    except OSError:
+        pass
+    return {"cpu": cpu or platform.processor(), "amx_bf16": "amx_bf16" in flags, "cores": os.cpu_count(),
+            "torch": torch.__version__, "loadavg_start": list(os.getloadavg())}
+
+
+def plot(result: dict, path: Path) -> None:
+    """One panel per metric: each configuration's curve against training seconds (log y)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    metrics = CASES[result["case"]]["metrics"]
+    fig, axes = plt.subplots(1, len(metrics), figsize=(5 * len(metrics), 4), squeeze=False)
+    for ax, m in zip(axes[0], metrics):
+        for row in result["runs"]:
+            pts = [(p["train_seconds"], p.get(m)) for p in row.get("points", []) if p.get(m) is not None]
+            if pts:
+                xs, ys = zip(*pts)
+                ys = [abs(y) for y in ys]
+                ax.plot(xs, ys, "o-", ms=3, label=row["config"])
+        for t in result.get("targets", {}).get(m, []):
+            ax.axhline(t, color="0.5", ls=":", lw=1)
+        ax.set_xlabel("training seconds (evaluation excluded)")
+        ax.set_ylabel(("|" + m + "|") if "rel_error" in m else m)
+        ax.set_yscale("log")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0][0].legend(fontsize=8)
+    mc = result["machine"]
+    fig.suptitle(f"{result['case']}: time to quality — {mc['cpu']} ({'AMX' if mc['amx_bf16'] else 'no AMX'}), "
+                 f"{result['threads_per_run']} thread(s) per run, {result['jobs']} run(s) at a time", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+# Targets of the time-to-quality issue, drawn as dotted lines (hand: Chamfer; disk: area within 0.5 %, distance).
+TARGETS = {"hand0": {"chamfer_target_to_recon": [0.0015, 0.0011]},
+           "disk": {"mesh_area_rel_error": [0.005], "mean_distance": [0.003]}}
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--case", choices=sorted(CASES), default="disk")
+    ap.add_argument("--configs", default="paper,fast", help="comma-separated configuration names")
+    ap.add_argument("--config", action="append", default=[], metavar="NAME='OVERRIDES'",
+                    help="an extra configuration: a name and its overrides separated by spaces")
+    ap.add_argument("--budget", type=float, default=180.0, help="seconds of training per configuration")
+    ap.add_argument("--threads", type=int, default=2, help="threads per run when runs go one after another")
+    ap.add_argument("--jobs", type=int, default=1, help="runs at a time (then one thread each)")
+    ap.add_argument("--resolution", type=int, default=None, help="marching-cubes resolution of every evaluation")
+    ap.add_argument("--out", type=Path, default=REPO / "bench_results", help="where the JSON and PNG go")
+    ap.add_argument("--runs", type=Path, default=REPO / "outputs" / "ttq", help="where the run folders go")
+    args = ap.parse_args(argv)
+    if not args.budget > 0 or args.threads < 1 or args.jobs < 1:
+        raise SystemExit("--budget, --threads and --jobs must be positive")
+    configs = [(n, config_overrides(args.case, n)) for n in args.configs.split(",") if n]
+    for spec in args.config:
+        name, _, rest = spec.partition("=")
+        if not name or not rest:
+            raise SystemExit(f"--config {spec!r}: expected NAME='override override ...'")
+        configs.append((name, shlex.split(rest)))
+    stamp = time.strftime("%Y%m%d_%H%M%S")
+    out = args.runs / f"ttq_{args.case}_{stamp}"
+    threads = 1 if args.jobs > 1 else args.threads
+    result = {"case": args.case, "budget_s": args.budget, "threads_per_run": threads, "jobs": args.jobs,
+              "machine": machine(), "eval_fractions": list(EVAL_FRACTIONS), "targets": TARGETS.get(args.case, {}),
+              "resolution": args.resolution}
+    with ThreadPoolExecutor(args.jobs) as ex:
+        runs = list(ex.map(lambda c: run_one(args.case, c[0], c[1], args.budget, threads, out, args.resolution),
+                           configs))
+    result["runs"] = runs
+    result["machine"]["loadavg_end"] = list(os.getloadavg())
+    args.out.mkdir(parents=True, exist_ok=True)
+    path = args.out / f"ttq_{args.case}_{stamp}.json"
+    path.write_text(json.dumps(result, indent=2))
+    plot(result, path.with_suffix(".png"))
+    print(f"wrote {path} and {path.with_suffix('.png')}")
+    return result
+
+
+if __name__ == "__main__":
+    main()
