@@ -119,6 +119,22 @@ class _RFFInputGrad(torch.autograd.Function):
         return d_delta, d_ws, d_wk, None, None, None
 
 
+def _condition_bias(x: torch.Tensor, condition: torch.Tensor | None, w1: torch.Tensor, b1: torch.Tensor,
+                    cdim: int) -> torch.Tensor:
+    """The first layer's bias with the condition folded in: W₁ᶜ c + b₁ as (Bt, 1, W) (b₁ (W,) without one).
+
+    x (..., N, 3) must be batched (Bt, N, 3) when there is a condition (Bt, C) or a shared (1, C) one.
+    """
+    if not cdim:
+        return b1
+    if condition is None or condition.shape[-1] != cdim:
+        raise ValueError(f"this field needs a condition of size {cdim}")
+    if condition.dim() != 2 or x.dim() < 3 or condition.shape[0] not in (1, x.shape[0]):
+        raise ValueError(f"a condition {tuple(condition.shape)} needs batched points (Bt, N, 3) with Bt = "
+                         f"{condition.shape[0]} (or a (1, C) condition shared by all), got x {tuple(x.shape)}")
+    return (condition @ w1[:, :cdim].t() + b1)[..., None, :]  # (Bt, 1, W): same for every point
+
+
 def _decoder_forward(x: torch.Tensor, B: torch.Tensor, weights: list[torch.Tensor], biases: list[torch.Tensor],
                      activation: str, condition: torch.Tensor | None, mm: torch.dtype, slopes: bool):
     """The forward pass shared by `rff_mlp_value` and `rff_mlp_value_and_grad`.
@@ -137,15 +153,7 @@ def _decoder_forward(x: torch.Tensor, B: torch.Tensor, weights: list[torch.Tenso
     w1 = weights[0]
     w_s, w_k = w1[:, cdim : cdim + m].to(mm), w1[:, cdim + m :].to(mm)
     z = sin_p @ w_s.t() + cos_p @ w_k.t()
-    bias1 = biases[0]
-    if cdim:
-        if condition is None or condition.shape[-1] != cdim:
-            raise ValueError(f"this field needs a condition of size {cdim}")
-        if condition.dim() != 2 or x.dim() < 3 or condition.shape[0] not in (1, x.shape[0]):
-            raise ValueError(f"a condition {tuple(condition.shape)} needs batched points (Bt, N, 3) with Bt = "
-                             f"{condition.shape[0]} (or a (1, C) condition shared by all), got x {tuple(x.shape)}")
-        bias1 = (condition @ w1[:, :cdim].t() + bias1)[..., None, :]  # (Bt, 1, W): same for every point
-    z = z + bias1.to(mm)
+    z = z + _condition_bias(x, condition, w1, biases[0], cdim).to(mm)
     saved = []
 
     def activate(z):
@@ -207,23 +215,38 @@ def _layers(field) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
 
 def field_value(field, x: torch.Tensor, condition: torch.Tensor | None = None,
                 mm_dtype: torch.dtype | None = None) -> torch.Tensor:
-    """`rff_mlp_value` for a `NeuralField` with a `RandomFourierFeatures` encoding and `MLP` decoder."""
+    """f of a `NeuralField` with an explicit path: `rff_mlp_value` (RFF encoding) or `grid_mlp_value`."""
+    if _has_jacobian(field.encoding):
+        from deepcurrents.models.grid import grid_mlp_value
+
+        return grid_mlp_value(field, x, condition if field.condition_dim else None)
     return rff_mlp_value(x, field.encoding.B, *_layers(field), field.decoder.activation,
                          condition if field.condition_dim else None, mm_dtype)
 
 
 def field_value_and_grad(field, x: torch.Tensor, condition: torch.Tensor | None = None,
                          mm_dtype: torch.dtype | None = None) -> tuple[torch.Tensor, torch.Tensor]:
-    """`rff_mlp_value_and_grad` for a `NeuralField` with a `RandomFourierFeatures` encoding and `MLP` decoder."""
+    """f and ∇f of a `NeuralField` with an explicit path: `rff_mlp_value_and_grad` (RFF encoding) or, for an
+    encoding with a closed-form Jacobian (`forward_with_jacobian`), `grid_mlp_value_and_grad`."""
+    if _has_jacobian(field.encoding):
+        from deepcurrents.models.grid import grid_mlp_value_and_grad
+
+        return grid_mlp_value_and_grad(field, x, condition if field.condition_dim else None, mm_dtype)
     return rff_mlp_value_and_grad(x, field.encoding.B, *_layers(field), field.decoder.activation,
                                   condition if field.condition_dim else None, mm_dtype)
 
 
+def _has_jacobian(encoding) -> bool:
+    return callable(getattr(encoding, "forward_with_jacobian", None))
+
+
 def supports_explicit_grad(field) -> bool:
-    """Whether `field_value_and_grad` applies: an RFF encoding, an MLP decoder, a known activation."""
+    """Whether `field_value_and_grad` applies: an RFF encoding or one with a closed-form Jacobian (the grid),
+    an MLP decoder, a known activation."""
     from deepcurrents.models.fourier import RandomFourierFeatures
     from deepcurrents.models.mlp import MLP
 
-    return (isinstance(getattr(field, "encoding", None), RandomFourierFeatures)
+    enc = getattr(field, "encoding", None)
+    return ((isinstance(enc, RandomFourierFeatures) or _has_jacobian(enc))
             and isinstance(getattr(field, "decoder", None), MLP)
             and field.decoder.activation in _SUPPORTED_ACTIVATIONS)

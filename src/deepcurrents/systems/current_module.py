@@ -72,8 +72,23 @@ class CurrentModule(pl.LightningModule):
         for p in self.parameters():  # Adam leaves parameters without a gradient untouched
             p.grad = None
 
+    def parameter_groups(self) -> list[dict]:
+        """The optimiser's parameter groups: one group, plus one per `_lr_scale` a parameter carries (e.g. the
+        grid encoding's features, `model.encoding.lr_scale`), whose lr is the optimiser's lr times that scale."""
+        plain, scaled = [], {}
+        for p in self.parameters():
+            scale = getattr(p, "_lr_scale", 1.0)
+            (plain if scale == 1.0 else scaled.setdefault(scale, [])).append(p)
+        base_lr = getattr(self._optimizer, "keywords", {}).get("lr")
+        groups = [{"params": plain}] if plain else []
+        for scale, params in scaled.items():
+            if base_lr is None:
+                raise ValueError("a parameter with an lr scale needs an optimizer with an explicit lr")
+            groups.append({"params": params, "lr": base_lr * scale})
+        return groups
+
     def configure_optimizers(self):
-        opt = self._optimizer(params=self.parameters())
+        opt = self._optimizer(params=self.parameter_groups())
         if self._scheduler is None:
             return opt
         return {"optimizer": opt, "lr_scheduler": {"scheduler": self._scheduler(optimizer=opt),

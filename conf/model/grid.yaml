@@ -1,0 +1,8 @@
+# f_θ = a small MLP over a multiresolution feature grid (issue 13; not the paper's network).
+defaults:
+  - paper
+  - override encoding: grid
+  - _self_
+width: 64
+hidden_layers: 2
+activation: softplus
