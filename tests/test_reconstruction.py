@@ -357,7 +357,8 @@ def test_every_reconstruction_experiment_builds(exp, tmp_path):
     datamodule, module, _ = build(cfg)
     assert datamodule.target.name.startswith(cfg.data.category + "/")
     batch = next(iter(datamodule.train_dataloader()))
-    assert batch["points"].shape == (1, 4000, 3) and batch["surface_points"].shape == (1, 4000, 3)
+    n, m = (4000, 4000) if not exp.endswith("_fast") else (cfg.data.points_per_step, cfg.data.surface_points_per_step)
+    assert batch["points"].shape == (1, n, 3) and batch["surface_points"].shape == (1, m, 3)
     assert isinstance(module.objective, ReconstructionObjective)
     assert module.objective.surface_loss == (exp != "recon_hand_no_surface_loss")
 

@@ -14,5 +14,7 @@ surface_eps: [0.0199, 0.0201]   # ε ~ U[lo, hi] of the surface loss (eq. 24)
 mesh_bounds: [-0.6, 0.6]        # marching-cubes box for evaluation (target box + margin)
 eval_samples: 100000            # points per mesh for Chamfer / F-score / normal consistency
 fscore_tau: 0.01                # F-score threshold
+near_surface_fraction: 0.0      # importance sampling (not the paper's): share of U samples drawn near Σ, reweighted
+near_surface_radius: 0.05       #   to keep the loss unbiased (deepcurrents/data/importance.py); 0 = uniform (paper)
 seed: ${seed}
 num_workers: 0                  # DataLoader workers computing closest points (0: in the main process)

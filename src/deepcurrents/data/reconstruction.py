@@ -196,7 +196,7 @@ class ReconstructionStream(IterableDataset):
     def __init__(self, target: TargetSurface, points_per_step: int = 4000, surface_points_per_step: int = 4000,
                  domain=(-1.0, 1.0), boundary_weighted_fraction: float = PAPER_BOUNDARY_WEIGHTED_FRACTION,
                  boundary_sigma: float = PAPER_BOUNDARY_SIGMA, surface_eps=PAPER_SURFACE_EPS_RANGE, seed: int = 0,
-                 start: int = 0):
+                 start: int = 0, near_surface_fraction: float = 0.0, near_surface_radius: float = 0.05):
         self.target = target
         self.segments = target.segments()
         self.n, self.m = points_per_step, surface_points_per_step
@@ -204,11 +204,25 @@ class ReconstructionStream(IterableDataset):
         self.fraction, self.sigma = boundary_weighted_fraction, boundary_sigma
         self.seed, self.start = seed, start
         self._areas = target.face_areas
+        self.near = None
+        if near_surface_fraction > 0:
+            from deepcurrents.data.importance import NearSurfaceSampler
+
+            self.near = NearSurfaceSampler(target.vertices, target.faces, self.domain, near_surface_fraction,
+                                           near_surface_radius)
+
+    def _ambient_points(self, generator: torch.Generator) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """N points of U for the current loss and their importance weights (None: uniform, weight 1)."""
+        if self.near is None:
+            return uniform_box(self.n, *self.domain, generator=generator), None
+        return self.near.sample(self.n, generator)
 
     def sample(self, generator: torch.Generator) -> dict:
         t, seg = self.target, self.segments
-        pts = uniform_box(self.n, *self.domain, generator=generator)
+        pts, importance = self._ambient_points(generator)
         weights = sample_weights(pts, seg, self.fraction, self.sigma)
+        if importance is not None:
+            weights = weights * importance.to(weights.dtype)
         normals, _ = metric_normals(pts, t.vertices, t.faces, t.face_normals, seg)
         face = torch.multinomial(self._areas, self.m, replacement=True, generator=generator)
         uv = torch.rand(self.m, 2, generator=generator, dtype=torch.float64)
@@ -289,6 +303,10 @@ class ReconstructionData(pl.LightningDataModule):
         mesh_bounds: box over which the current is meshed for evaluation.
         eval_samples: points per mesh for the distances; fscore_tau: F-score threshold.
         seed: seed of the sample stream. num_workers: DataLoader workers (0: samples in the main process).
+        near_surface_fraction, near_surface_radius: importance sampling of the current loss
+            (`deepcurrents.data.importance`): this share of the N points is drawn uniformly from the voxels
+            within the radius of Σ (Γ lies on Σ), with weights that keep the loss an unbiased estimate of the
+            paper's E_U; 0 (the default) is the paper's uniform sampling.
     """
 
     def __init__(self, root: str = "data/prepared", category: str | None = "hands", index: int = 0,
@@ -297,7 +315,8 @@ class ReconstructionData(pl.LightningDataModule):
                  boundary_weighted_fraction: float = PAPER_BOUNDARY_WEIGHTED_FRACTION,
                  boundary_sigma: float = PAPER_BOUNDARY_SIGMA, surface_eps=PAPER_SURFACE_EPS_RANGE,
                  mesh_bounds=DEFAULT_MESH_BOUNDS, eval_samples: int = DEFAULT_SAMPLES,
-                 fscore_tau: float = DEFAULT_FSCORE_TAU, seed: int = 0, num_workers: int = 0):
+                 fscore_tau: float = DEFAULT_FSCORE_TAU, seed: int = 0, num_workers: int = 0,
+                 near_surface_fraction: float = 0.0, near_surface_radius: float = 0.05):
         super().__init__()
         self.target = load_target(root, category, index, mesh_path, fit_to_box)
         self.domain, self.mesh_bounds = tuple(domain), tuple(mesh_bounds)
@@ -307,7 +326,8 @@ class ReconstructionData(pl.LightningDataModule):
         self.eval_samples, self.fscore_tau, self.num_workers = eval_samples, fscore_tau, num_workers
         self.stream_kw = {"points_per_step": points_per_step, "surface_points_per_step": surface_points_per_step,
                           "domain": self.domain, "boundary_weighted_fraction": boundary_weighted_fraction,
-                          "boundary_sigma": boundary_sigma, "surface_eps": surface_eps, "seed": seed}
+                          "boundary_sigma": boundary_sigma, "surface_eps": surface_eps, "seed": seed,
+                          "near_surface_fraction": near_surface_fraction, "near_surface_radius": near_surface_radius}
 
     def train_dataloader(self) -> DataLoader:
         start = self.trainer.global_step if self.trainer is not None else 0  # restored before this call

@@ -1,0 +1,28 @@
+# @package _global_
+# A faster-converging hand reconstruction on CPUs (issue 13): a documented departure from §5.2, not the paper.
+# The paper's network, losses and data, with: bf16 decoder products where the machine has fast bf16
+# (precision=auto: AMX CPUs, bf16 GPUs; fp32 elsewhere, said at start), a quarter of the points per step
+# (1000 + 1000 instead of 4000 + 4000), and a warm-up + cosine schedule over max_steps instead of ×0.6 every 2000.
+# Written out rather than derived from recon_hand (whose StepLR keys would leak into the cosine schedule).
+# Curves it was chosen from: docs/results.md § Time to quality. Other meshes: data.category=..., data.index=...
+defaults:
+  - override /data: reconstruction
+  - override /objective: reconstruction
+  - override /scheduler: cosine
+  - _self_
+task_name: recon_hand_fast
+data:
+  category: hands
+  index: 0
+  points_per_step: 1000
+  surface_points_per_step: 1000
+model:
+  precision: auto
+optimizer:
+  lr: 1.0e-3
+trainer:
+  max_steps: 15000
+callbacks:
+  checkpoint:
+    every_n_train_steps: 1000
+optimized_metric: chamfer_target_to_recon

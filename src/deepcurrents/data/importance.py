@@ -1,0 +1,91 @@
+"""Importance sampling of the current loss: more points where the current changes, the same expectation.
+
+The loss is E_{x∼U(U)} g(x) with g = w_x|B_x ω(x)|. Most of U is far from the target Σ, where ω only has to
+cancel α smoothly; the surface, its jump and its boundary live in a thin band. The sampler draws a fixed share
+β of each step's N points uniformly from M, the voxels of a coarse grid over U within `radius` of Σ, and the
+rest uniformly from U. With counts fixed, the balance-heuristic weight
+
+    ŵ(x) = u(x) / ((1 − β) u(x) + β m(x)) = 1 / ((1 − β) + β · vol(U)/vol(M) · [x ∈ M])
+
+(u, m the uniform densities on U and M) makes the mean of ŵ(x_i) g(x_i) an unbiased estimate of E_U g
+(Veach's multiple importance sampling with deterministic sample counts), so the minimiser is the paper's.
+The order of the points is shuffled, so that the boundary weighting of eq. 23, which takes the first half of
+the points, still falls on a random half.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from deepcurrents.errors import ConfigError
+
+# Cells per axis of the occupancy grid over U: 64 gives cells of 2/64 ≈ 0.031 over [-1, 1]³, finer than the
+# default band radius (0.05), and its 262,144 cell centres take one closest-point query (about a second).
+OCCUPANCY_RESOLUTION = 64
+
+
+class NearSurfaceSampler:
+    """Draws N points of U, a share `fraction` of them uniformly in the voxels near a mesh, with their weights.
+
+    Args:
+        vertices (V, 3), faces (F, 3): the target Σ.
+        domain: (lo, hi), U = [lo, hi]³.
+        fraction: β ∈ (0, 1): the share of points drawn near Σ.
+        radius: a voxel belongs to M when its centre lies within radius + half its diagonal of Σ.
+        resolution: cells per axis of the occupancy grid.
+    """
+
+    def __init__(self, vertices: torch.Tensor, faces: torch.Tensor, domain=(-1.0, 1.0), fraction: float = 0.5,
+                 radius: float = 0.05, resolution: int = OCCUPANCY_RESOLUTION):
+        if not 0 < fraction < 1:
+            raise ConfigError(f"data.near_surface_fraction={fraction}: must be in [0, 1) (0 = uniform sampling)")
+        if not radius > 0:
+            raise ConfigError(f"data.near_surface_radius={radius}: must be positive")
+        from deepcurrents.riemannian_metric import closest_points_on_mesh
+
+        lo, hi = (float(d) for d in domain)
+        self.lo, self.hi, self.fraction = lo, hi, float(fraction)
+        self.cell = (hi - lo) / resolution
+        axis = lo + self.cell * (np.arange(resolution) + 0.5)
+        centres = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), -1).reshape(-1, 3)
+        sqd, _, _ = closest_points_on_mesh(centres, vertices.numpy(), faces.numpy())
+        near = np.sqrt(np.maximum(sqd, 0)) <= radius + 0.5 * np.sqrt(3) * self.cell
+        self.cells = torch.from_numpy(np.nonzero(near)[0])  # flat indices of M's voxels
+        self.resolution = resolution
+        if len(self.cells) == 0:
+            raise ConfigError("near-surface sampling: no voxel of U lies near the target")
+        volume_ratio = resolution**3 / len(self.cells)  # vol(U) / vol(M)
+        self.weight_far = 1.0 / (1.0 - self.fraction)
+        self.weight_near = 1.0 / ((1.0 - self.fraction) + self.fraction * volume_ratio)
+
+    @property
+    def band_share(self) -> float:
+        """vol(M) / vol(U)."""
+        return len(self.cells) / self.resolution**3
+
+    def in_band(self, x: torch.Tensor) -> torch.Tensor:
+        """Whether points x (N, 3) lie in a voxel of M. (N,) bool."""
+        r = self.resolution
+        ijk = ((x - self.lo) / self.cell).floor().long().clamp(0, r - 1)
+        flat = (ijk[:, 0] * r + ijk[:, 1]) * r + ijk[:, 2]
+        mask = torch.zeros(r**3, dtype=torch.bool)
+        mask[self.cells] = True
+        return mask[flat]
+
+    def weights(self, x: torch.Tensor) -> torch.Tensor:
+        """ŵ(x) of the module docstring for points x (N, 3). (N,) float64."""
+        inside = self.in_band(x)
+        return torch.where(inside, torch.tensor(self.weight_near, dtype=torch.float64),
+                           torch.tensor(self.weight_far, dtype=torch.float64))
+
+    def sample(self, n: int, generator: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
+        """n points (n, 3) float32 in shuffled order (⌊β n⌉ of them in M) and their weights (n,) float64."""
+        n_near = round(self.fraction * n)
+        far = self.lo + (self.hi - self.lo) * torch.rand(n - n_near, 3, generator=generator)
+        pick = self.cells[torch.randint(len(self.cells), (n_near,), generator=generator)]
+        r = self.resolution
+        ijk = torch.stack([pick // (r * r), (pick // r) % r, pick % r], 1).float()
+        near = self.lo + self.cell * (ijk + torch.rand(n_near, 3, generator=generator))
+        x = torch.cat([far, near])[torch.randperm(n, generator=generator)]
+        return x, self.weights(x)

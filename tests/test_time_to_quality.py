@@ -1,0 +1,144 @@
+"""Time-to-quality machinery (issue 13): the training clock and budget, the warm-up + cosine schedule, the
+importance sampler of the current loss (unbiased), and the benchmark's composition of configurations."""
+
+import json
+import math
+
+import pytest
+import torch
+
+from deepcurrents.data.importance import NearSurfaceSampler
+from deepcurrents.errors import ConfigError
+from deepcurrents.schedules import warmup_cosine, warmup_cosine_factor
+
+
+def test_warmup_cosine_reaches_its_end_points():
+    assert warmup_cosine_factor(0, 10, 110, 0.01) == pytest.approx(0.1)
+    assert warmup_cosine_factor(9, 10, 110, 0.01) == pytest.approx(1.0)
+    assert warmup_cosine_factor(10, 10, 110, 0.01) == pytest.approx(1.0)
+    assert warmup_cosine_factor(60, 10, 110, 0.01) == pytest.approx(0.505)  # half way: the mean of 1 and 0.01
+    assert warmup_cosine_factor(110, 10, 110, 0.01) == pytest.approx(0.01)
+    assert warmup_cosine_factor(500, 10, 110, 0.01) == pytest.approx(0.01)
+    opt = torch.optim.SGD([torch.zeros(1, requires_grad=True)], lr=2.0)
+    sched = warmup_cosine(opt, total_steps=4, warmup_steps=0, final_fraction=0.0)
+    lrs = []
+    for _ in range(5):
+        lrs.append(opt.param_groups[0]["lr"])
+        opt.step()
+        sched.step()
+    assert lrs == pytest.approx([2.0, 2 * 0.5 * (1 + math.cos(math.pi / 4)), 1.0,
+                                 2 * 0.5 * (1 + math.cos(3 * math.pi / 4)), 0.0])
+
+
+@pytest.mark.parametrize("kw", [{"total_steps": 0}, {"total_steps": 10, "warmup_steps": 10},
+                                {"total_steps": 10, "final_fraction": 1.5}, {"total_steps": 2.5}])
+def test_warmup_cosine_refuses_bad_values(kw):
+    opt = torch.optim.SGD([torch.zeros(1, requires_grad=True)], lr=1.0)
+    with pytest.raises(ConfigError):
+        warmup_cosine(opt, **kw)
+
+
+def _plane(half=0.3):
+    v = torch.tensor([[-half, -half, 0], [half, -half, 0], [half, half, 0], [-half, half, 0]], dtype=torch.float32)
+    return v, torch.tensor([[0, 1, 2], [0, 2, 3]])
+
+
+def test_near_surface_sampler_is_unbiased_for_the_uniform_expectation():
+    """E[ŵ g] over the mixture equals E_U g: checked for g = 1 (E = 1) and g = a smooth bump, to 4 σ."""
+    v, f = _plane()
+    sampler = NearSurfaceSampler(v, f, (-1.0, 1.0), fraction=0.5, radius=0.05)
+    assert 0 < sampler.band_share < 0.05  # a 0.6 × 0.6 sheet thickened by ~0.1: ~2 % of the 8-volume box
+    x, w = sampler.sample(200_000, torch.Generator().manual_seed(0))
+    assert x.shape == (200_000, 3) and (x.abs() <= 1).all()
+    inside = sampler.in_band(x)
+    assert inside.float().mean() > 0.5  # half drawn near Σ, plus the uniform ones that fall there
+    # every point of M is really near the plane: |z| ≤ radius + one cell diagonal
+    assert x[inside, 2].abs().max() <= 0.05 + math.sqrt(3) * sampler.cell + 1e-6
+
+    def check(g, exact):
+        vals = w * g(x).double()
+        err = abs(float(vals.mean()) - exact)
+        assert err <= 4 * float(vals.std()) / math.sqrt(len(vals)), (float(vals.mean()), exact)
+
+    check(lambda p: torch.ones(len(p)), 1.0)
+    # g = exp(-z²/(2s²)) on [-1, 1]³: E_U g = s √(2π) erf(1/(s√2)) / 2
+    s = 0.02
+    check(lambda p: torch.exp(-p[:, 2] ** 2 / (2 * s * s)), s * math.sqrt(2 * math.pi) * math.erf(1 / (s * math.sqrt(2))) / 2)
+
+
+def test_near_surface_sampler_refuses_bad_values():
+    v, f = _plane()
+    for kw in ({"fraction": 1.0}, {"fraction": -0.1}, {"radius": 0.0}):
+        with pytest.raises(ConfigError):
+            NearSurfaceSampler(v, f, **kw)
+
+
+def test_the_stream_carries_importance_weights_and_keeps_the_boundary_weighting():
+    from test_reconstruction import grid_square, target_of
+
+    from deepcurrents.data.reconstruction import ReconstructionStream
+
+    t = target_of(*grid_square())
+    plain = ReconstructionStream(t, points_per_step=2000, surface_points_per_step=10, seed=1)
+    near = ReconstructionStream(t, points_per_step=2000, surface_points_per_step=10, seed=1,
+                                near_surface_fraction=0.5, near_surface_radius=0.05)
+    b0, b1 = plain.sample(torch.Generator().manual_seed(1)), near.sample(torch.Generator().manual_seed(1))
+    assert b1["points"].shape == b0["points"].shape
+    w_is = near.near.weights(b1["points"][0])
+    # the second half (unweighted by eq. 23) carries exactly the importance weight
+    torch.testing.assert_close(b1["metric_weights"][0, 1000:], w_is[1000:].float())
+    assert (b1["points"][0, :, 2].abs() < 0.1).float().mean() > 0.45  # many more points near the sheet (z = 0)
+    assert (b0["points"][0, :, 2].abs() < 0.1).float().mean() < 0.15
+
+
+def test_the_clock_stops_at_the_budget_and_writes_the_curve(make_config, tmp_path):
+    from deepcurrents.training import train
+
+    cfg = make_config(["model=tiny", "data.points_per_step=256", "budget.train_seconds=4",
+                       "budget.eval_at_seconds=[1,2,4]", "callbacks.checkpoint=null", "num_threads=1"])
+    metrics = train(cfg)
+    curve = json.loads((tmp_path / "quality_curve.json").read_text())
+    pts = curve["points"]
+    assert curve["budget_s"] == 4 and 2 <= len(pts) <= 3
+    times = [p["train_seconds"] for p in pts]
+    assert times == sorted(times) and times[-1] >= 4 and all(p["eval_seconds"] > 0 for p in pts)
+    assert {"mesh_area_rel_error", "mean_distance", "step"} <= set(pts[-1])
+    assert (tmp_path / "surface_budget" / "surface.png").is_file()  # the budget's evaluation keeps its picture
+    # training stopped at the budget, far before max_steps (1e5), and the clock excludes evaluation time
+    assert pts[-1]["step"] < 100_000 and metrics["train_seconds"] == pytest.approx(times[-1], abs=1.0)
+    assert metrics["steps_per_second"] > 0
+
+
+@pytest.mark.parametrize("value", ["0", "-5"])
+def test_the_clock_refuses_a_bad_budget_with_one_line(tmp_path, value):
+    import subprocess
+    import sys
+
+    from test_reconstruction import REPO
+
+    for override, key in ((f"budget.train_seconds={value}", "budget.train_seconds"),
+                          ("budget.eval_at_seconds=[5,2]", "budget.eval_at_seconds")):
+        proc = subprocess.run([sys.executable, str(REPO / "src" / "train.py"), override, "logger=none",
+                               f"hydra.run.dir={tmp_path}"], capture_output=True, text=True, cwd=REPO, check=False)
+        assert proc.returncode == 2 and key in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+
+
+def test_benchmark_configurations_compose_and_the_plot_draws(tmp_path, make_config):
+    from deepcurrents.benchmark import time_to_quality as ttq
+
+    assert ttq.case_overrides("hand0", ttq.config_overrides("hand0", "fast")) == ["data.index=0",
+                                                                                  "+exp=recon_hand_fast"]
+    assert ttq.case_overrides("hand0", ttq.config_overrides("hand0", "paper_bf16"))[:1] == ["+exp=recon_hand"]
+    with pytest.raises(SystemExit, match="unknown configuration"):
+        ttq.config_overrides("disk", "nope")
+    for case in ttq.CASES:  # every named configuration composes for every case (no typo in a key)
+        for name in [*ttq.CONFIGS, "fast"]:
+            make_config(ttq.case_overrides(case, ttq.config_overrides(case, name)) + ttq.RUN_OVERRIDES)
+    result = {"case": "disk", "machine": {"cpu": "test", "amx_bf16": False}, "threads_per_run": 1, "jobs": 1,
+              "targets": ttq.TARGETS["disk"],
+              "runs": [{"config": "a", "points": [{"train_seconds": 1, "mesh_area_rel_error": -0.1,
+                                                   "mass_area_rel_error": 0.5, "mean_distance": 0.01},
+                                                  {"train_seconds": 2, "mesh_area_rel_error": 0.01,
+                                                   "mass_area_rel_error": 0.2, "mean_distance": 0.005}]}]}
+    ttq.plot(result, tmp_path / "p.png")
+    assert (tmp_path / "p.png").stat().st_size > 10_000
