@@ -33,3 +33,4 @@ mesh:
   prune_delta: 5.0e-3       # δ: drop vertices with |ω| < δ (paper §5.2)
   trim_outside_boundary: true  # also drop the level set's rim outside Γ (off = the paper's rule only)
   mass_samples: 262144      # Sobol samples for the mass-derived area (0 skips it)
+  adaptive: false           # true: full resolution only near the level set (256³ for the cost of ~128³ dense)

@@ -1,6 +1,21 @@
-"""`make bench`: training-step benchmarks (literal paper code, framework, fast path). See --help."""
+"""`make bench`: training-step benchmarks (literal paper code, framework, fast path). See --help.
 
-from deepcurrents.benchmark.run import main
+`python src/bench.py --time-to-quality CASE [options]` runs the time-to-quality benchmark instead
+(`python -m deepcurrents.benchmark.time_to_quality --help`).
+"""
+
+import sys
 
 if __name__ == "__main__":
-    main()
+    if len(sys.argv) > 1 and sys.argv[1].startswith("--time-to-quality"):
+        from deepcurrents.benchmark.time_to_quality import main as time_to_quality
+
+        first, _, case = sys.argv[1].partition("=")
+        rest = sys.argv[2:]
+        if not case and rest and not rest[0].startswith("-"):
+            case, rest = rest[0], rest[1:]
+        time_to_quality((["--case", case] if case else []) + rest)
+    else:
+        from deepcurrents.benchmark.run import main
+
+        main()

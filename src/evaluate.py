@@ -3,7 +3,8 @@
 The run config saved in the checkpoint rebuilds the network and the datamodule; the datamodule's `evaluate`
 meshes the current and compares it with what its data knows (the target mesh for reconstruction, the exact
 surface for minimal surfaces). Options (key=value): out_dir (default: <ckpt dir>/../eval_<ckpt stem>),
-resolution, prune_delta, trim_outside_boundary, mass_samples (default: the run's `mesh` settings).
+resolution, prune_delta, trim_outside_boundary, mass_samples, adaptive (default: the run's `mesh` settings;
+adaptive=true meshes at full resolution only near the level set, e.g. resolution=256 adaptive=true).
 """
 
 import sys
@@ -19,7 +20,7 @@ APPLICATIONS = {
     "deepcurrents.data.reconstruction.ReconstructionData": "single-surface reconstruction",
     "deepcurrents.planar.PlanarPairData": "planar (Figure 1)",
 }
-KEYS = ("ckpt", "out_dir", "resolution", "prune_delta", "trim_outside_boundary", "mass_samples")
+KEYS = ("ckpt", "out_dir", "resolution", "prune_delta", "trim_outside_boundary", "mass_samples", "adaptive")
 
 
 def parse(argv: list[str]) -> dict:
@@ -43,6 +44,8 @@ def evaluate(argv: list[str]) -> dict:
           "trim_outside_boundary": str(args.get("trim_outside_boundary",
                                              mesh.get("trim_outside_boundary", True))).lower() == "true",
           "mass_samples": int(args.get("mass_samples", mesh.get("mass_samples", 0)))}
+    if str(args.get("adaptive", mesh.get("adaptive", False))).lower() == "true":
+        kw["adaptive"] = True
     out = Path(args.get("out_dir") or ckpt.parent.parent / f"eval_{ckpt.stem}")
     print(f"{ckpt}: a checkpoint of a {application} run ({cfg.get('task_name', '?')}); evaluating into {out}")
     datamodule = hydra.utils.instantiate(cfg.data)

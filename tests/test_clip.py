@@ -58,3 +58,39 @@ def test_meshing_a_grid_too_large_for_memory_fails_early_with_the_estimate():
     field = build_field(RandomFourierFeatures(3, 8), 8, 1, "softplus")
     with pytest.raises(OutOfMemoryEstimate, match=r"resolution 4096³ needs about \d+\.\d GiB"):
         extract_surface(field, Boundary.from_config("circle").segments(), resolution=4096)
+
+
+def test_adaptive_grid_equals_the_dense_grid_near_the_level_and_gives_the_same_mesh():
+    """f = a steep step across a sphere and a plane (a current's f jumps across its sheet): the adaptive grid
+    holds the exact values in every cell the level set crosses, so marching cubes returns the dense mesh."""
+    import numpy as np
+    import torch
+    from skimage.measure import marching_cubes
+
+    from deepcurrents.meshing import adaptive_resolution, evaluate_near_level, evaluate_on_grid
+
+    def fn(p):
+        sphere = torch.tanh((p.norm(dim=-1) - 0.5) / 0.01)
+        return sphere + 0.5 * torch.tanh((p[:, 2] - 0.1) / 0.02)
+
+    res = adaptive_resolution(70)
+    assert res == 73 and (res - 1) % 4 == 0
+    dense = evaluate_on_grid(fn, res, -1, 1)
+    level = 0.2
+    adaptive = evaluate_near_level(fn, res, level, -1, 1, chunk=5000)
+    crossed = np.zeros_like(dense, dtype=bool)  # fine vertices of cells the dense level set crosses
+    above = dense > level
+    for axis in range(3):
+        diff = np.diff(above, axis=axis)
+        sl = [slice(None)] * 3
+        sl[axis] = slice(0, -1)
+        crossed[tuple(sl)] |= diff
+        sl[axis] = slice(1, None)
+        crossed[tuple(sl)] |= diff
+    assert crossed.sum() > 1000
+    np.testing.assert_allclose(adaptive[crossed], dense[crossed], rtol=0, atol=1e-5)  # round-off of the batching
+    assert ((adaptive > level) == above).all()  # no spurious crossing anywhere
+    vd, fd, _, _ = marching_cubes(dense, level)
+    va, fa, _, _ = marching_cubes(adaptive, level)
+    np.testing.assert_allclose(va, vd, atol=1e-5)
+    np.testing.assert_array_equal(fa, fd)

@@ -17,6 +17,7 @@ surface:
   prune_delta: ${mesh.prune_delta}
   trim_outside_boundary: ${mesh.trim_outside_boundary}
   mass_samples: ${mesh.mass_samples}
+  adaptive: ${mesh.adaptive}
   every_n_steps: 0          # > 0: also mesh every n steps
 clock:                     # training wall-clock (evaluation excluded), an optional time budget and quality curve
   _target_: deepcurrents.callbacks.TrainingClock
@@ -27,3 +28,4 @@ clock:                     # training wall-clock (evaluation excluded), an optio
   prune_delta: ${mesh.prune_delta}
   trim_outside_boundary: ${mesh.trim_outside_boundary}
   mass_samples: ${mesh.mass_samples}
+  adaptive: ${mesh.adaptive}

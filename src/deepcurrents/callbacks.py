@@ -60,10 +60,13 @@ class SurfaceExport(pl.Callback):
     """
 
     def __init__(self, out_dir: str, resolution: int = 128, prune_delta: float = 5e-3,
-                 trim_outside_boundary: bool = True, mass_samples: int = 2**18, every_n_steps: int = 0):
+                 trim_outside_boundary: bool = True, mass_samples: int = 2**18, every_n_steps: int = 0,
+                 adaptive: bool = False):
         self.out_dir = Path(out_dir)
         self.kw = {"resolution": resolution, "prune_delta": prune_delta,
                    "trim_outside_boundary": trim_outside_boundary, "mass_samples": mass_samples}
+        if adaptive:  # passed only when on, so datamodules without the option keep working
+            self.kw["adaptive"] = True
         self.every_n_steps = every_n_steps
         self.metrics: dict = {}
 
@@ -124,12 +127,12 @@ class TrainingClock(pl.Callback):
         out_dir: the run's output folder.
         train_seconds: budget of training time (> 0), or None (max_steps alone decides).
         eval_at_seconds: increasing training times (> 0) at which to evaluate.
-        resolution, prune_delta, trim_outside_boundary, mass_samples: the meshing of each evaluation.
+        resolution, prune_delta, trim_outside_boundary, mass_samples, adaptive: the meshing of each evaluation.
     """
 
     def __init__(self, out_dir: str, train_seconds: float | None = None, eval_at_seconds=(),
                  resolution: int = 128, prune_delta: float = 5e-3, trim_outside_boundary: bool = True,
-                 mass_samples: int = 2**18):
+                 mass_samples: int = 2**18, adaptive: bool = False):
         from deepcurrents.errors import ConfigError
 
         times = [float(t) for t in (eval_at_seconds or ())]
@@ -143,6 +146,8 @@ class TrainingClock(pl.Callback):
         self.eval_at = times
         self.kw = {"resolution": resolution, "prune_delta": prune_delta,
                    "trim_outside_boundary": trim_outside_boundary, "mass_samples": mass_samples}
+        if adaptive:
+            self.kw["adaptive"] = True
         self.curve: list[dict] = []
         self.metrics: dict = {}
         self._t0 = self._eval_s = 0.0

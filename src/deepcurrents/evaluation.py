@@ -57,7 +57,7 @@ def _sample_mesh(mesh, n: int, seed: int = 0) -> np.ndarray:
 def evaluate_surface(field, boundary, domain=(-1.0, 1.0), exact=None, out_dir: str | Path | None = None,
                      resolution: int = 128, prune_delta: float = PAPER_PRUNE_DELTA,
                      trim_outside_boundary: bool = True, mass_samples: int = DEFAULT_MASS_SAMPLES,
-                     title: str = "", scale: float = BIOT_SAVART_SCALE) -> dict:
+                     title: str = "", scale: float = BIOT_SAVART_SCALE, adaptive: bool = False) -> dict:
     """Metrics of a current with boundary `boundary`; writes mesh.ply, surface.png, metrics.json to out_dir.
 
     Returns a dict: mass_area (vol(U)·E|ω|/(4π·scale)), mesh_area, level_set_faces, mesh_faces, and with an
@@ -73,7 +73,7 @@ def evaluate_surface(field, boundary, domain=(-1.0, 1.0), exact=None, out_dir: s
         e = estimate_mean_density(field, lambda x: biot_savart(x, seg_d), domain, mass_samples)
         metrics["mean_density"] = e
         metrics["mass_area"] = mass_to_area(e, (hi - lo) ** 3, scale)
-    surf = extract_surface(field, seg, resolution, domain, prune_delta, trim_outside_boundary)
+    surf = extract_surface(field, seg, resolution, domain, prune_delta, trim_outside_boundary, adaptive=adaptive)
     mesh = surf.mesh
     metrics.update(level=surf.level, level_set_faces=surf.level_set_faces, mesh_faces=len(mesh.faces),
                    mesh_area=float(mesh.area))

@@ -10,6 +10,7 @@ on the outer side of the curve (`trim_outside_boundary`, on by default; off repr
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -74,6 +75,59 @@ def evaluate_on_grid(fn, resolution: int, lo: float = -1.0, hi: float = 1.0, chu
     return out.reshape(resolution, resolution, resolution)
 
 
+# Adaptive extraction: f is first evaluated on a grid this many times coarser, and at full resolution only in
+# the coarse cells where f crosses the level, dilated by this many coarse cells (a sheet between two coarse
+# vertices is found by the sign change; the dilation covers a level set that bends within a cell).
+ADAPTIVE_COARSENING = 4
+ADAPTIVE_DILATION = 1
+
+
+def adaptive_resolution(resolution: int, coarsening: int = ADAPTIVE_COARSENING) -> int:
+    """The fine resolution an adaptive extraction uses for `resolution`: the next r ≥ resolution with
+    (r − 1) divisible by the coarsening, so that every coarse vertex is a fine vertex."""
+    return coarsening * math.ceil((resolution - 1) / coarsening) + 1
+
+
+@torch.no_grad()
+def evaluate_near_level(fn, resolution: int, level: float, lo: float = -1.0, hi: float = 1.0,
+                        chunk: int = DEFAULT_CHUNK, device: torch.device | str = "cpu",
+                        coarsening: int = ADAPTIVE_COARSENING, dilation: int = ADAPTIVE_DILATION) -> np.ndarray:
+    """fn on a resolution³ grid of [lo, hi]³, exact near the level set f = level and interpolated elsewhere.
+
+    f is evaluated on the coarse grid of every `coarsening`-th vertex; coarse cells whose corners straddle
+    `level` (dilated by `dilation` cells) are evaluated at every fine vertex; the other fine vertices take the
+    trilinear interpolation of the coarse values, which stays on one side of the level in a cell whose corners
+    all do, so marching cubes finds no surface there. `resolution` − 1 must be divisible by `coarsening`
+    (`adaptive_resolution`). Returns (resolution,)³ float32, like `evaluate_on_grid`.
+    """
+    if (resolution - 1) % coarsening:
+        raise ValueError(f"resolution {resolution}: resolution - 1 must be divisible by {coarsening}")
+    rc = (resolution - 1) // coarsening + 1
+    coarse = evaluate_on_grid(fn, rc, lo, hi, chunk, device)
+    above = coarse > level
+    corners = np.stack([above[i : rc - 1 + i, j : rc - 1 + j, k : rc - 1 + k]
+                        for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+    active = corners.any(0) & ~corners.all(0)  # (rc−1)³ cells crossed by the level set
+    if dilation:
+        from scipy.ndimage import binary_dilation
+
+        active = binary_dilation(active, iterations=dilation)
+    fine = torch.nn.functional.interpolate(torch.from_numpy(coarse)[None, None], size=(resolution,) * 3,
+                                           mode="trilinear", align_corners=True)[0, 0].numpy()
+    # fine vertices of the active cells: each active coarse cell covers (coarsening + 1)³ fine vertices
+    mask = np.zeros((resolution,) * 3, dtype=bool)
+    for ci, cj, ck in np.argwhere(active):
+        i, j, k = ci * coarsening, cj * coarsening, ck * coarsening
+        mask[i : i + coarsening + 1, j : j + coarsening + 1, k : k + coarsening + 1] = True
+    idx = np.argwhere(mask)
+    if len(idx):
+        axis = torch.linspace(lo, hi, resolution, device=device)  # the same coordinates as the dense grid
+        pts = axis[torch.as_tensor(idx, device=device)]
+        vals = torch.cat([fn(p) for p in pts.split(chunk)])
+        fine[mask] = vals.float().cpu().numpy()
+    return fine
+
+
 def _current_at(field, x, segments, condition, chunk):
     """f, ∇f and ω at x (n, 3), evaluated in chunks without a training graph."""
     fs, grads, omegas = [], [], []
@@ -107,8 +161,8 @@ def side_of_boundary(vertices: torch.Tensor, normals: torch.Tensor, segments: to
 def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds: tuple[float, float] = (-1, 1),
                     prune_delta: float = PAPER_PRUNE_DELTA, trim_outside_boundary: bool = True,
                     trim_radius: float = DEFAULT_TRIM_RADIUS, condition: torch.Tensor | None = None,
-                    boundary_vertices: torch.Tensor | None = None, chunk: int = DEFAULT_CHUNK
-                    ) -> ExtractedSurface:
+                    boundary_vertices: torch.Tensor | None = None, chunk: int = DEFAULT_CHUNK,
+                    adaptive: bool = False) -> ExtractedSurface:
     """Mesh the surface a current ∇f + α_Γ represents.
 
     Args:
@@ -118,6 +172,8 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds
         prune_delta: δ; vertices with |ω| < δ are removed (0 keeps the whole level set).
         condition: (1, C) code for conditioned fields (shape spaces), else None.
         boundary_vertices: where to average f for the level s (default: the segments' start points).
+        adaptive: evaluate f at full resolution only near the level set (`evaluate_near_level`; the
+            resolution is rounded up by `adaptive_resolution`): 256³ costs about what 128³ costs densely.
     Returns:
         `ExtractedSurface`; raises `MeshingError` when f has no level set at s inside the box.
     """
@@ -137,13 +193,18 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds
             f, g, w = _current_at(field, p, segments, None, chunk)
         return f, g, w
 
+    if adaptive:
+        resolution = adaptive_resolution(resolution)
     require_memory(estimate_grid_bytes(resolution), f"marching cubes at resolution {resolution}³",
                    "lower mesh.resolution")
     bverts = segments[:, 0] if boundary_vertices is None else boundary_vertices.to(device, dtype)
     with torch.no_grad():
         level = float(f_only(bverts).mean())
     lo, hi = bounds
-    grid = evaluate_on_grid(f_only, resolution, lo, hi, chunk, device)
+    if adaptive:
+        grid = evaluate_near_level(f_only, resolution, level, lo, hi, chunk, device)
+    else:
+        grid = evaluate_on_grid(f_only, resolution, lo, hi, chunk, device)
     if not (grid.min() < level < grid.max()):
         raise MeshingError(f"the level s = {level:.4g} (mean f over Γ) is outside the range of f on the grid "
                            f"[{grid.min():.4g}, {grid.max():.4g}]: the current has no surface here")

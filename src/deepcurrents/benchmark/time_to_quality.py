@@ -85,7 +85,7 @@ def case_overrides(case: str, config: list[str]) -> list[str]:
 
 
 def run_one(case: str, name: str, overrides: list[str], budget: float, threads: int, out: Path,
-            resolution: int | None) -> dict:
+            resolution: int | None, adaptive: bool = False) -> dict:
     """Train one configuration for `budget` seconds; its curve (quality_curve.json) and wall time."""
     evals = [round(budget * f, 3) for f in EVAL_FRACTIONS]
     run_dir = out / name
@@ -94,6 +94,8 @@ def run_one(case: str, name: str, overrides: list[str], budget: float, threads: 
            f"num_threads={threads}", f"hydra.run.dir={run_dir}", f"task_name=ttq_{case}_{name}"]
     if resolution:
         cmd.append(f"mesh.resolution={resolution}")
+    if adaptive:
+        cmd.append("mesh.adaptive=true")
     env = dict(os.environ, OMP_NUM_THREADS=str(threads))
     t0 = time.perf_counter()
     print(f"[{name}] {shlex.join(cmd[1:])}", flush=True)
@@ -178,6 +180,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--threads", type=int, default=2, help="threads per run when runs go one after another")
     ap.add_argument("--jobs", type=int, default=1, help="runs at a time (then one thread each)")
     ap.add_argument("--resolution", type=int, default=None, help="marching-cubes resolution of every evaluation")
+    ap.add_argument("--adaptive", action="store_true", help="mesh at full resolution only near the level set")
     ap.add_argument("--out", type=Path, default=REPO / "bench_results", help="where the JSON and PNG go")
     ap.add_argument("--runs", type=Path, default=REPO / "outputs" / "ttq", help="where the run folders go")
     args = ap.parse_args(argv)
@@ -194,9 +197,10 @@ def main(argv=None) -> dict:
     threads = 1 if args.jobs > 1 else args.threads
     result = {"case": args.case, "budget_s": args.budget, "threads_per_run": threads, "jobs": args.jobs,
               "machine": machine(), "eval_fractions": list(EVAL_FRACTIONS), "targets": TARGETS.get(args.case, {}),
-              "resolution": args.resolution}
+              "resolution": args.resolution, "adaptive": args.adaptive}
     with ThreadPoolExecutor(args.jobs) as ex:
-        runs = list(ex.map(lambda c: run_one(args.case, c[0], c[1], args.budget, threads, out, args.resolution),
+        runs = list(ex.map(lambda c: run_one(args.case, c[0], c[1], args.budget, threads, out, args.resolution,
+                                                   args.adaptive),
                            configs))
     result["runs"] = runs
     result["machine"]["loadavg_end"] = list(os.getloadavg())

@@ -336,8 +336,8 @@ class ReconstructionData(pl.LightningDataModule):
                           persistent_workers=self.num_workers > 0)
 
     def evaluate(self, field, out_dir=None, title: str = "", resolution: int = 128,
-                 prune_delta: float = PAPER_PRUNE_DELTA, trim_outside_boundary: bool = True, mass_samples: int = 0
-                 ) -> dict:
+                 prune_delta: float = PAPER_PRUNE_DELTA, trim_outside_boundary: bool = True, mass_samples: int = 0,
+                 adaptive: bool = False) -> dict:
         """Mesh the current over `mesh_bounds`³ and compare it with the target (see `deepcurrents.mesh_comparison`).
 
         Writes to out_dir: mesh.ply (the reconstruction), comparison.png (target beside reconstruction),
@@ -354,7 +354,7 @@ class ReconstructionData(pl.LightningDataModule):
         metrics: dict = {}  # numbers only: SurfaceExport logs every value
         try:
             surf = extract_surface(field, seg, resolution, self.mesh_bounds, prune_delta, trim_outside_boundary,
-                                   boundary_vertices=t.vertices[torch.cat(t.loops)])
+                                   boundary_vertices=t.vertices[torch.cat(t.loops)], adaptive=adaptive)
             rv = np.asarray(surf.mesh.vertices)
             rf = orient_like_current(field, seg, rv, np.asarray(surf.mesh.faces))
             metrics.update(level=surf.level, level_set_faces=surf.level_set_faces)
