@@ -136,3 +136,13 @@ def test_a_condition_that_does_not_match_the_points_batch_is_an_error():
             field(x, cond)
     assert field(torch.rand(3, 20, 3, dtype=torch.float64), cond).shape == (3, 20)
     assert field(torch.rand(3, 20, 3, dtype=torch.float64), cond[:1]).shape == (3, 20)  # shared by all
+
+
+def test_auto_precision_says_what_it_picked_and_why(monkeypatch):
+    from deepcurrents.models import field as field_mod
+
+    for has_amx, name in ((True, "bf16"), (False, "fp32")):
+        monkeypatch.setattr(field_mod, "_cpu_has_amx_bf16", lambda v=has_amx: v)
+        line = field_mod.describe_precision("auto", torch.device("cpu"))
+        assert line.startswith(f"precision=auto: {name}") and ("has AMX" in line) == has_amx
+        assert resolve_precision("auto", torch.device("cpu")) == (torch.bfloat16 if has_amx else None)

@@ -30,7 +30,7 @@ def test_warmup_cosine_reaches_its_end_points():
                                  2 * 0.5 * (1 + math.cos(3 * math.pi / 4)), 0.0])
 
 
-@pytest.mark.parametrize("kw", [{"total_steps": 0}, {"total_steps": 10, "warmup_steps": 10},
+@pytest.mark.parametrize("kw", [{"total_steps": 0}, {"total_steps": 10, "warmup_steps": -1},
                                 {"total_steps": 10, "final_fraction": 1.5}, {"total_steps": 2.5}])
 def test_warmup_cosine_refuses_bad_values(kw):
     opt = torch.optim.SGD([torch.zeros(1, requires_grad=True)], lr=1.0)
@@ -41,6 +41,16 @@ def test_warmup_cosine_refuses_bad_values(kw):
 def _plane(half=0.3):
     v = torch.tensor([[-half, -half, 0], [half, -half, 0], [half, half, 0], [-half, half, 0]], dtype=torch.float32)
     return v, torch.tensor([[0, 1, 2], [0, 2, 3]])
+
+
+def test_a_warmup_longer_than_the_run_is_shortened():
+    opt = torch.optim.SGD([torch.zeros(1, requires_grad=True)], lr=1.0)
+    sched = warmup_cosine(opt, total_steps=30, warmup_steps=200, final_fraction=0.0)
+    assert opt.param_groups[0]["lr"] == pytest.approx(1 / 3)  # 3 warm-up steps (a tenth of the run)
+    for _ in range(2):
+        opt.step()
+        sched.step()
+    assert opt.param_groups[0]["lr"] == pytest.approx(1.0)
 
 
 def test_near_surface_sampler_is_unbiased_for_the_uniform_expectation():

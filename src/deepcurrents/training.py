@@ -34,6 +34,12 @@ def build(cfg: DictConfig):
         torch.set_num_threads(int(cfg.num_threads))
     datamodule = hydra.utils.instantiate(cfg.data)
     field = hydra.utils.instantiate(cfg.model)
+    if cfg.model.get("precision") == "auto":
+        from deepcurrents.models.field import describe_precision
+
+        device = "cuda" if cfg.trainer.get("accelerator") in ("gpu", "cuda", "auto") and torch.cuda.is_available() \
+            else "cpu"
+        log.info(describe_precision("auto", torch.device(device)))
     points = points_per_training_step(cfg.data)
     require_memory(training_step_bytes(points, field),
                    f"a training step on {points[0]} points (+ {points[1]} surface-loss evaluations)",

@@ -198,6 +198,11 @@ def main(argv=None) -> dict:
     result = {"case": args.case, "budget_s": args.budget, "threads_per_run": threads, "jobs": args.jobs,
               "machine": machine(), "eval_fractions": list(EVAL_FRACTIONS), "targets": TARGETS.get(args.case, {}),
               "resolution": args.resolution, "adaptive": args.adaptive}
+    from deepcurrents.models.field import describe_precision
+
+    result["precision_auto"] = describe_precision("auto", __import__("torch").device("cpu"))
+    print(f"{result['machine']['cpu']}, {threads} thread(s) per run, {args.jobs} at a time; "
+          f"{result['precision_auto']}", flush=True)
     with ThreadPoolExecutor(args.jobs) as ex:
         runs = list(ex.map(lambda c: run_one(args.case, c[0], c[1], args.budget, threads, out, args.resolution,
                                                    args.adaptive),

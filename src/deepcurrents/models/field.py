@@ -38,6 +38,21 @@ def resolve_precision(precision: str, device: torch.device) -> torch.dtype | Non
     return torch.bfloat16 if precision == "bf16" else None
 
 
+def describe_precision(precision: str, device: torch.device) -> str:
+    """One line saying what a precision setting resolves to on a device, and why (for logs and benchmarks)."""
+    dtype = resolve_precision(precision, device)
+    name = "bf16" if dtype == torch.bfloat16 else "fp32"
+    if precision != "auto":
+        return f"precision={precision}: {name} decoder products while training"
+    if device.type == "cuda":
+        why = "this GPU supports bf16" if dtype == torch.bfloat16 else "this GPU has no bf16 support"
+    elif dtype == torch.bfloat16:
+        why = "this CPU has AMX-BF16 (bf16 products ~7x fp32)"
+    else:
+        why = "this CPU has no AMX-BF16, where bf16 products are emulated and slower than fp32"
+    return f"precision=auto: {name} decoder products while training ({why})"
+
+
 class NeuralField(nn.Module):
     """f_θ: an input encoding γ followed by an MLP decoder h_θ, optionally conditioned on a code.
 
