@@ -47,7 +47,7 @@ def describe_precision(precision: str, device: torch.device) -> str:
     if device.type == "cuda":
         why = "this GPU supports bf16" if dtype == torch.bfloat16 else "this GPU has no bf16 support"
     elif dtype == torch.bfloat16:
-        why = "this CPU has AMX-BF16 (bf16 products ~7x fp32)"
+        why = "this CPU has AMX-BF16: bf16 products ~7x fp32"
     else:
         why = "this CPU has no AMX-BF16, where bf16 products are emulated and slower than fp32"
     return f"precision=auto: {name} decoder products while training ({why})"
