@@ -152,3 +152,16 @@ def test_benchmark_configurations_compose_and_the_plot_draws(tmp_path, make_conf
                                                    "mass_area_rel_error": 0.2, "mean_distance": 0.005}]}]}
     ttq.plot(result, tmp_path / "p.png")
     assert (tmp_path / "p.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("steps,budget,ok", [(0, None, False), (-3, None, False), (-1, None, False), (-1, 10, True),
+                                             (5, None, True)])
+def test_max_steps_must_end_the_run(make_config, steps, budget, ok):
+    from deepcurrents.training import check_schedule_length
+
+    cfg = make_config([f"trainer.max_steps={steps}"] + ([f"budget.train_seconds={budget}"] if budget else []))
+    if ok:
+        check_schedule_length(cfg)
+    else:
+        with pytest.raises(ConfigError, match="trainer.max_steps"):
+            check_schedule_length(cfg)

@@ -27,8 +27,21 @@ def _instantiate_dict(group: DictConfig | None) -> list:
     return [hydra.utils.instantiate(c) for c in group.values() if c is not None and "_target_" in c]
 
 
+def check_schedule_length(cfg: DictConfig) -> None:
+    """trainer.max_steps: a positive step count, or -1 (endless) only with a training-time budget that ends it."""
+    steps = cfg.trainer.get("max_steps")
+    budget = (cfg.get("budget") or {}).get("train_seconds")
+    if not isinstance(steps, int) or isinstance(steps, bool) or steps == 0 or steps < -1:
+        raise ConfigError(f"trainer.max_steps={steps!r}: must be a positive number of steps "
+                          "(or -1 with budget.train_seconds set)")
+    if steps == -1 and budget is None:
+        raise ConfigError("trainer.max_steps=-1 would train forever: give a step count, or end the run by time "
+                          "with budget.train_seconds=<seconds>")
+
+
 def build(cfg: DictConfig):
     """(datamodule, module, trainer) from a composed config."""
+    check_schedule_length(cfg)
     torch.set_float32_matmul_precision(cfg.get("matmul_precision", "highest"))
     if cfg.get("num_threads"):  # one process per core when several share a small machine (sweeps, CI)
         torch.set_num_threads(int(cfg.num_threads))
