@@ -74,7 +74,7 @@ def test_adaptive_grid_equals_the_dense_grid_near_the_level_and_gives_the_same_m
         return sphere + 0.5 * torch.tanh((p[:, 2] - 0.1) / 0.02)
 
     res = adaptive_resolution(70)
-    assert res == 73 and (res - 1) % 4 == 0
+    assert res == 71 and (res - 1) % 2 == 0
     dense = evaluate_on_grid(fn, res, -1, 1)
     level = 0.2
     adaptive = evaluate_near_level(fn, res, level, -1, 1, chunk=5000)

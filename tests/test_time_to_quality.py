@@ -94,7 +94,7 @@ def test_the_stream_carries_importance_weights_and_keeps_the_boundary_weighting(
                                 near_surface_fraction=0.5, near_surface_radius=0.05)
     b0, b1 = plain.sample(torch.Generator().manual_seed(1)), near.sample(torch.Generator().manual_seed(1))
     assert b1["points"].shape == b0["points"].shape
-    w_is = near.near.weights(b1["points"][0])
+    w_is = near.near.weights(b1["points"][0].double(), 0.5)
     # the second half (unweighted by eq. 23) carries exactly the importance weight
     torch.testing.assert_close(b1["metric_weights"][0, 1000:], w_is[1000:].float())
     assert (b1["points"][0, :, 2].abs() < 0.1).float().mean() > 0.45  # many more points near the sheet (z = 0)
@@ -165,3 +165,37 @@ def test_max_steps_must_end_the_run(make_config, steps, budget, ok):
     else:
         with pytest.raises(ConfigError, match="trainer.max_steps"):
             check_schedule_length(cfg)
+
+
+class _FakeTrainer:
+    global_step, world_size, is_global_zero, should_stop = 10, 1, True, False
+
+    class strategy:  # noqa: N801 - stands in for trainer.strategy
+        root_device = torch.device("cpu")
+
+
+def test_the_clock_resumes_from_its_saved_state(tmp_path):
+    from deepcurrents.callbacks import TrainingClock
+
+    clock = TrainingClock(str(tmp_path), train_seconds=50, eval_at_seconds=[10, 20, 30])
+    clock.load_state_dict({"train_seconds": 25.0, "next": 2, "curve": [{"step": 3}, {"step": 6}], "stopped": False})
+    trainer = _FakeTrainer()
+    clock.on_train_start(trainer, None)
+    assert 25.0 <= clock.training_seconds() < 26 and not trainer.should_stop
+    assert clock.state_dict()["next"] == 2 and len(clock.state_dict()["curve"]) == 2
+    done = TrainingClock(str(tmp_path), train_seconds=50)
+    done.load_state_dict({"train_seconds": 50.2, "next": 0, "curve": [], "stopped": True})
+    done.on_train_start(trainer, None)
+    assert trainer.should_stop  # a run that used its budget does not train on when resumed
+
+
+def test_one_evaluation_when_a_step_passes_several_times(tmp_path):
+    from deepcurrents.callbacks import TrainingClock
+
+    clock = TrainingClock(str(tmp_path), eval_at_seconds=[1, 2, 3])
+    calls = []
+    clock._evaluate = lambda trainer, module, folder: calls.append(folder)
+    clock._offset = 2.5  # the first step ends past the first two times
+    clock.on_train_start(_FakeTrainer(), None)
+    clock.on_train_batch_end(_FakeTrainer(), None, None, None, 0)
+    assert len(calls) == 1 and clock._next == 2

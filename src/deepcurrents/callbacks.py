@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pytorch_lightning as pl
 
+from deepcurrents.errors import DeepCurrentsError
+
 log = logging.getLogger(__name__)
 
 # At most this many meshes of one export go to wandb as 3-D objects (a shape space exports one per shape).
@@ -116,12 +118,16 @@ class TrainingClock(pl.Callback):
     """Wall-clock of training alone, a training-time budget, and the surface evaluated at fixed training times.
 
     Training time counts from the start of fitting, less the time spent in this callback's evaluations (the
-    time-to-quality curve's x axis). With `eval_at_seconds`, the datamodule's `evaluate` runs the first time
-    the training clock passes each of those times; each point (step, training seconds, evaluation seconds,
-    metrics) is appended to `<out_dir>/quality_curve.json` as it is measured. With `train_seconds`, training
-    stops at the first step past that time, after a last evaluation (written to `<out_dir>/surface_budget/`
-    with its picture) when evaluations were asked for. Both null: the clock only reports `train_seconds`
-    and `steps_per_second` to metrics.json.
+    time-to-quality curve's x axis); it includes everything else a step costs (data, other callbacks such as
+    checkpoints and `SurfaceExport`'s every-n-steps exports) and, on CUDA, is read after a synchronize. With
+    `eval_at_seconds`, the datamodule's `evaluate` runs once at the first step past each of those times (one
+    evaluation if a step passes several), into `<out_dir>/quality/t<seconds>s/` (mesh and picture); each point
+    (step, training seconds, evaluation seconds, metrics; null where a metric is not finite, and an `error`
+    where no surface could be extracted) is appended to `<out_dir>/quality_curve.json` as it is measured. With
+    `train_seconds`, training stops at the first step past that time, after a last evaluation into
+    `<out_dir>/surface_budget/` when evaluations were asked for. Both null: the clock only reports
+    `train_seconds` and `steps_per_second` to metrics.json. The clock, the curve and the budget's state are
+    saved in checkpoints: a resumed run continues them. Under DDP rank 0's clock decides and rank 0 evaluates.
 
     Args:
         out_dir: the run's output folder.
@@ -142,7 +148,6 @@ class TrainingClock(pl.Callback):
             raise ConfigError(f"budget.eval_at_seconds={list(eval_at_seconds)}: must be increasing positive seconds")
         self.out_dir = Path(out_dir)
         self.budget = None if train_seconds is None else float(train_seconds)
-        self.budget_total = self.budget  # as asked (self.budget is cleared once it has stopped training)
         self.eval_at = times
         self.kw = {"resolution": resolution, "prune_delta": prune_delta,
                    "trim_outside_boundary": trim_outside_boundary, "mass_samples": mass_samples}
@@ -150,55 +155,91 @@ class TrainingClock(pl.Callback):
             self.kw["adaptive"] = True
         self.curve: list[dict] = []
         self.metrics: dict = {}
-        self._t0 = self._eval_s = 0.0
-        self._steps0 = 0
+        self.stopped = False  # the budget has ended training (a resumed run does not train on)
+        self._t0 = self._eval_s = self._offset = self._last_t = 0.0
+        self._next = self._steps0 = 0
 
-    def training_seconds(self) -> float:
+    # ------------------------------------------------------------------ the clock
+
+    def training_seconds(self, trainer=None) -> float:
         import time
 
-        return time.perf_counter() - self._t0 - self._eval_s
+        import torch
+
+        if trainer is not None and trainer.strategy.root_device.type == "cuda":
+            torch.cuda.synchronize(trainer.strategy.root_device)  # queued kernels belong to the step
+        return self._offset + time.perf_counter() - self._t0 - self._eval_s
+
+    def state_dict(self) -> dict:
+        return {"train_seconds": self._last_t, "next": self._next, "curve": self.curve, "stopped": self.stopped}
+
+    def load_state_dict(self, state: dict) -> None:
+        self._offset = float(state["train_seconds"])
+        self._next, self.curve, self.stopped = int(state["next"]), list(state["curve"]), bool(state["stopped"])
 
     def on_train_start(self, trainer, pl_module) -> None:
         import time
 
         self._t0, self._eval_s, self._steps0 = time.perf_counter(), 0.0, trainer.global_step
-        self._next, self._last_t = 0, 0.0
+        self._last_t = self._offset
+        if self.stopped and self.budget is not None:
+            log.info("this run already used its training budget of %.0f s", self.budget)
+            trainer.should_stop = True
 
-    def _evaluate(self, trainer, pl_module, name: str | None) -> None:
+    def _shared_seconds(self, trainer) -> float:
+        """Rank 0's training seconds on every rank (so that all ranks stop at the same step)."""
+        t = self.training_seconds(trainer)
+        if trainer.world_size > 1:
+            t = float(trainer.strategy.broadcast(t, src=0))
+        return t
+
+    # ------------------------------------------------------------------ evaluations
+
+    def _evaluate(self, trainer, pl_module, folder: Path) -> None:
         import time
 
-        t_train = self.training_seconds()
+        t_train = self._last_t
         t = time.perf_counter()
-        out = self.out_dir / name if name else None
-        metrics = trainer.datamodule.evaluate(pl_module.field, out, title=f"step {trainer.global_step}, "
-                                              f"{t_train:.0f} s of training", **self.kw)
+        point = {"step": trainer.global_step, "train_seconds": t_train}
+        try:
+            metrics = trainer.datamodule.evaluate(pl_module.field, folder, title=f"step {trainer.global_step}, "
+                                                  f"{t_train:.0f} s of training", **self.kw)
+            point.update({k: _finite_or_none(float(v)) for k, v in metrics.items() if isinstance(v, (int, float))})
+        except DeepCurrentsError as e:  # e.g. no level set yet early in training: a point without a surface
+            point["error"] = str(e)
+            log.warning("no surface at %.0f s of training: %s", t_train, e)
         dt = time.perf_counter() - t
         self._eval_s += dt
-        point = {"step": trainer.global_step, "train_seconds": t_train, "eval_seconds": dt,
-                 **{k: _finite_or_none(float(v)) for k, v in metrics.items() if isinstance(v, (int, float))}}
+        point["eval_seconds"] = dt
         self.curve.append(point)
-        _write_json_atomic(self.out_dir / "quality_curve.json", {"points": self.curve, "budget_s": self.budget_total,
-                                                                 "threads": __import__("torch").get_num_threads()})
+        import torch
+
+        _write_json_atomic(self.out_dir / "quality_curve.json", {"points": self.curve, "budget_s": self.budget,
+                                                                 "threads": torch.get_num_threads()})
         log.info("quality at %.0f s of training (step %d, evaluation %.1f s): %s", t_train, trainer.global_step, dt,
-                 {k: round(v, 6) for k, v in point.items() if isinstance(v, float) and k not in ("train_seconds",)})
+                 {k: round(v, 6) for k, v in point.items() if isinstance(v, float) and k != "train_seconds"})
 
     def on_train_batch_end(self, trainer, pl_module, outputs, batch, batch_idx) -> None:
-        t = self._last_t = self.training_seconds()
-        over_budget = self.budget is not None and t >= self.budget
+        t = self._last_t = self._shared_seconds(trainer)
+        over_budget = self.budget is not None and not self.stopped and t >= self.budget
+        due = False
         while self._next < len(self.eval_at) and t >= self.eval_at[self._next]:
-            self._next += 1
-            if not over_budget:  # the budget's own evaluation below covers a time reached at the end
-                self._evaluate(trainer, pl_module, None)
+            self._next, due = self._next + 1, True
+        if trainer.is_global_zero:
+            if over_budget and self.eval_at:  # the budget's evaluation covers a time reached at the end
+                self._evaluate(trainer, pl_module, self.out_dir / "surface_budget")
+            elif due:
+                self._evaluate(trainer, pl_module, self.out_dir / "quality" / f"t{t:.0f}s")
         if over_budget:
-            if self.eval_at:
-                self._evaluate(trainer, pl_module, "surface_budget")
             trainer.should_stop = True
-            self.budget = None  # once
+            self.stopped = True
 
     def on_train_end(self, trainer, pl_module) -> None:
         # the clock at the last step: other callbacks' end-of-training exports (run before this) are not training
         t = self._last_t
         steps = trainer.global_step - self._steps0
-        if self.eval_at and (not self.curve or self.curve[-1]["step"] != trainer.global_step):
-            self._evaluate(trainer, pl_module, "surface_budget")  # max_steps came before the budget
-        self.metrics = {"train_seconds": t, "steps_per_second": steps / t if t > 0 else 0.0}
+        if (trainer.is_global_zero and self.eval_at and steps > 0
+                and (not self.curve or self.curve[-1]["step"] != trainer.global_step)):
+            self._evaluate(trainer, pl_module, self.out_dir / "surface_budget")  # max_steps came before the budget
+        elapsed = t - self._offset
+        self.metrics = {"train_seconds": t, "steps_per_second": steps / elapsed if elapsed > 0 else 0.0}

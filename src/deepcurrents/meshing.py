@@ -77,8 +77,10 @@ def evaluate_on_grid(fn, resolution: int, lo: float = -1.0, hi: float = 1.0, chu
 
 # Adaptive extraction: f is first evaluated on a grid this many times coarser, and at full resolution only in
 # the coarse cells where f crosses the level, dilated by this many coarse cells (a sheet between two coarse
-# vertices is found by the sign change; the dilation covers a level set that bends within a cell).
-ADAPTIVE_COARSENING = 4
+# vertices is found by the sign change; the dilation covers a level set that bends within a cell). A part
+# thinner than about one coarse cell that holds no coarse vertex can be missed (and capped where the band ends):
+# with 2, at 256³ over the reconstruction box that is 0.009, a third of a finger's width.
+ADAPTIVE_COARSENING = 2
 ADAPTIVE_DILATION = 1
 
 
@@ -173,7 +175,8 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds
         condition: (1, C) code for conditioned fields (shape spaces), else None.
         boundary_vertices: where to average f for the level s (default: the segments' start points).
         adaptive: evaluate f at full resolution only near the level set (`evaluate_near_level`; the
-            resolution is rounded up by `adaptive_resolution`): 256³ costs about what 128³ costs densely.
+            resolution is rounded up by `adaptive_resolution`): 256³ costs about 1.5× what 128³ costs densely;
+            parts thinner than about two fine cells' worth of coarse grid may be missed (see ADAPTIVE_COARSENING).
     Returns:
         `ExtractedSurface`; raises `MeshingError` when f has no level set at s inside the box.
     """

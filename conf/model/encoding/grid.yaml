@@ -7,7 +7,8 @@ levels: 12                  # L resolutions from base_resolution to max_resoluti
 features_per_level: 2       # F learned values per vertex and level
 base_resolution: 16         # cells per axis of the coarsest level
 max_resolution: 512         # cells per axis of the finest level (over bounds: 2/512 ≈ 0.004)
-log2_table_size: 19         # rows per level; a level with more vertices is hashed (instant-NGP)
+log2_table_size: 17         # rows per level; a level with more vertices is hashed (instant-NGP: 19; 17 keeps
+                            # the optimiser step over all rows cheap on a CPU)
 bounds: ${data.domain}      # the grid covers U
 interpolation: linear       # linear | smoothstep
 include_input: true         # x itself beside the features

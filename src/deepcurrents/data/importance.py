@@ -55,9 +55,7 @@ class NearSurfaceSampler:
         self.resolution = resolution
         if len(self.cells) == 0:
             raise ConfigError("near-surface sampling: no voxel of U lies near the target")
-        volume_ratio = resolution**3 / len(self.cells)  # vol(U) / vol(M)
-        self.weight_far = 1.0 / (1.0 - self.fraction)
-        self.weight_near = 1.0 / ((1.0 - self.fraction) + self.fraction * volume_ratio)
+        self.volume_ratio = resolution**3 / len(self.cells)  # vol(U) / vol(M)
 
     @property
     def band_share(self) -> float:
@@ -73,19 +71,23 @@ class NearSurfaceSampler:
         mask[self.cells] = True
         return mask[flat]
 
-    def weights(self, x: torch.Tensor) -> torch.Tensor:
-        """ŵ(x) of the module docstring for points x (N, 3). (N,) float64."""
+    def weights(self, x: torch.Tensor, share: float | None = None) -> torch.Tensor:
+        """ŵ(x) of the module docstring for points x (N, 3), with β the share of them drawn in M (default: the
+        configured fraction; `sample` passes the share it really drew, ⌊βN⌉/N, which keeps ŵ exact). (N,) float64."""
+        beta = self.fraction if share is None else share
         inside = self.in_band(x)
-        return torch.where(inside, torch.tensor(self.weight_near, dtype=torch.float64),
-                           torch.tensor(self.weight_far, dtype=torch.float64))
+        near = 1.0 / ((1.0 - beta) + beta * self.volume_ratio)
+        return torch.where(inside, torch.tensor(near, dtype=torch.float64),
+                           torch.tensor(1.0 / (1.0 - beta), dtype=torch.float64))
 
     def sample(self, n: int, generator: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
         """n points (n, 3) float32 in shuffled order (⌊β n⌉ of them in M) and their weights (n,) float64."""
         n_near = round(self.fraction * n)
-        far = self.lo + (self.hi - self.lo) * torch.rand(n - n_near, 3, generator=generator)
+        far = self.lo + (self.hi - self.lo) * torch.rand(n - n_near, 3, generator=generator, dtype=torch.float64)
         pick = self.cells[torch.randint(len(self.cells), (n_near,), generator=generator)]
         r = self.resolution
-        ijk = torch.stack([pick // (r * r), (pick // r) % r, pick % r], 1).float()
-        near = self.lo + self.cell * (ijk + torch.rand(n_near, 3, generator=generator))
+        ijk = torch.stack([pick // (r * r), (pick // r) % r, pick % r], 1).double()
+        # in float64, so that a point drawn in a voxel of M stays in it (float32 could round onto its far face)
+        near = self.lo + self.cell * (ijk + torch.rand(n_near, 3, generator=generator, dtype=torch.float64))
         x = torch.cat([far, near])[torch.randperm(n, generator=generator)]
-        return x, self.weights(x)
+        return x.float(), self.weights(x, n_near / n)
