@@ -170,7 +170,7 @@ def test_max_steps_must_end_the_run(make_config, steps, budget, ok):
 class _FakeTrainer:
     global_step, world_size, is_global_zero, should_stop = 10, 1, True, False
 
-    class strategy:  # noqa: N801 - stands in for trainer.strategy
+    class strategy:
         root_device = torch.device("cpu")
 
 
