@@ -146,12 +146,16 @@ def test_benchmark_configurations_compose_and_the_plot_draws(tmp_path, make_conf
             make_config(ttq.case_overrides(case, ttq.config_overrides(case, name)) + ttq.RUN_OVERRIDES)
     result = {"case": "disk", "machine": {"cpu": "test", "amx_bf16": False}, "threads_per_run": 1, "jobs": 1,
               "targets": ttq.TARGETS["disk"],
-              "runs": [{"config": "a", "points": [{"train_seconds": 1, "mesh_area_rel_error": -0.1,
+              "runs": [{"config": "a", "points": [{"train_seconds": 1, "step": 5, "mesh_area_rel_error": -0.1,
                                                    "mass_area_rel_error": 0.5, "mean_distance": 0.01},
-                                                  {"train_seconds": 2, "mesh_area_rel_error": 0.01,
+                                                  {"train_seconds": 2, "step": 9, "mesh_area_rel_error": 0.01,
                                                    "mass_area_rel_error": 0.2, "mean_distance": 0.005}]}]}
     ttq.plot(result, tmp_path / "p.png")
     assert (tmp_path / "p.png").stat().st_size > 10_000
+    from deepcurrents.benchmark.ttq_table import table
+
+    text = table([result])
+    assert "| a | -0.1 (1 s, 5) | 0.01 (2 s, 9) |" in text and "mesh_area_rel_error" in text
 
 
 @pytest.mark.parametrize("steps,budget,ok", [(0, None, False), (-3, None, False), (-1, None, False), (-1, 10, True),
