@@ -203,3 +203,22 @@ def test_one_evaluation_when_a_step_passes_several_times(tmp_path):
     clock.on_train_start(_FakeTrainer(), None)
     clock.on_train_batch_end(_FakeTrainer(), None, None, None, 0)
     assert len(calls) == 1 and clock._next == 2
+
+
+def test_a_missing_optimized_metric_fails_a_sweep_but_only_warns_in_a_plain_run(make_config):
+    from deepcurrents.training import optimized_value
+
+    cfg = make_config(["optimized_metric=chamfer_target_to_recon"])
+    assert optimized_value(cfg, {"chamfer_target_to_recon": 0.5}) == 0.5
+    assert optimized_value(cfg, {"other": 1.0}, in_sweep=False) is None
+    with pytest.raises(ConfigError, match="optimized_metric"):
+        optimized_value(cfg, {"other": 1.0}, in_sweep=True)
+
+
+def test_metrics_json_is_strict_json():
+    from deepcurrents.training import strict_json_metrics
+
+    out = strict_json_metrics({"a": 1.0, "b": float("nan"), "c": float("inf"), "d": 3})
+    text = json.dumps(out, allow_nan=False)
+    assert json.loads(text, parse_constant=lambda c: pytest.fail(f"non-strict constant {c}")) == {
+        "a": 1.0, "b": None, "c": None, "d": 3, "nonfinite": ["b=nan", "c=inf"]}

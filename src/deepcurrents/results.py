@@ -63,8 +63,9 @@ def read_run(run: Path) -> dict:
     row = {"run": str(run), "params": overrides_of(run), "metrics": {}, "error": ""}
     if metrics_file.is_file():
         try:
-            row["metrics"] = {k: v for k, v in json.loads(metrics_file.read_text()).items()
-                              if isinstance(v, (int, float))}
+            row["metrics"] = {k: float("nan") if v is None else v  # null: a non-finite value (strict JSON)
+                              for k, v in json.loads(metrics_file.read_text()).items()
+                              if v is None or isinstance(v, (int, float))}
             row["status"] = OK
         except json.JSONDecodeError as e:
             row["status"], row["error"] = FAILED, f"unreadable metrics.json ({e})"

@@ -104,21 +104,52 @@ def train(cfg: DictConfig) -> dict:
     metrics = {k: float(v) for k, v in trainer.callback_metrics.items() if v.numel() == 1}
     for cb in trainer.callbacks:
         metrics.update(getattr(cb, "metrics", {}) or {})
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    (out / "metrics.json").write_text(json.dumps(strict_json_metrics(metrics), indent=2, allow_nan=False))
     for lg in trainer.loggers:
         lg.finalize("success")
     return metrics
 
 
-def optimized_value(cfg: DictConfig, metrics: dict) -> float | None:
-    """metrics[cfg.optimized_metric] (None when no metric is named); a name the run did not report is an
-    error listing the ones it did, so a sweep does not optimise a missing value."""
+def _in_multirun() -> bool:
+    try:
+        from hydra.core.hydra_config import HydraConfig
+        from hydra.types import RunMode
+
+        return HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN
+    except Exception:  # noqa: BLE001 - outside a Hydra app: not a sweep
+        return False
+
+
+def optimized_value(cfg: DictConfig, metrics: dict, in_sweep: bool | None = None) -> float | None:
+    """metrics[cfg.optimized_metric] (None when no metric is named). A name the run did not report is an error
+    listing the ones it did inside a sweep (so a sweeper does not optimise a missing value); in a plain run, whose
+    work is done by now, it is a warning."""
     name = cfg.get("optimized_metric")
     if not name:
         return None
     if name not in metrics:
-        raise ConfigError(f"optimized_metric={name!r} is not among this run's metrics: {', '.join(sorted(metrics))}")
+        msg = f"optimized_metric={name!r} is not among this run's metrics: {', '.join(sorted(metrics))}"
+        if _in_multirun() if in_sweep is None else in_sweep:
+            raise ConfigError(msg)
+        log.warning("%s (only a sweep needs it)", msg)
+        return None
     return metrics[name]
+
+
+def strict_json_metrics(metrics: dict) -> dict:
+    """Metrics as strict JSON values: a non-finite number becomes null and is named under "nonfinite"."""
+    import math
+
+    out, bad = {}, []
+    for k, v in metrics.items():
+        if isinstance(v, float) and not math.isfinite(v):
+            out[k] = None
+            bad.append(f"{k}={v}")
+        else:
+            out[k] = v
+    if bad:
+        out["nonfinite"] = bad
+    return out
 
 
 def train_for_sweep(cfg: DictConfig) -> float | None:
