@@ -2,7 +2,9 @@
 # A faster-converging hand reconstruction on CPUs (issue 13): a documented departure from §5.2, not the paper.
 # The paper's network, losses and data, with: bf16 decoder products where the machine has fast bf16
 # (precision=auto: AMX CPUs, bf16 GPUs; fp32 elsewhere, said at start), a quarter of the points per step
-# (1000 + 1000 instead of 4000 + 4000), and a warm-up + cosine schedule over max_steps instead of ×0.6 every 2000.
+# (1000 + 1000 instead of 4000 + 4000), half of the current-loss points drawn near Σ with unbiased importance
+# weights (data/importance.py), and a warm-up + cosine schedule over max_steps instead of ×0.6 every 2000.
+# 15k steps are sized for ~20 min on 2 CPU cores with AMX; set trainer.max_steps to what your budget allows.
 # Written out rather than derived from recon_hand (whose StepLR keys would leak into the cosine schedule).
 # Curves it was chosen from: docs/results.md § Time to quality. Other meshes: data.category=..., data.index=...
 defaults:
@@ -16,6 +18,7 @@ data:
   index: 0
   points_per_step: 1000
   surface_points_per_step: 1000
+  near_surface_fraction: 0.5    # measured: Chamfer 0.0025 vs 0.0040 at 600 s (docs/results.md § Time to quality)
 model:
   precision: auto
 optimizer:
