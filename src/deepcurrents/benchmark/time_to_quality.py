@@ -3,6 +3,7 @@
     python -m deepcurrents.benchmark.time_to_quality --case hand0 --configs paper,paper_bf16,fast --budget 1200
     python -m deepcurrents.benchmark.time_to_quality --case disk --configs paper,fast --budget 180 --jobs 2
     python src/bench.py --time-to-quality hand0 ...        (the same, from the benchmark entry)
+    python -m deepcurrents.benchmark.time_to_quality --merge a.json b.json --merged-out all.json   (one plot)
 
 Each configuration is one `src/train.py` run of the case's experiment plus the configuration's overrides, with
 a training-time budget (`budget.train_seconds`) and evaluations at fixed training times
@@ -165,13 +166,67 @@ def plot(result: dict, path: Path) -> None:
     plt.close(fig)
 
 
+def final_sheet(result: dict, path: Path, width: int = 1100) -> bool:
+    """Every configuration's final surface (its last evaluation's picture, target beside it for reconstruction)
+    stacked in one PNG, each under a line naming the configuration and its headline metric. False if none."""
+    from PIL import Image, ImageDraw
+
+    headline = CASES[result["case"]]["metrics"][0]
+    tiles = []
+    for row in result["runs"]:
+        folder = Path(row["run_dir"]) / "surface_budget"
+        pic = next((folder / n for n in ("comparison.png", "surface.png") if (folder / n).is_file()), None)
+        if pic is None:
+            continue
+        im = Image.open(pic).convert("RGB")
+        im = im.resize((width, round(im.height * width / im.width)))
+        last = (row.get("points") or [{}])[-1]
+        v = last.get(headline)
+        label = f"{row['config']}: {headline} {v:.4g}" if isinstance(v, float) else row["config"]
+        label += f" at {last.get('train_seconds', 0):.0f} s of training, step {last.get('step', '?')}"
+        tile = Image.new("RGB", (width, im.height + 28), "white")
+        ImageDraw.Draw(tile).text((10, 6), label, fill="black")
+        tile.paste(im, (0, 28))
+        tiles.append(tile)
+    if not tiles:
+        return False
+    sheet = Image.new("RGB", (width, sum(t.height for t in tiles)), "white")
+    y = 0
+    for t in tiles:
+        sheet.paste(t, (0, y))
+        y += t.height
+    sheet.save(path)
+    return True
+
+
 # Targets of the time-to-quality issue, drawn as dotted lines (hand: Chamfer; disk: area within 0.5 %, distance).
 TARGETS = {"hand0": {"chamfer_target_to_recon": [0.0015, 0.0011]},
            "disk": {"mesh_area_rel_error": [0.005], "mean_distance": [0.003]}}
 
 
+def merge(files: list[Path], out: Path) -> dict:
+    """Several result files of one case (e.g. batches run one after another on the same machine) as one result,
+    written as `out` (.json) with its plot and final sheet. Refuses different cases or protocols."""
+    results = [json.loads(Path(f).read_text()) for f in files]
+    first = results[0]
+    for r in results[1:]:
+        for key in ("case", "threads_per_run", "jobs", "budget_s"):
+            if r[key] != first[key]:
+                raise SystemExit(f"cannot merge: {key} differs ({first[key]} vs {r[key]})")
+        if r["machine"]["cpu"] != first["machine"]["cpu"]:
+            raise SystemExit("cannot merge results of different CPUs")
+    merged = {**first, "runs": [row for r in results for row in r["runs"]], "merged_from": [str(f) for f in files]}
+    out.write_text(json.dumps(merged, indent=2))
+    plot(merged, out.with_suffix(".png"))
+    final_sheet(merged, out.with_name(out.stem + "_final.png"))
+    return merged
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--merge", nargs="+", type=Path, metavar="JSON",
+                    help="combine earlier result files of one case into --merged-out (no training)")
+    ap.add_argument("--merged-out", type=Path, default=None)
     ap.add_argument("--case", choices=sorted(CASES), default="disk")
     ap.add_argument("--configs", default="paper,fast", help="comma-separated configuration names")
     ap.add_argument("--config", action="append", default=[], metavar="NAME='OVERRIDES'",
@@ -184,6 +239,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--out", type=Path, default=REPO / "bench_results", help="where the JSON and PNG go")
     ap.add_argument("--runs", type=Path, default=REPO / "outputs" / "ttq", help="where the run folders go")
     args = ap.parse_args(argv)
+    if args.merge:
+        return merge(args.merge, args.merged_out or args.merge[0].with_name(args.merge[0].stem + "_merged.json"))
     if not args.budget > 0 or args.threads < 1 or args.jobs < 1:
         raise SystemExit("--budget, --threads and --jobs must be positive")
     configs = [(n, config_overrides(args.case, n)) for n in args.configs.split(",") if n]
@@ -213,7 +270,9 @@ def main(argv=None) -> dict:
     path = args.out / f"ttq_{args.case}_{stamp}.json"
     path.write_text(json.dumps(result, indent=2))
     plot(result, path.with_suffix(".png"))
-    print(f"wrote {path} and {path.with_suffix('.png')}")
+    sheet = path.with_name(path.stem + "_final.png")
+    wrote_sheet = final_sheet(result, sheet)
+    print(f"wrote {path}, {path.with_suffix('.png')}" + (f" and {sheet}" if wrote_sheet else ""))
     return result
 
 
