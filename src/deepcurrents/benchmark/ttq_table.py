@@ -16,9 +16,11 @@ def table(results: list[dict], metric: str | None = None) -> str:
     """Rows: configurations (of every file); columns: the evaluation points (training seconds, step)."""
     case = results[0]["case"]
     metric = metric or CASES[case]["metrics"][0]
-    lines = [f"**{case}**, {metric} against training seconds (step in brackets); "
-             f"{results[0]['machine']['cpu']}, AMX {'yes' if results[0]['machine']['amx_bf16'] else 'no'}, "
-             f"{results[0]['threads_per_run']} thread(s) per run, {results[0]['jobs']} run(s) at a time", "",
+    mc = results[0]["machine"]
+    title = (f"**{case}**, {metric} against training seconds (step in brackets); {mc['cpu']}, "
+             f"AMX {'yes' if mc['amx_bf16'] else 'no'}, {results[0]['threads_per_run']} thread(s) per run, "
+             f"{results[0]['jobs']} run(s) at a time")
+    lines = [title, "",
              "| configuration | " + " | ".join(f"point {i + 1}" for i in range(max(
                  len(r.get("points", [])) for res in results for r in res["runs"]))) + " |"]
     lines.append("|---|" + "---|" * (lines[-1].count("|") - 2))
