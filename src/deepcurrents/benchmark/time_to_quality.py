@@ -166,7 +166,7 @@ def plot(result: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def final_sheet(result: dict, path: Path, width: int = 1100) -> bool:
+def final_sheet(result: dict, path: Path, width: int = 800) -> bool:
     """Every configuration's final surface (its last evaluation's picture, target beside it for reconstruction)
     stacked in one PNG, each under a line naming the configuration and its headline metric. False if none."""
     from PIL import Image, ImageDraw
