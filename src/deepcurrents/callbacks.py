@@ -51,6 +51,17 @@ class StepProgressBar(pl.callbacks.TQDMProgressBar):
         self.train_progress_bar.set_description(f"train steps (max {trainer.max_steps})")
 
 
+def _mesh_kw(resolution: int, prune_delta: float, trim_outside_boundary: bool, mass_samples: int,
+             adaptive: bool) -> dict:
+    """The meshing settings a datamodule's `evaluate` takes; `adaptive` only when on, so that datamodules
+    without the option keep working."""
+    kw = {"resolution": resolution, "prune_delta": prune_delta, "trim_outside_boundary": trim_outside_boundary,
+          "mass_samples": mass_samples}
+    if adaptive:
+        kw["adaptive"] = True
+    return kw
+
+
 class SurfaceExport(pl.Callback):
     """At the end of training (and every `every_n_steps` if > 0) mesh the current and write a PNG of it.
 
@@ -65,10 +76,7 @@ class SurfaceExport(pl.Callback):
                  trim_outside_boundary: bool = True, mass_samples: int = 2**18, every_n_steps: int = 0,
                  adaptive: bool = False):
         self.out_dir = Path(out_dir)
-        self.kw = {"resolution": resolution, "prune_delta": prune_delta,
-                   "trim_outside_boundary": trim_outside_boundary, "mass_samples": mass_samples}
-        if adaptive:  # passed only when on, so datamodules without the option keep working
-            self.kw["adaptive"] = True
+        self.kw = _mesh_kw(resolution, prune_delta, trim_outside_boundary, mass_samples, adaptive)
         self.every_n_steps = every_n_steps
         self.metrics: dict = {}
 
@@ -100,18 +108,8 @@ def _write_json_atomic(path: Path, payload) -> None:
 
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(payload, indent=2, allow_nan=False, default=_json_safe))
+    tmp.write_text(json.dumps(payload, indent=2, allow_nan=False))
     os.replace(tmp, path)
-
-
-def _json_safe(v):
-    return float(v)
-
-
-def _finite_or_none(v):
-    import math
-
-    return v if not isinstance(v, float) or math.isfinite(v) else None
 
 
 class TrainingClock(pl.Callback):
@@ -149,10 +147,7 @@ class TrainingClock(pl.Callback):
         self.out_dir = Path(out_dir)
         self.budget = None if train_seconds is None else float(train_seconds)
         self.eval_at = times
-        self.kw = {"resolution": resolution, "prune_delta": prune_delta,
-                   "trim_outside_boundary": trim_outside_boundary, "mass_samples": mass_samples}
-        if adaptive:
-            self.kw["adaptive"] = True
+        self.kw = _mesh_kw(resolution, prune_delta, trim_outside_boundary, mass_samples, adaptive)
         self.curve: list[dict] = []
         self.metrics: dict = {}
         self.stopped = False  # the budget has ended training (a resumed run does not train on)
@@ -204,7 +199,9 @@ class TrainingClock(pl.Callback):
         try:
             metrics = trainer.datamodule.evaluate(pl_module.field, folder, title=f"step {trainer.global_step}, "
                                                   f"{t_train:.0f} s of training", **self.kw)
-            point.update({k: _finite_or_none(float(v)) for k, v in metrics.items() if isinstance(v, (int, float))})
+            from deepcurrents.training import strict_json_metrics
+
+            point.update(strict_json_metrics({k: float(v) for k, v in metrics.items() if isinstance(v, (int, float))}))
         except DeepCurrentsError as e:  # e.g. no level set yet early in training: a point without a surface
             point["error"] = str(e)
             log.warning("no surface at %.0f s of training: %s", t_train, e)

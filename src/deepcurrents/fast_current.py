@@ -183,6 +183,15 @@ def rff_mlp_value(x: torch.Tensor, B: torch.Tensor, weights: list[torch.Tensor],
     return f
 
 
+def first_layer_delta(weights: list[torch.Tensor], slopes: list[torch.Tensor], mm: torch.dtype) -> torch.Tensor:
+    """δ₁ = ∂f/∂z₁ from the output back, reusing the forward slopes: δ_L = w ⊙ σ'(z_L),
+    δ_{l−1} = (W_lᵀ δ_l) ⊙ σ'(z_{l−1}). weights: the decoder's layers (the last (1, W)); slopes (..., N, W) each."""
+    g = weights[-1].to(mm)  # (1, W): ∂f/∂h_L
+    for w, s in zip(reversed(weights[1:-1]), reversed(slopes[1:])):
+        g = (g * s) @ w.to(mm)
+    return g * slopes[0]
+
+
 def rff_mlp_value_and_grad(x: torch.Tensor, B: torch.Tensor, weights: list[torch.Tensor],
                            biases: list[torch.Tensor], activation: str, condition: torch.Tensor | None = None,
                            mm_dtype: torch.dtype | None = None) -> tuple[torch.Tensor, torch.Tensor]:
@@ -201,10 +210,7 @@ def rff_mlp_value_and_grad(x: torch.Tensor, B: torch.Tensor, weights: list[torch
     mm = mm_dtype or weights[0].dtype
     f, slopes, sin_p, cos_p, w_s, w_k = _decoder_forward(x, B, weights, biases, activation, condition, mm, True)
     # Input gradient, from the output back to the Fourier features, reusing the forward slopes.
-    g = weights[-1].to(mm)  # (1, W): ∂f/∂h_L
-    for w, s in zip(reversed(weights[1:-1]), reversed(slopes[1:])):
-        g = (g * s) @ w.to(mm)
-    grad = _RFFInputGrad.apply(g * slopes[0], w_s, w_k, sin_p, cos_p, B)
+    grad = _RFFInputGrad.apply(first_layer_delta(weights, slopes, mm), w_s, w_k, sin_p, cos_p, B)
     return f, grad.to(x.dtype)
 
 

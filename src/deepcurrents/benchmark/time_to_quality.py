@@ -121,17 +121,15 @@ def machine() -> dict:
     """What the figures depend on: CPU model and flags that matter (AMX), cores, torch."""
     import torch
 
+    from deepcurrents.models.field import _cpu_has_amx_bf16
+
     cpu = ""
-    flags = ""
     try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name") and not cpu:
-                cpu = line.split(":", 1)[1].strip()
-            if line.startswith("flags") and not flags:
-                flags = line
+        cpu = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
+                    if line.startswith("model name")), "")
     except OSError:
         pass
-    return {"cpu": cpu or platform.processor(), "amx_bf16": "amx_bf16" in flags, "cores": os.cpu_count(),
+    return {"cpu": cpu or platform.processor(), "amx_bf16": _cpu_has_amx_bf16(), "cores": os.cpu_count(),
             "torch": torch.__version__, "loadavg_start": list(os.getloadavg())}
 
 

@@ -154,7 +154,7 @@ def grid_mlp_value_and_grad(field, x: torch.Tensor, condition: torch.Tensor | No
     ∂f/∂γ = W₁ᵀ δ₁) and contracted with the encoding's Jacobian; the condition enters z₁ as a per-item bias.
     Shapes: x (N, 3) or (Bt, N, 3); condition None or (Bt, C) / (1, C) → f (..., N), ∇f (..., N, 3).
     """
-    from deepcurrents.fast_current import _act_and_slope, _condition_bias
+    from deepcurrents.fast_current import _act_and_slope, _condition_bias, first_layer_delta
 
     enc = field.encoding
     h, jac = enc.forward_with_jacobian(x)
@@ -173,10 +173,7 @@ def grid_mlp_value_and_grad(field, x: torch.Tensor, condition: torch.Tensor | No
     a, s = _act_and_slope(z, field.decoder.activation)
     slopes.append(s)
     f = (a.to(x.dtype) @ weights[-1].t()).squeeze(-1) + biases[-1]
-    g = weights[-1].to(mm)
-    for w, s in zip(reversed(weights[1:-1]), reversed(slopes[1:])):
-        g = (g * s) @ w.to(mm)
-    g_h = ((g * slopes[0]) @ w_h.to(mm)).to(x.dtype)  # ∂f/∂γ (..., N, E)
+    g_h = (first_layer_delta(weights, slopes, mm) @ w_h.to(mm)).to(x.dtype)  # ∂f/∂γ (..., N, E)
     k = 3 if enc.include_input else 0
     grad = torch.einsum("...e,...ed->...d", g_h[..., k:], jac)
     if k:
