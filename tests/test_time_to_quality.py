@@ -127,6 +127,8 @@ def test_the_clock_refuses_a_bad_budget_with_one_line(tmp_path, value):
     from test_reconstruction import REPO
 
     for override, key in ((f"budget.train_seconds={value}", "budget.train_seconds"),
+                          ("budget.train_seconds=abc", "budget.train_seconds"),
+                          ("budget.eval_at_seconds=[1,x]", "budget.eval_at_seconds"),
                           ("budget.eval_at_seconds=[5,2]", "budget.eval_at_seconds")):
         proc = subprocess.run([sys.executable, str(REPO / "src" / "train.py"), override, "logger=none",
                                f"hydra.run.dir={tmp_path}"], capture_output=True, text=True, cwd=REPO, check=False)

@@ -139,10 +139,21 @@ class TrainingClock(pl.Callback):
                  mass_samples: int = 2**18, adaptive: bool = False):
         from deepcurrents.errors import ConfigError
 
-        times = [float(t) for t in (eval_at_seconds or ())]
-        if train_seconds is not None and not float(train_seconds) > 0:
-            raise ConfigError(f"budget.train_seconds={train_seconds}: must be a positive number of seconds or null")
-        if any(not t > 0 for t in times) or times != sorted(set(times)):
+        def seconds(v, key: str, allowed: str) -> float:
+            try:
+                t = float(v)
+            except (TypeError, ValueError):
+                raise ConfigError(f"{key}={v!r}: must be {allowed}") from None
+            if not t > 0:
+                raise ConfigError(f"{key}={v!r}: must be {allowed}")
+            return t
+
+        if train_seconds is not None:
+            train_seconds = seconds(train_seconds, "budget.train_seconds", "a positive number of seconds or null")
+        if isinstance(eval_at_seconds, str):
+            raise ConfigError(f"budget.eval_at_seconds={eval_at_seconds!r}: must be a list of increasing positive seconds")
+        times = [seconds(t, "budget.eval_at_seconds", "increasing positive seconds") for t in (eval_at_seconds or ())]
+        if times != sorted(set(times)):
             raise ConfigError(f"budget.eval_at_seconds={list(eval_at_seconds)}: must be increasing positive seconds")
         self.out_dir = Path(out_dir)
         self.budget = None if train_seconds is None else float(train_seconds)
