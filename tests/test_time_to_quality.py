@@ -38,6 +38,43 @@ def test_warmup_cosine_refuses_bad_values(kw):
         warmup_cosine(opt, **kw)
 
 
+class _FakeClock:
+    def __init__(self):
+        self.t = 0.0
+
+    def training_seconds_so_far(self):
+        return self.t
+
+
+def test_warmup_cosine_with_a_time_horizon_ends_with_whichever_clock_ends_first():
+    """With total_seconds the cosine's progress is max(step share, time share): it reaches final_fraction at the
+    budget even when max_steps is far away, and at max_steps when the budget is far away."""
+    assert warmup_cosine_factor(60, 10, 10**6, 0.0, time_fraction=0.5) == pytest.approx(0.5)
+    assert warmup_cosine_factor(60, 10, 110, 0.0, time_fraction=0.01) == pytest.approx(0.5)
+    assert warmup_cosine_factor(5, 10, 110, 0.0, time_fraction=1.0) == 0.0  # the ramp is capped by the cosine
+    opt = torch.optim.SGD([torch.zeros(1, requires_grad=True)], lr=2.0)
+    sched = warmup_cosine(opt, total_steps=-1, warmup_steps=0, final_fraction=0.0, total_seconds=100.0)
+    clock = _FakeClock()
+    assert opt.param_groups[0]["lr"] == 2.0  # no clock attached yet: time share 0
+    sched.training_clock = clock
+    lrs = []
+    for t in (25.0, 50.0, 100.0, 400.0):
+        clock.t = t
+        opt.step()
+        sched.step()
+        lrs.append(opt.param_groups[0]["lr"])
+    assert lrs == pytest.approx([1 + math.cos(math.pi / 4), 1.0, 0.0, 0.0])
+
+
+@pytest.mark.parametrize("seconds", [0, -5, "abc"])
+def test_warmup_cosine_refuses_a_bad_time_horizon(seconds):
+    opt = torch.optim.SGD([torch.zeros(1, requires_grad=True)], lr=1.0)
+    with pytest.raises(ConfigError, match="scheduler.total_seconds"):
+        warmup_cosine(opt, total_steps=10, total_seconds=seconds)
+    with pytest.raises(ConfigError, match="-1 with scheduler.total_seconds"):
+        warmup_cosine(opt, total_steps=-1)
+
+
 def _plane(half=0.3):
     v = torch.tensor([[-half, -half, 0], [half, -half, 0], [half, half, 0], [-half, half, 0]], dtype=torch.float32)
     return v, torch.tensor([[0, 1, 2], [0, 2, 3]])
@@ -117,6 +154,23 @@ def test_the_clock_stops_at_the_budget_and_writes_the_curve(make_config, tmp_pat
     # training stopped at the budget, far before max_steps (1e5), and the clock excludes evaluation time
     assert pts[-1]["step"] < 100_000 and metrics["train_seconds"] == pytest.approx(times[-1], abs=1.0)
     assert metrics["steps_per_second"] > 0
+
+
+def test_a_time_horizon_schedule_decays_to_its_end_at_the_budget(make_config, tmp_path):
+    """scheduler.total_seconds=${budget.train_seconds} with max_steps=-1: the run ends at the budget and the
+    learning rate there is final_fraction × lr (the clock drives the schedule), far before any step horizon."""
+    from deepcurrents.training import train
+
+    cfg = make_config(["model=tiny", "data.points_per_step=256", "budget.train_seconds=3", "trainer.max_steps=-1",
+                       "scheduler=cosine", "scheduler.warmup_steps=0", "scheduler.final_fraction=0.1",
+                       "scheduler.total_seconds=${budget.train_seconds}", "num_threads=1"])
+    train(cfg)
+    ckpt = torch.load(tmp_path / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=False)
+    lr0 = cfg.optimizer.lr
+    final_lr = ckpt["optimizer_states"][0]["param_groups"][0]["lr"]
+    # the cosine's end, reached by time (to the last scheduler step before the stop: < 0.1 % of the span)
+    assert final_lr == pytest.approx(0.1 * lr0, abs=1e-3 * lr0)
+    assert ckpt["global_step"] > 10  # and by many steps, none of which was a step horizon
 
 
 @pytest.mark.parametrize("value", ["0", "-5"])

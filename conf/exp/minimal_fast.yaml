@@ -7,6 +7,8 @@
 defaults:
   - override /scheduler: cosine
   - _self_
+scheduler:
+  total_seconds: ${budget.train_seconds}  # with a time budget the decay ends at it (or at max_steps, if sooner)
 task_name: minimal_fast
 model:
   precision: auto

@@ -4,7 +4,8 @@
 # (precision=auto: AMX CPUs, bf16 GPUs; fp32 elsewhere, said at start), a quarter of the points per step
 # (1000 + 1000 instead of 4000 + 4000), half of the current-loss points drawn near Σ with unbiased importance
 # weights (data/importance.py), and a warm-up + cosine schedule over max_steps instead of ×0.6 every 2000.
-# 15k steps are sized for ~20 min on 2 CPU cores with AMX; set trainer.max_steps to what your budget allows.
+# 15k steps are sized for ~20 min on 2 CPU cores with AMX; on another machine give the time instead:
+# budget.train_seconds=1200 fits the cosine to those seconds of training (whichever of the two ends first).
 # Written out rather than derived from recon_hand (whose StepLR keys would leak into the cosine schedule).
 # Curves it was chosen from: docs/results.md § Time to quality. Other meshes: data.category=..., data.index=...
 defaults:
@@ -12,6 +13,8 @@ defaults:
   - override /objective: reconstruction
   - override /scheduler: cosine
   - _self_
+scheduler:
+  total_seconds: ${budget.train_seconds}  # with a time budget the decay ends at it (or at max_steps, if sooner)
 task_name: recon_hand_fast
 data:
   category: hands

@@ -176,6 +176,10 @@ class TrainingClock(pl.Callback):
             torch.cuda.synchronize(trainer.strategy.root_device)  # queued kernels belong to the step
         return self._offset + time.perf_counter() - self._t0 - self._eval_s
 
+    def training_seconds_so_far(self) -> float:
+        """Training seconds at the last finished step (what a time-horizon lr schedule reads)."""
+        return self._last_t
+
     def state_dict(self) -> dict:
         return {"train_seconds": self._last_t, "next": self._next, "curve": self.curve, "stopped": self.stopped}
 
@@ -188,6 +192,9 @@ class TrainingClock(pl.Callback):
 
         self._t0, self._eval_s, self._steps0 = time.perf_counter(), 0.0, trainer.global_step
         self._last_t = self._offset
+        for config in trainer.lr_scheduler_configs:  # a schedule with a time horizon reads this clock
+            if hasattr(config.scheduler, "training_clock"):
+                config.scheduler.training_clock = self
         if self.stopped and self.budget is not None:
             log.info("this run already used its training budget of %.0f s", self.budget)
             trainer.should_stop = True
