@@ -110,6 +110,13 @@ def load_source(cfg: DictConfig, names: list[str]):
 
 def run(cfg: DictConfig) -> dict[str, str]:
     """Prepare what is out of date. Returns {category: 'prepared' | 'up to date'}."""
+    from omegaconf import OmegaConf
+
+    missing = sorted(OmegaConf.missing_keys(cfg.source))
+    if missing:
+        raise DataPrepError(f"source={cfg.source.name}", f"needs {', '.join(missing)} (e.g. "
+                            "python -m data_prep source=generic source.root=/my/meshes "
+                            "'source.categories={hands: [2]}')")
     out_root = Path(cfg.out_dir)
     remove_stale_temporaries(out_root)
     configs = category_configs(cfg)

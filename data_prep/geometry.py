@@ -16,6 +16,11 @@ from data_prep.errors import DataPrepError
 ORDER_DECIMALS = 6
 
 
+# A vertex this many robust extents (1st-99th percentile span) away from the median is a broken coordinate,
+# not part of a body mesh; caught here before the Laplacian's cotangents turn it into "not finite".
+OUTLIER_SPANS = 1e3
+
+
 def check_mesh(V: np.ndarray, F: np.ndarray, where: str) -> None:
     """Raise unless V is a finite (n, 3) array and F an (m, 3) array of valid, non-repeating indices."""
     if V.ndim != 2 or V.shape[1] != 3 or len(V) == 0:
@@ -27,6 +32,13 @@ def check_mesh(V: np.ndarray, F: np.ndarray, where: str) -> None:
         raise DataPrepError(
             where, f"{int(bad.sum())} vertices have NaN or infinite coordinates (first: vertex {int(np.argmax(bad))})"
         )
+    centre = np.median(V, axis=0)
+    span = max(float((np.percentile(V, 99, axis=0) - np.percentile(V, 1, axis=0)).max()), 1e-12)
+    far = np.abs(V - centre).max(axis=1) > OUTLIER_SPANS * span
+    if far.any():
+        k = int(np.argmax(far))
+        raise DataPrepError(where, f"vertex {k} lies at {V[k].tolist()}, more than {OUTLIER_SPANS:g} times the "
+                                   f"mesh's extent ({span:.3g}) from its centre: a broken coordinate")
     if F.min() < 0 or F.max() >= len(V):
         raise DataPrepError(where, f"face indices out of range [0, {len(V)}): min {F.min()}, max {F.max()}")
     rep = (F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 2] == F[:, 0])

@@ -20,7 +20,8 @@ APPLICATIONS = {
     "deepcurrents.data.reconstruction.ReconstructionData": "single-surface reconstruction",
     "deepcurrents.planar.PlanarPairData": "planar (Figure 1)",
 }
-KEYS = ("ckpt", "out_dir", "resolution", "prune_delta", "trim_outside_boundary", "mass_samples", "adaptive")
+KEYS = {"ckpt": "text", "out_dir": "text", "resolution": "resolution", "prune_delta": "length",
+        "trim_outside_boundary": "bool", "mass_samples": "index", "adaptive": "bool"}
 
 
 def parse(argv: list[str]) -> dict:
@@ -41,10 +42,9 @@ def evaluate(argv: list[str]) -> dict:
     mesh = OmegaConf.to_container(cfg.get("mesh") or {})
     kw = {"resolution": int(args.get("resolution", mesh.get("resolution", 128))),
           "prune_delta": float(args.get("prune_delta", mesh.get("prune_delta", 5e-3))),
-          "trim_outside_boundary": str(args.get("trim_outside_boundary",
-                                             mesh.get("trim_outside_boundary", True))).lower() == "true",
+          "trim_outside_boundary": bool(args.get("trim_outside_boundary", mesh.get("trim_outside_boundary", True))),
           "mass_samples": int(args.get("mass_samples", mesh.get("mass_samples", 0)))}
-    if str(args.get("adaptive", mesh.get("adaptive", False))).lower() == "true":
+    if args.get("adaptive", mesh.get("adaptive", False)):
         kw["adaptive"] = True
     out = Path(args.get("out_dir") or ckpt.parent.parent / f"eval_{ckpt.stem}")
     print(f"{ckpt}: a checkpoint of a {application} run ({cfg.get('task_name', '?')}); evaluating into {out}")

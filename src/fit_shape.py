@@ -15,7 +15,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives be
 from deepcurrents.cli import parse_key_values, run_script
 from deepcurrents.errors import ConfigError
 
-KEYS = ("ckpt", "category", "index", "steps", "lr", "out", "resolution")
+KEYS = {"ckpt": "text", "category": "text", "index": "index", "steps": "count", "lr": "rate", "out": "text",
+        "resolution": "resolution"}
 
 
 def fit_shape(argv: list[str]) -> dict:
@@ -25,13 +26,13 @@ def fit_shape(argv: list[str]) -> dict:
 
     args = parse_key_values(argv, KEYS, ("ckpt", "index"),
                             "python src/fit_shape.py ckpt=path/to/last.ckpt index=<held-out mesh> [steps=300]")
-    ckpt, index = Path(args["ckpt"]), int(args["index"])
+    ckpt, index = Path(args["ckpt"]), args["index"]
     field, cfg = load_shape_space(ckpt, args.get("category"))
     if index < field.num_shapes:
         raise ConfigError(f"index={index} is a training shape (0..{field.num_shapes - 1}) with its own code, not a "
                           f"held-out mesh: pick index >= {field.num_shapes}")
     dm = hydra.utils.instantiate(cfg.data, heldout_shapes=[index], num_workers=0)
-    cond, history = dm.fit_heldout(field, index, int(args.get("steps", dm.fit_steps)), float(args.get("lr", dm.fit_lr)))
+    cond, history = dm.fit_heldout(field, index, args.get("steps", dm.fit_steps), args.get("lr", dm.fit_lr))
     out = Path(args.get("out") or ckpt.parent.parent / f"fit_{index}")
     resolution = int(args.get("resolution", (cfg.get("mesh") or {}).get("resolution", 128)))
     m = dm.compare(field, dm.category[index], cond, f"held out, code fitted in {len(history)} steps", out,

@@ -12,7 +12,6 @@ category (the category a and b come from; default and only allowed value: the ch
 Writes grid.png, strip.png and metrics.json (boundary error and faces of every cell).
 """
 
-import json
 import sys
 from pathlib import Path
 
@@ -20,8 +19,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives be
 
 from deepcurrents.cli import parse_key_values, run_script
 from deepcurrents.errors import ConfigError
+from deepcurrents.utils.atomic import save_figure_atomic, write_metrics_json
 
-KEYS = ("ckpt", "category", "a", "b", "steps", "out", "resolution", "loop", "scales", "view")
+KEYS = {"ckpt": "text", "category": "text", "a": "index", "b": "index", "steps": "count", "out": "text",
+        "resolution": "resolution", "loop": "index", "scales": "numbers", "view": "numbers"}
 
 
 def parse(argv: list[str]) -> dict:
@@ -69,24 +70,27 @@ def interpolate(argv: list[str]) -> dict:
     args = parse(argv)
     ckpt = Path(args["ckpt"])
     field, cfg = load_shape_space(ckpt, args.get("category"))
-    a, b, steps = int(args.get("a", 0)), int(args.get("b", 1)), int(args.get("steps", 5))
-    resolution, which = int(args.get("resolution", 64)), int(args.get("loop", 0))
-    scales = [float(s) for s in args.get("scales", "0.8,0.9,1.0,1.1,1.2").split(",")]
-    view = tuple(float(s) for s in args.get("view", "25,-60").split(","))
+    a, b, steps = args.get("a", 0), args.get("b", 1), args.get("steps", 5)
+    resolution, which = args.get("resolution", 64), args.get("loop", 0)
+    scales = args.get("scales", [0.8, 0.9, 1.0, 1.1, 1.2])
+    view = tuple(args.get("view", [25.0, -60.0]))
     for name, i in (("a", a), ("b", b)):
         if not 0 <= i < field.num_shapes:
             raise ConfigError(f"{name}={i} is out of range: the checkpoint has {field.num_shapes} training shapes "
                               f"(0..{field.num_shapes - 1}) of {cfg.data.category}")
     if steps < 2:
         raise ConfigError(f"steps={steps}: need at least 2 (the two shapes themselves)")
+    if min(scales) <= 0:
+        raise ConfigError(f"scales={','.join(f'{s:g}' for s in scales)}: loop scales must be positive")
+    if len(view) != 2:
+        raise ConfigError(f"view={','.join(f'{s:g}' for s in view)}: must be two angles, elevation,azimuth")
     if not 0 <= which < field.num_loops:
         raise ConfigError(f"loop={which} is out of range: the shapes have {field.num_loops} loops")
     category = PreparedCategory(cfg.data.root, cfg.data.category)  # one category per checkpoint: a, b share it
     if category.n_loops != field.num_loops:
         raise ConfigError(f"{cfg.data.category} under {cfg.data.root} has {category.n_loops} loops per mesh but the "
                           f"checkpoint was trained with {field.num_loops}")
-    out = Path(args.get("out") or ckpt.parent.parent / "interpolation")
-    out.mkdir(parents=True, exist_ok=True)
+    out = Path(args.get("out") or ckpt.parent.parent / "interpolation")  # created by its first finished file
     items = [category[a], category[b]]
     loops = [[it["vertices"][lp].double() for lp in it["loops"]] for it in items]
     field = field.double()
@@ -114,7 +118,7 @@ def interpolate(argv: list[str]) -> dict:
     fig.suptitle(f"{cfg.data.category}: rows interpolate identity codes {a}→{b},\ncolumns boundaries {a}→{b}",
                  fontsize=9 if steps < 4 else 12)
     fig.tight_layout()
-    fig.savefig(out / "grid.png")
+    save_figure_atomic(fig, out / "grid.png")
     plt.close(fig)
 
     fig = plt.figure(figsize=(2.6 * len(scales), 3.1), dpi=100)
@@ -126,9 +130,9 @@ def interpolate(argv: list[str]) -> dict:
         draw(fig.add_subplot(1, len(scales), k + 1, projection="3d"), v, f, lps, f"loop {which} ×{sc:g}")
     fig.suptitle(f"{cfg.data.category} shape {a}: boundary-only edits (same identity code)")
     fig.tight_layout()
-    fig.savefig(out / "strip.png")
+    save_figure_atomic(fig, out / "strip.png")
     plt.close(fig)
-    (out / "metrics.json").write_text(json.dumps(report, indent=2))
+    write_metrics_json(out / "metrics.json", report)
     errs = [m["boundary_error"] for m in report["grid_cells"] + report["strip_cells"] if "boundary_error" in m]
     print(f"  {len(errs)} cells meshed; boundary error mean {np.mean(errs) if errs else float('nan'):.4f}, "
           f"max {np.max(errs) if errs else float('nan'):.4f}; wrote {out / 'grid.png'}, {out / 'strip.png'}")

@@ -8,8 +8,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives be
 import hydra
 from omegaconf import DictConfig
 
-from deepcurrents.cli import run_reporting_errors
-from deepcurrents.training import train_for_sweep
+from deepcurrents.cli import precheck_overrides, run_reporting_errors
+from deepcurrents.training import train_for_sweep, validate_run_config
+
+CONFIG_DIR = Path(__file__).resolve().parent.parent / "conf"
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="train")
@@ -19,4 +21,5 @@ def main(cfg: DictConfig):
 
 
 if __name__ == "__main__":
+    precheck_overrides(CONFIG_DIR, "train", sys.argv[1:], validate_run_config)
     main()

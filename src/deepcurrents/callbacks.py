@@ -101,17 +101,6 @@ class SurfaceExport(pl.Callback):
             self.metrics = self._export(trainer, pl_module, "surface")
 
 
-def _write_json_atomic(path: Path, payload) -> None:
-    """json.dumps(payload) to `path` through `<path>.tmp` + rename (a reader never sees half a file)."""
-    import json
-    import os
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(payload, indent=2, allow_nan=False))
-    os.replace(tmp, path)
-
-
 class TrainingClock(pl.Callback):
     """Wall-clock of training alone, a training-time budget, and the surface evaluated at fixed training times.
 
@@ -229,7 +218,9 @@ class TrainingClock(pl.Callback):
         self.curve.append(point)
         import torch
 
-        _write_json_atomic(self.out_dir / "quality_curve.json", {"points": self.curve, "budget_s": self.budget,
+        from deepcurrents.utils.atomic import write_json_atomic
+
+        write_json_atomic(self.out_dir / "quality_curve.json", {"points": self.curve, "budget_s": self.budget,
                                                                  "threads": torch.get_num_threads()})
         log.info("quality at %.0f s of training (step %d, evaluation %.1f s): %s", t_train, trainer.global_step, dt,
                  {k: round(v, 6) for k, v in point.items() if isinstance(v, float) and k != "train_seconds"})

@@ -15,28 +15,120 @@ class CheckpointError(DeepCurrentsError):
     """A checkpoint that cannot be used (missing, unreadable, or without the run config)."""
 
 
+# torch.save writes a zip archive (since torch 1.6): a file that does not start like one is no checkpoint.
+TORCH_ZIP_MAGIC = b"PK\x03\x04"
+# The checkpoint tools rebuild the saved config's `model` and `data` (their `_target_`s are imported and called):
+# there only the project's own classes are allowed, so that a checkpoint from elsewhere cannot name `os.system`
+# or the like (weights_only protects the tensors, not the config).
+INSTANTIATED_SECTIONS = ("model", "data")
+ALLOWED_TARGET_PREFIXES = ("deepcurrents.",)
+# Keys of the run config that decide what a checkpoint's weights mean: a resume that changes one of them
+# would continue another problem (another boundary, target or network) without a word.
+RESUME_IDENTITY_KEYS = ("boundary", "data._target_", "data.category", "data.index", "data.mesh_path", "data.num_shapes",
+                        "data.num_loops", "data.start", "data.end", "model")
+# Model keys that change how the same weights are computed, not what they are.
+RESUME_FREE_MODEL_KEYS = ("precision", "compile", "grad")
+
+
+def _short(e: BaseException) -> str:
+    """An exception as one short line (torch's load errors run over several paragraphs)."""
+    line = next((ln.strip() for ln in str(e).splitlines() if ln.strip()), "")
+    return f"{type(e).__name__}: {line[:160]}" if line else type(e).__name__
+
+
 def load_checkpoint(path: str | Path) -> dict:
-    """torch.load with weights_only=True: a checkpoint from elsewhere cannot run code when loaded."""
+    """torch.load with weights_only=True (a checkpoint from elsewhere cannot run code when loaded), checked to be
+    a deepcurrents checkpoint whose config names only the project's classes. `CheckpointError` otherwise."""
     path = Path(path)
-    if not path.is_file():
-        raise CheckpointError(f"checkpoint {path} does not exist")
+    if not str(path) or not path.is_file():
+        raise CheckpointError(f"checkpoint {path} does not exist" if not path.is_dir()
+                              else f"checkpoint {path} is a folder; give its checkpoints/last.ckpt")
+    with open(path, "rb") as fh:
+        magic = fh.read(4)
+    if magic != TORCH_ZIP_MAGIC:
+        raise CheckpointError(f"{path}: not a loadable checkpoint (not a torch zip archive: another format, or "
+                              "corrupt)")
     try:
         ckpt = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as e:  # noqa: BLE001 - every unreadable file becomes one clear error
-        raise CheckpointError(f"{path}: not a loadable checkpoint ({type(e).__name__}: {e})") from None
-    if not isinstance(ckpt, dict) or "state_dict" not in ckpt or not ckpt.get("config"):
+        why = ("it holds objects other than tensors and plain values, which are never unpickled"
+               if "Weights only load failed" in str(e) else f"truncated or corrupt: {_short(e)}")
+        raise CheckpointError(f"{path}: not a loadable checkpoint ({why})") from None
+    if not isinstance(ckpt, dict) or "state_dict" not in ckpt or not isinstance(ckpt.get("config"), dict) \
+            or not ckpt["config"]:
         raise CheckpointError(f"{path}: not a deepcurrents checkpoint (no state_dict or no saved config)")
+    foreign = sorted(str(t) for s in INSTANTIATED_SECTIONS for t in _targets(ckpt["config"].get(s))
+                     if not str(t).startswith(ALLOWED_TARGET_PREFIXES))
+    if foreign:
+        raise CheckpointError(f"{path}: its config names {foreign[0]!r}, not a class of this project; refused "
+                              "(rebuilding the network would import and call it)")
     return ckpt
+
+
+def _targets(node):
+    """Every `_target_` value in a nested config."""
+    if isinstance(node, dict):
+        for k, v in node.items():
+            if k == "_target_":
+                yield v
+            else:
+                yield from _targets(v)
+    elif isinstance(node, list):
+        for v in node:
+            yield from _targets(v)
 
 
 def load_field(path: str | Path, device: str = "cpu"):
     """(field, config) from a checkpoint: the network is rebuilt from the saved config, then loaded."""
     ckpt = load_checkpoint(path)
     cfg = OmegaConf.create(ckpt["config"])
-    field = hydra.utils.instantiate(cfg.model)
+    try:
+        field = hydra.utils.instantiate(cfg.model)
+    except Exception as e:  # noqa: BLE001 - a config this version cannot build
+        raise CheckpointError(f"{path}: its network cannot be rebuilt by this version ({_short(e)})") from None
     state = {k[len("field."):]: v for k, v in ckpt["state_dict"].items() if k.startswith("field.")}
-    field.load_state_dict(state)
+    try:
+        field.load_state_dict(state)
+    except RuntimeError as e:
+        raise CheckpointError(f"{path}: its weights do not fit the network its config describes ({_short(e)})") \
+            from None
     return field.to(device).eval(), cfg
+
+
+def _selected(container: dict, key: str):
+    node = container
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return None
+        node = node[part]
+    if key == "model" and isinstance(node, dict):
+        node = {k: v for k, v in node.items() if k not in RESUME_FREE_MODEL_KEYS}
+    return node
+
+
+def check_resume(path: str | Path, run_config: dict, anyway: bool = False) -> dict:
+    """The checkpoint a run resumes from, refused (`CheckpointError`) when it is unreadable or of another problem:
+    its boundary, target, data kind or network (`RESUME_IDENTITY_KEYS`) differ from the run's. With `anyway`
+    the differences are only logged."""
+    import logging
+
+    ckpt = load_checkpoint(path)
+    saved = ckpt["config"]
+    for key in RESUME_IDENTITY_KEYS:
+        mine, theirs = _selected(run_config, key), _selected(saved, key)
+        if mine == theirs:
+            continue
+        what = f"{path} was trained with {key}={_brief(theirs)}, this run has {key}={_brief(mine)}"
+        if not anyway:
+            raise CheckpointError(f"{what}; resuming would continue another problem (resume_anyway=true to "
+                                  "force it, or start without ckpt_path)")
+        logging.getLogger(__name__).warning("resume_anyway: %s", what)
+    return ckpt
+
+
+def _brief(v) -> str:
+    text = str(v)
+    return text if len(text) <= 80 else text[:77] + "..."
 
 
 def load_shape_space(path: str | Path, category: str | None = None):

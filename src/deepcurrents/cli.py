@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -34,8 +35,10 @@ def _hydra_job_dir() -> tuple[bool, Path | None]:
 def run_reporting_errors(fn, *args, **kwargs):
     """Call fn; a `DeepCurrentsError` prints 'error: <message>' to stderr and exits with status 2.
 
-    In a multirun the job's error is also written to <job dir>/error.txt and re-raised instead of exiting,
-    so that Hydra finishes the other jobs of the sweep (their results survive) and then reports the failure.
+    Under Hydra the failure is also written to <job dir>/error.txt (what failed, in one line), so a failed run's
+    folder never looks like a run in progress, and the results collector lists it as failed. In a multirun the
+    error is re-raised instead of exiting, so that Hydra finishes the other jobs of the sweep (their results
+    survive) and then reports the failure.
     """
     try:
         return fn(*args, **kwargs)
@@ -43,25 +46,61 @@ def run_reporting_errors(fn, *args, **kwargs):
         multirun, job_dir = _hydra_job_dir()
         err = user_error_in(e)
         message = f"{type(err or e).__name__}: {err or e}"
-        if job_dir is not None and multirun:
-            (job_dir / "error.txt").write_text(message + "\n")
+        if job_dir is not None:
+            from deepcurrents.utils.atomic import write_text_atomic
+
+            write_text_atomic(job_dir / "error.txt", message.splitlines()[0] + "\n")
         if err is None or multirun:
             raise
         print(f"error: {err}", file=sys.stderr)
         sys.exit(2)
 
 
-def parse_key_values(argv: list[str], keys: tuple[str, ...], required: tuple[str, ...], usage: str) -> dict:
-    """`key=value` arguments of the checkpoint tools (evaluate, interpolate, fit_shape) → dict of strings.
+# A marching-cubes grid coarser than this resolves no surface of the method's scenes (U's width / 8 = 0.25).
+MIN_MESH_RESOLUTION = 8
 
-    Unknown keys and missing required ones raise `ConfigError` with the usage line.
+
+def _number(text: str, cast):
+    try:
+        v = cast(text)
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) else None
+
+
+# Kinds of checkpoint-tool arguments: (parse the text or None, what is allowed).
+ARGUMENT_KINDS = {
+    "count": (lambda s: (v if (v := _number(s, int)) is not None and v > 0 else None), "a positive integer"),
+    "index": (lambda s: (v if (v := _number(s, int)) is not None and v >= 0 else None), "a non-negative integer"),
+    "resolution": (lambda s: (v if (v := _number(s, int)) is not None and v >= MIN_MESH_RESOLUTION else None),
+                   f"an integer >= {MIN_MESH_RESOLUTION}"),
+    "rate": (lambda s: (v if (v := _number(s, float)) is not None and v > 0 else None), "a positive number"),
+    "length": (lambda s: (v if (v := _number(s, float)) is not None and v >= 0 else None), "a non-negative number"),
+    "bool": (lambda s: {"true": True, "false": False}.get(s.lower()), "true or false"),
+    "numbers": (lambda s: (vs if s and None not in (vs := [_number(x, float) for x in s.split(",")]) else None),
+                "comma-separated numbers"),
+    "text": (lambda s: s or None, "a non-empty value"),
+}
+
+
+def parse_key_values(argv: list[str], keys: dict[str, str] | tuple[str, ...], required: tuple[str, ...],
+                     usage: str) -> dict:
+    """`key=value` arguments of the checkpoint tools (evaluate, interpolate, fit_shape) → dict of values.
+
+    keys: the allowed keys, each with its kind in `ARGUMENT_KINDS` (a tuple: all "text"). Unknown keys, missing
+    required ones and values that are not of their kind raise `ConfigError` naming the key (with the usage line).
     """
+    kinds = keys if isinstance(keys, dict) else dict.fromkeys(keys, "text")
     args = {}
     for a in argv:
         key, sep, value = a.partition("=")
-        if not sep or key not in keys:
-            raise ConfigError(f"unknown argument {a!r}; use key=value with key in {', '.join(keys)}")
-        args[key] = value
+        if not sep or key not in kinds:
+            raise ConfigError(f"unknown argument {a!r}; use key=value with key in {', '.join(kinds)}")
+        parse, allowed = ARGUMENT_KINDS[kinds[key]]
+        parsed = parse(value)
+        if parsed is None:
+            raise ConfigError(f"{key}={value!r}: must be {allowed}")
+        args[key] = parsed
     missing = [k for k in required if k not in args]
     if missing:
         raise ConfigError(f"missing {', '.join(missing)}; usage: {usage}")
@@ -77,3 +116,36 @@ def run_script(fn, argv: list[str], doc: str | None):
         print((doc or "").strip())
         sys.exit(0)
     return run_reporting_errors(fn, argv)
+
+
+def hydra_error_line(e: BaseException) -> str:
+    """Hydra's composition errors (several lines, a search path, a list of options) as one line."""
+    lines = [ln.strip() for ln in str(e).splitlines() if ln.strip()]
+    if "Config search path:" in lines:
+        lines = lines[:lines.index("Config search path:")]
+    if not lines:
+        return type(e).__name__
+    head, rest = lines[0], [ln for ln in lines[1:] if not ln.startswith("See https://hydra.cc")]
+    if rest and rest[0].startswith("Available options"):
+        return f"{head}; {rest[0]} {', '.join(rest[1:])}"
+    return " ".join([head, *rest])
+
+
+def precheck_overrides(config_dir: Path, config_name: str, argv: list[str], validate=None) -> None:
+    """Compose the config of a plain run (no Hydra flags) before Hydra starts it, so that an override Hydra
+    cannot parse or apply, and a value `validate(cfg)` refuses, is one line and exit status 2, and no run folder
+    is created for a run that cannot start. Runs with flags (-m, --cfg, --help, ...) go to Hydra unchanged."""
+    if any(a.startswith("-") for a in argv):
+        return
+    from hydra import compose, initialize_config_dir
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    try:
+        with initialize_config_dir(config_dir=str(Path(config_dir).resolve()), version_base="1.3"):
+            cfg = compose(config_name, overrides=list(argv))
+    except (HydraException, OmegaConfBaseException) as e:
+        print(f"error: {hydra_error_line(e)}", file=sys.stderr)
+        sys.exit(2)
+    if validate is not None:
+        run_reporting_errors(validate, cfg)

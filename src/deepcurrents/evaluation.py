@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -14,6 +13,7 @@ from deepcurrents.current import evaluate_current, mass_to_area
 from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE, biot_savart
 from deepcurrents.meshing import PAPER_PRUNE_DELTA, extract_surface
 from deepcurrents.render import render_surface
+from deepcurrents.utils.atomic import export_mesh_atomic, write_metrics_json
 
 # Quasi-random samples for E|ω| in the mass-derived area: 2**18 Sobol points give a relative quadrature
 # error far below the 0.5% quality margins (4096, a training batch, gives about 2-5%).
@@ -47,6 +47,33 @@ def estimate_mean_density(field, alpha_fn, domain=(-1.0, 1.0), n: int = DEFAULT_
     return total / n
 
 
+# A mesh border edge within this many grid cells of a wall of U lies on the wall (marching cubes puts a surface
+# cut by the box at the outermost cell layer).
+WALL_CELLS = 1.5
+# More of the border than this share on the walls: the current ends on ∂U instead of spanning Γ (warned).
+WALL_BORDER_WARNING = 0.05
+
+
+def wall_contact(mesh, domain, resolution: int) -> dict:
+    """How much of an extracted surface's border lies on the walls of U = [lo, hi]³ rather than on Γ.
+
+    Returns reaches_domain_wall (1.0 / 0.0: a vertex within `WALL_CELLS` cells of a wall) and
+    border_on_walls_fraction (length share of the border edges, edges of one face, with both ends that close)."""
+    lo, hi = domain
+    tol = WALL_CELLS * (hi - lo) / max(resolution - 1, 1)
+    if len(mesh.faces) == 0:
+        return {"reaches_domain_wall": 0.0, "border_on_walls_fraction": 0.0}
+    v = np.asarray(mesh.vertices)
+    near = (np.minimum(v - lo, hi - v) < tol).any(1)
+    edges = np.sort(np.asarray(mesh.faces)[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    uniq, counts = np.unique(edges, axis=0, return_counts=True)
+    border = uniq[counts == 1]
+    length = np.linalg.norm(v[border[:, 0]] - v[border[:, 1]], axis=1)
+    on_wall = near[border[:, 0]] & near[border[:, 1]]
+    share = float(length[on_wall].sum() / length.sum()) if length.sum() > 0 else 0.0
+    return {"reaches_domain_wall": float(near.any()), "border_on_walls_fraction": share}
+
+
 def _sample_mesh(mesh, n: int, seed: int = 0) -> np.ndarray:
     if len(mesh.faces) == 0:
         return np.zeros((0, 3))
@@ -76,7 +103,14 @@ def evaluate_surface(field, boundary, domain=(-1.0, 1.0), exact=None, out_dir: s
     surf = extract_surface(field, seg, resolution, domain, prune_delta, trim_outside_boundary, adaptive=adaptive)
     mesh = surf.mesh
     metrics.update(level=surf.level, level_set_faces=surf.level_set_faces, mesh_faces=len(mesh.faces),
-                   mesh_area=float(mesh.area))
+                   mesh_area=float(mesh.area), **wall_contact(mesh, domain, resolution))
+    if metrics["border_on_walls_fraction"] > WALL_BORDER_WARNING:
+        import logging
+
+        logging.getLogger(__name__).warning(
+            "%.0f%% of the extracted surface's border lies on the walls of U, not on Γ: the current ends on ∂U "
+            "instead of spanning the curve (widen data.domain or scale the curve down)",
+            100 * metrics["border_on_walls_fraction"])
     if exact is not None:
         pts = _sample_mesh(mesh, DISTANCE_SAMPLES)
         d = exact.distance(pts) if len(pts) else np.array([math.inf])
@@ -87,13 +121,13 @@ def evaluate_surface(field, boundary, domain=(-1.0, 1.0), exact=None, out_dir: s
     if out_dir is not None:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        mesh.export(out / "mesh.ply")
+        export_mesh_atomic(mesh, out / "mesh.ply")
         loops = [lp.numpy() for lp in boundary.loops]
         caption = title or "extracted surface"
         if "mesh_area" in metrics:
             caption += f"  (area {metrics['mesh_area']:.4f}"
             caption += f", exact {exact.area:.4f})" if exact is not None else ")"
         render_surface(out / "surface.png", mesh.vertices, mesh.faces, loops, caption)
-        (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+        write_metrics_json(out / "metrics.json", metrics)
     field.train(was_training)
     return metrics

@@ -20,7 +20,6 @@ writes the panel of Figure 1 (f as a density, α as arrows, |ω|) and the grids 
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -34,6 +33,7 @@ from deepcurrents.data.minimal import step_generator
 from deepcurrents.errors import ConfigError
 from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE
 from deepcurrents.objectives import CurrentObjective
+from deepcurrents.utils.atomic import atomic_path, write_metrics_json
 
 # |x − p|² is clamped to this many squared units: α stays finite at the end points (it is ~scale/(2π r)
 # there, so at r = 1e-4 it is already ~2 and no sample of U lands closer with any real probability).
@@ -193,11 +193,12 @@ class PlanarPairData(pl.LightningDataModule):
             d = _distance_to_polyline(pts, curve)
             metrics[f"mean_distance_to_{name}"] = float((weights * d).sum())
             metrics[f"mass_fraction_near_{name}"] = float(weights[d <= NEAR_BAND].sum())
-        np.savez_compressed(out / "field.npz", **s, start=self.start.numpy(), end=self.end.numpy())
+        with atomic_path(out / "field.npz") as tmp:
+            np.savez_compressed(tmp, **s, start=self.start.numpy(), end=self.end.numpy())
         from deepcurrents.figures.planar import draw_planar_panel
 
         draw_planar_panel(s, self.start.numpy(), self.end.numpy(), out / "planar.png", title=title)
-        (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+        write_metrics_json(out / "metrics.json", metrics)
         return metrics
 
 

@@ -15,6 +15,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
+from deepcurrents.utils.atomic import save_figure_atomic
+
 # Views (elevation, azimuth) in degrees: an oblique view, a side view and a top view.
 DEFAULT_VIEWS = ((25, -60), (0, 0), (90, -90))
 # matplotlib sorts polygons per draw; beyond this many faces a render takes tens of seconds.
@@ -64,8 +66,7 @@ def save_figure(fig, path: str | Path, title: str = "", fontsize: int = 10) -> P
         fig.suptitle(title, fontsize=fontsize)
     fig.tight_layout()
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
+    save_figure_atomic(fig, path)
     plt.close(fig)
     return path
 

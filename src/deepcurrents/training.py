@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import logging
 from pathlib import Path
 
@@ -12,10 +11,13 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 
 import deepcurrents.resolvers  # noqa: F401  (registers ${run_group:...} used by conf/logger/wandb.yaml)
+from deepcurrents.checkpoint import CheckpointError, check_resume
 from deepcurrents.errors import ConfigError
 from deepcurrents.systems.current_module import CurrentModule
 from deepcurrents.systems.safety import AtomicCheckpointIO
+from deepcurrents.utils.atomic import strict_json, write_metrics_json
 from deepcurrents.utils.memory import points_per_training_step, require_memory, training_step_bytes
+from deepcurrents.validation import validate_config
 
 log = logging.getLogger(__name__)
 
@@ -39,9 +41,15 @@ def check_schedule_length(cfg: DictConfig) -> None:
                           "with budget.train_seconds=<seconds>")
 
 
+def validate_run_config(cfg: DictConfig) -> None:
+    """Every rule of `deepcurrents.validation` and the schedule's length: one line naming the first bad key."""
+    validate_config(cfg)
+    check_schedule_length(cfg)
+
+
 def build(cfg: DictConfig):
     """(datamodule, module, trainer) from a composed config."""
-    check_schedule_length(cfg)
+    validate_run_config(cfg)
     torch.set_float32_matmul_precision(cfg.get("matmul_precision", "highest"))
     if cfg.get("num_threads"):  # one process per core when several share a small machine (sweeps, CI)
         torch.set_num_threads(int(cfg.num_threads))
@@ -78,6 +86,16 @@ def build(cfg: DictConfig):
     return datamodule, module, trainer
 
 
+def check_weights_fit(ckpt: dict, module, path) -> None:
+    """Every saved tensor has a place of its shape in this run's module (else `CheckpointError`)."""
+    mine = module.state_dict()
+    for k, v in ckpt["state_dict"].items():
+        if k not in mine or tuple(mine[k].shape) != tuple(v.shape):
+            have = tuple(mine[k].shape) if k in mine else "no such tensor"
+            raise CheckpointError(f"{path}: its {k} has shape {tuple(v.shape)}, this run's network has {have}; "
+                                  "a checkpoint resumes only the network it was trained with")
+
+
 def resume_checkpoint(cfg: DictConfig) -> str | None:
     """`ckpt_path` if given; with `resume=true`, the last checkpoint in this run's output folder if any."""
     if cfg.get("ckpt_path"):
@@ -88,15 +106,19 @@ def resume_checkpoint(cfg: DictConfig) -> str | None:
 
 def train(cfg: DictConfig) -> dict:
     """Train, export the surface, and return the final metrics (also written to metrics.json)."""
+    validate_run_config(cfg)  # before anything is written or built
     pl.seed_everything(cfg.seed, workers=True)
     out = Path(cfg.paths.output_dir)
     out.mkdir(parents=True, exist_ok=True)
+    (out / "error.txt").unlink(missing_ok=True)  # an earlier failure of this folder's run, now resumed
     (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
     datamodule, module, trainer = build(cfg)
     log.info("f_θ has %d trainable parameters; output in %s",
              sum(p.numel() for p in module.parameters() if p.requires_grad), out)
     ckpt_path = resume_checkpoint(cfg)
     if ckpt_path:
+        check_weights_fit(check_resume(ckpt_path, module.run_config, bool(cfg.get("resume_anyway"))), module,
+                          ckpt_path)
         log.info("resuming from %s", ckpt_path)
     trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt_path)
     if trainer.checkpoint_callback is not None:  # `last.ckpt` is the final state, not the last multiple of n
@@ -104,7 +126,7 @@ def train(cfg: DictConfig) -> dict:
     metrics = {k: float(v) for k, v in trainer.callback_metrics.items() if v.numel() == 1}
     for cb in trainer.callbacks:
         metrics.update(getattr(cb, "metrics", {}) or {})
-    (out / "metrics.json").write_text(json.dumps(strict_json_metrics(metrics), indent=2, allow_nan=False))
+    write_metrics_json(out / "metrics.json", metrics)
     for lg in trainer.loggers:
         lg.finalize("success")
     return metrics
@@ -138,15 +160,7 @@ def optimized_value(cfg: DictConfig, metrics: dict, in_sweep: bool | None = None
 
 def strict_json_metrics(metrics: dict) -> dict:
     """Metrics as strict JSON values: a non-finite number becomes null and is named under "nonfinite"."""
-    import math
-
-    out, bad = {}, []
-    for k, v in metrics.items():
-        if isinstance(v, float) and not math.isfinite(v):
-            out[k] = None
-            bad.append(f"{k}={v}")
-        else:
-            out[k] = v
+    out, bad = strict_json(metrics)
     if bad:
         out["nonfinite"] = bad
     return out

@@ -8,7 +8,7 @@ from torch.utils.data import DataLoader, IterableDataset
 
 from deepcurrents.data.sampling import uniform_box
 from deepcurrents.evaluation import evaluate_surface
-from deepcurrents.geometry.curves import Boundary
+from deepcurrents.geometry.curves import Boundary, check_inside_domain
 from deepcurrents.geometry.exact import exact_surface_for
 
 
@@ -54,6 +54,7 @@ class MinimalSurfaceData(pl.LightningDataModule):
         self.boundary_cfg = dict(boundary)
         self.boundary = Boundary.from_config(**self.boundary_cfg)
         self.points_per_step, self.domain, self.seed = points_per_step, tuple(domain), seed
+        check_inside_domain(self.boundary, self.domain)
 
     @property
     def domain_volume(self) -> float:

@@ -28,6 +28,8 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader, Dataset, Subset
 
+from deepcurrents.errors import DeepCurrentsError
+
 try:
     import pytorch_lightning as pl
 except ImportError:  # pragma: no cover - Lightning is a dependency of the package
@@ -45,7 +47,7 @@ ARRAY_KEYS = (
 )
 
 
-class PreparedDataError(FileNotFoundError):
+class PreparedDataError(DeepCurrentsError, FileNotFoundError):
     """A prepared category is missing or incomplete."""
 
 

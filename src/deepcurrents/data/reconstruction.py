@@ -17,7 +17,6 @@ The target is a prepared mesh (``category`` + ``index`` under ``root``) or any m
 from __future__ import annotations
 
 import csv
-import json
 import logging
 from dataclasses import dataclass
 from dataclasses import field as dc_field
@@ -49,6 +48,7 @@ from deepcurrents.riemannian_metric import (
     metric_normals,
     sample_weights,
 )
+from deepcurrents.utils.atomic import atomic_path, export_mesh_atomic, write_metrics_json
 
 log = logging.getLogger(__name__)
 
@@ -375,13 +375,13 @@ class ReconstructionData(pl.LightningDataModule):
             if len(rf):
                 import trimesh
 
-                trimesh.Trimesh(rv, rf, process=False).export(out / "mesh.ply")
+                export_mesh_atomic(trimesh.Trimesh(rv, rf, process=False), out / "mesh.ply")
             caption = (f"{t.name}  {title}  Chamfer Σ→Σ* {metrics['chamfer_target_to_recon']:.4f}, "
                        f"Σ*→Σ {metrics['chamfer_recon_to_target']:.4f}, F@{self.fscore_tau:g} "
                        f"{metrics[f'fscore@{self.fscore_tau:g}']:.3f}")
             render_comparison(out / "comparison.png", (tv, tf), (rv, rf), t.loop_points(), caption)
-            (out / "metrics.json").write_text(json.dumps({"target": t.name, **metrics}, indent=2))
-            with open(out / "metrics.csv", "w", newline="") as fh:
+            write_metrics_json(out / "metrics.json", {"target": t.name, **metrics})
+            with atomic_path(out / "metrics.csv") as tmp, open(tmp, "w", newline="") as fh:
                 writer = csv.DictWriter(fh, fieldnames=["target", *metrics])
                 writer.writeheader()
                 writer.writerow({"target": t.name, **metrics})

@@ -18,7 +18,6 @@ step k from stream index k·R + r: every process gets its own meshes and points,
 
 from __future__ import annotations
 
-import json
 import logging
 from pathlib import Path
 
@@ -52,6 +51,7 @@ from deepcurrents.mesh_comparison import DEFAULT_FSCORE_TAU
 from deepcurrents.models.shape_space import FixedCondition
 from deepcurrents.objectives import PAPER_SURFACE_EPS_RANGE
 from deepcurrents.riemannian_metric import PAPER_BOUNDARY_SIGMA, PAPER_BOUNDARY_WEIGHTED_FRACTION
+from deepcurrents.utils.atomic import write_metrics_json
 
 log = logging.getLogger(__name__)
 
@@ -261,6 +261,6 @@ class ShapeSpaceData(pl.LightningDataModule):
                     metrics[prefix + k] = float(np.mean(vals))
         if out_dir is not None:
             Path(out_dir).mkdir(parents=True, exist_ok=True)
-            (Path(out_dir) / "summary.json").write_text(json.dumps(metrics, indent=2))
+            write_metrics_json(Path(out_dir) / "summary.json", metrics)
         field.train(was_training)
         return metrics

@@ -88,6 +88,10 @@ def named_boundary(name: str, **kwargs) -> list[torch.Tensor]:
 
 # Two consecutive vertices closer than this (relative to the loop's bounding-box diagonal) are "repeated".
 _REPEAT_TOL = 1e-9
+# A coordinate beyond this is no curve of a domain of the method's size (U is about [-1, 1]³): a unit or
+# scale mistake. Checked before the repeated-vertex test, whose tolerance such a vertex would blow up, and
+# long before α ~ 1/r² over- or underflows in float32.
+MAX_ABS_COORDINATE = 1e3
 
 
 def validate_loop(v: np.ndarray, where: str, close: bool = False) -> np.ndarray:
@@ -101,6 +105,11 @@ def validate_loop(v: np.ndarray, where: str, close: bool = False) -> np.ndarray:
     if not np.isfinite(v).all():
         bad = int(np.argwhere(~np.isfinite(v).all(1))[0, 0])
         raise BoundaryError(f"{where}: vertex {bad} has a NaN or infinite coordinate: {v[bad].tolist()}")
+    if len(v) and np.abs(v).max() > MAX_ABS_COORDINATE:
+        bad = int(np.argmax(np.abs(v).max(1)))
+        raise BoundaryError(f"{where}: vertex {bad} lies at {v[bad].tolist()}, far outside the domain (a coordinate "
+                            f"beyond ±{MAX_ABS_COORDINATE:g}); check the file's units, or scale the curve into "
+                            "data.domain")
     diag = float(np.linalg.norm(v.max(0) - v.min(0))) if len(v) else 0.0
     tol = _REPEAT_TOL * max(diag, 1.0)
     if len(v) >= 2 and np.linalg.norm(v[-1] - v[0]) <= tol:
@@ -122,7 +131,11 @@ def validate_loop(v: np.ndarray, where: str, close: bool = False) -> np.ndarray:
 def _read_txt(path: Path) -> list[np.ndarray]:
     """Whitespace-separated x y z rows; blank lines separate loops; '#' starts a comment."""
     loops, cur = [], []
-    for lineno, line in enumerate(path.read_text().splitlines(), 1):
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as e:
+        raise BoundaryError(f"{path}: not a text file of x y z rows (byte {e.start} is not UTF-8 text)") from None
+    for lineno, line in enumerate(text.splitlines(), 1):
         line = line.split("#", 1)[0].strip()
         if not line:
             if cur:
@@ -156,6 +169,11 @@ def load_polyline_file(path: str | Path, close: bool = False) -> list[torch.Tens
     elif path.suffix == ".npy":
         try:
             arr = np.load(path, allow_pickle=False)
+        except ValueError as e:
+            if "pickled" in str(e):  # object arrays (or random bytes read as such) are never loaded
+                raise BoundaryError(f"{path}: not a numeric .npy array (it holds pickled objects, which are never "
+                                    "loaded)") from None
+            raise BoundaryError(f"{path}: not a readable .npy array ({e})") from None
         except Exception as e:  # noqa: BLE001 - any unreadable file becomes one clear error
             raise BoundaryError(f"{path}: not a readable .npy array ({e})") from None
         if not np.issubdtype(arr.dtype, np.number):
@@ -212,3 +230,47 @@ class Boundary:
 
     def __len__(self) -> int:
         return len(self.loops)
+
+
+# f is free on ∂U, so a surface ending on the walls competes with one spanning Γ: a saddle square reaching 0.8
+# in [-1, 1]³ gave a band to the walls of area 1.55 instead of its 3.19 minimal surface. A loop is flagged when
+# the band from it straight to its nearest walls (area ≈ ∫_Γ d_wall ds) is smaller than the vector area
+# |½∮ γ × dγ|, a lower bound of every surface spanning it, or when it comes closer to a wall than this share
+# of the domain's width (0.08 in the paper's U; the paper's Hopf link comes to 0.1, its band 1.61 > 1.13).
+WALL_MARGIN_FRACTION = 0.04
+
+
+def wall_band(v: torch.Tensor, lo: float, hi: float) -> tuple[float, float, float]:
+    """(closest distance to a wall, area of the band from the loop to its nearest walls, vector area) of one
+    closed loop (V, 3) in [lo, hi]³."""
+    w = torch.roll(v, -1, 0)
+    mid, length = (v + w) / 2, (w - v).norm(dim=1)
+    d = torch.minimum(mid - lo, hi - mid).min(1).values
+    vector_area = 0.5 * torch.linalg.cross(v, w, dim=1).sum(0).norm()
+    return float(torch.minimum(v - lo, hi - v).min()), float((d * length).sum()), float(vector_area)
+
+
+def check_inside_domain(boundary: Boundary, domain) -> float:
+    """Refuse loops that leave U = [lo, hi]³ (the mass is only sampled there); warn when a surface ending on the
+    walls may be cheaper than one spanning a loop (see `WALL_MARGIN_FRACTION`). Returns Γ's smallest distance
+    to the walls."""
+    import logging
+
+    lo, hi = float(domain[0]), float(domain[1])
+    margin = WALL_MARGIN_FRACTION * (hi - lo)
+    closest = math.inf
+    for i, v in enumerate(boundary.loops):
+        outside = ((v < lo) | (v > hi)).any(1)
+        if outside.any():
+            k = int(torch.nonzero(outside)[0, 0])
+            raise BoundaryError(f"boundary loop {i}: vertex {k} at {[round(x, 4) for x in v[k].tolist()]} lies "
+                                f"outside data.domain=[{lo:g}, {hi:g}] (U, where the mass is sampled); scale the "
+                                "curve into it or widen data.domain")
+        d, band, vector_area = wall_band(v, lo, hi)
+        closest = min(closest, d)
+        if d < margin or band < vector_area:
+            logging.getLogger(__name__).warning(
+                "boundary loop %d comes within %.3f of the domain's wall (a band to the walls of area ~%.3f, a "
+                "spanning surface at least %.3f): a surface ending on the walls may cost less mass than one "
+                "spanning the loop; widen data.domain or scale the curve down", i, d, band, vector_area)
+    return closest

@@ -1,0 +1,244 @@
+"""Every entry point refuses bad input with one line and leaves nothing that looks finished (issue 15).
+
+Property tests draw argument values (negative, zero, huge, non-finite, wrong type, empty, garbage and missing
+files) for the entry scripts and check the one contract: the script either finishes (exit 0, strict-JSON
+metrics) or exits 2 with a single `error: ...` line naming the key or the file, never a traceback. CI runs a
+handful of examples per script (CLI_PROPERTY_EXAMPLES, default 4 for the subprocess-driven train.py, 25 for
+the in-process checkpoint tools); `pytest -m slow` runs the long profile.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "src"))
+
+TRAIN_EXAMPLES = int(os.environ.get("CLI_PROPERTY_EXAMPLES", "4"))
+TOOL_EXAMPLES = 25
+LONG_EXAMPLES = 60
+TINY = ["logger=none", "model=tiny", "trainer.max_steps=2", "data.points_per_step=64", "mesh.resolution=16",
+        "mesh.mass_samples=0", "trainer.enable_progress_bar=false", "callbacks.checkpoint.every_n_train_steps=1"]
+
+
+def _strict_json(path: Path):
+    def refuse(name):
+        raise ValueError(f"{path}: non-standard JSON constant {name}")
+    return json.loads(path.read_text(), parse_constant=refuse)
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    """A trained tiny checkpoint and a zoo of files that are not what they claim."""
+    d = tmp_path_factory.mktemp("cli_files")
+    run = d / "run"
+    r = subprocess.run([sys.executable, str(ROOT / "src" / "train.py"), *TINY, f"hydra.run.dir={run}"],
+                       capture_output=True, text=True, cwd=ROOT, timeout=300, check=False)
+    assert r.returncode == 0, r.stderr[-2000:]
+    (d / "random.ckpt").write_bytes(os.urandom(4096))
+    (d / "empty.ckpt").write_bytes(b"")
+    good = (run / "checkpoints" / "last.ckpt").read_bytes()
+    (d / "truncated.ckpt").write_bytes(good[: len(good) // 3])
+    (d / "random.txt").write_bytes(os.urandom(512))
+    (d / "folder.ckpt").mkdir()
+    return {"ckpt": run / "checkpoints" / "last.ckpt", "garbage": [d / "random.ckpt", d / "empty.ckpt",
+            d / "truncated.ckpt", d / "random.txt", d / "folder.ckpt", d / "missing.ckpt"], "dir": d}
+
+
+# Values a new user might type: numbers of every size and sign, non-finite ones, other types, nothing.
+WEIRD_NUMBERS = ["-3", "0", "1", "7", "16", "1e400", "-1e-300", "nan", "inf", "-inf", "1000000000", "2.5", "-0"]
+WEIRD_TEXT = ["", "abc", "true", "[1,2]", "null", "0x10", " ", "é", "16,32"]
+
+
+def values():
+    return st.one_of(st.sampled_from(WEIRD_NUMBERS + WEIRD_TEXT), st.integers(-10**12, 10**12).map(str),
+                     st.text(max_size=5))
+
+
+def _run_in_process(fn, argv, doc=""):
+    """(exit code, stderr, result) of a key=value script's entry run in this process."""
+    from deepcurrents.cli import run_script
+
+    err = io.StringIO()
+    code, result = 0, None
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        try:
+            result = run_script(fn, argv, doc)
+        except SystemExit as e:
+            code = e.code
+    return code, err.getvalue(), result
+
+
+def _assert_contract(code, stderr, argv):
+    if code == 0:
+        return
+    lines = [ln for ln in stderr.splitlines() if ln.strip()]
+    assert code == 2, (argv, code, stderr[-1500:])
+    assert "Traceback" not in stderr, (argv, stderr[-1500:])
+    assert len(lines) == 1 and lines[0].startswith("error: "), (argv, stderr[-1500:])
+    keys = [a.partition("=")[0] for a in argv] + [a.partition("=")[2] for a in argv]
+    assert any(k and k in lines[0] for k in keys) or "usage" in lines[0], (argv, lines[0])
+
+
+TOOLS = {
+    "evaluate": ("resolution", "prune_delta", "trim_outside_boundary", "mass_samples", "adaptive"),
+    "interpolate": ("a", "b", "steps", "resolution", "loop", "scales", "view"),
+    "fit_shape": ("index", "steps", "lr", "resolution"),
+}
+
+
+def _tool(name):
+    """The entry function of src/<name>.py (loaded from its file: the script names are not package names)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(f"_entry_{name}", ROOT / "src" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return getattr(module, name)
+
+
+def _check_tool(files, data, name):
+    fn = _tool(name)
+    ckpt = data.draw(st.sampled_from([files["ckpt"], *files["garbage"]]), label="ckpt")
+    keys = data.draw(st.lists(st.sampled_from(TOOLS[name]), unique=True, max_size=3), label="keys")
+    argv = [f"ckpt={ckpt}", *(f"{k}={data.draw(values(), label=k)}" for k in keys)]
+    if name != "interpolate":  # keep the successful evaluations quick and inside the test's folder
+        argv.append(("out_dir" if name == "evaluate" else "out") + f"={files['dir'] / 'out'}")
+    if name == "evaluate" and data.draw(st.booleans(), label="small grid"):
+        argv = [a for a in argv if not a.startswith("resolution=")] + ["resolution=16"]
+    code, stderr, _ = _run_in_process(fn, argv)
+    _assert_contract(code, stderr, argv)
+    if code == 0 and name == "evaluate":
+        _strict_json(files["dir"] / "out" / "metrics.json")
+
+
+@pytest.mark.parametrize("name", list(TOOLS))
+@settings(max_examples=TOOL_EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_checkpoint_tools_finish_or_refuse_in_one_line(files, name, data):
+    _check_tool(files, data, name)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(TOOLS))
+@settings(max_examples=LONG_EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_checkpoint_tools_long_profile(files, name, data):
+    _check_tool(files, data, name)
+
+
+TRAIN_KEYS = ("trainer.max_steps", "data.points_per_step", "model.width", "model.hidden_layers", "optimizer.lr",
+              "mesh.resolution", "num_threads", "boundary.radius", "budget.train_seconds", "seed",
+              "model.encoding.sigma", "data.domain", "scheduler.gamma", "ckpt_path", "boundary.path", "nokey")
+
+
+def _check_train(files, data, tmp_path):
+    key = data.draw(st.sampled_from(TRAIN_KEYS), label="key")
+    if key in ("ckpt_path", "boundary.path"):
+        value = str(data.draw(st.sampled_from(files["garbage"] + [files["ckpt"]]), label="file"))
+    else:
+        value = data.draw(values(), label="value")
+    extra = ["boundary=file"] if key == "boundary.path" else []
+    arg = f"{key}={value}"
+    out = tmp_path / f"run{time.monotonic_ns()}"
+    r = subprocess.run([sys.executable, str(ROOT / "src" / "train.py"), *TINY, *extra, arg, f"hydra.run.dir={out}"],
+                       capture_output=True, text=True, cwd=ROOT, timeout=300, check=False)
+    if r.returncode == 0:
+        metrics = _strict_json(out / "metrics.json")
+        assert "nonfinite" not in metrics, (arg, metrics)
+        assert not (out / "error.txt").exists()
+        return
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert r.returncode == 2 and "Traceback" not in r.stderr, (arg, r.returncode, r.stderr[-1500:])
+    assert len(lines) == 1 and lines[0].startswith("error: "), (arg, r.stderr[-1500:])
+    assert key in lines[0] or (value and value.strip() and value.strip() in lines[0]), (arg, lines[0])
+    assert not (out / "metrics.json").exists()  # a refused run leaves no result that looks finished
+
+
+@settings(max_examples=TRAIN_EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_train_finishes_or_refuses_in_one_line(files, tmp_path, data):
+    _check_train(files, data, tmp_path)
+
+
+@pytest.mark.slow
+@settings(max_examples=LONG_EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_train_long_profile(files, tmp_path, data):
+    _check_train(files, data, tmp_path)
+
+
+def test_a_non_utf8_path_is_one_line(tmp_path):
+    """A boundary path that is not valid UTF-8 (as a shell passes raw bytes) is refused naming the file."""
+    bad = os.fsencode(str(tmp_path)) + b"/loop\xff.txt"
+    r = subprocess.run([sys.executable, os.fsencode(str(ROOT / "src" / "train.py")), *map(os.fsencode, TINY),
+                        b"boundary=file", b"boundary.path=" + bad, os.fsencode(f"hydra.run.dir={tmp_path / 'run'}")],
+                       capture_output=True, cwd=ROOT, timeout=300, check=False)
+    err = r.stderr.decode(errors="replace")
+    assert r.returncode == 2 and "Traceback" not in err, err[-1500:]
+    assert err.strip().startswith("error: ") and "loop" in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_a_refused_value_creates_no_run_folder(tmp_path):
+    """Values are checked when the config is composed: nothing is created for a run that cannot start."""
+    out = tmp_path / "run"
+    r = subprocess.run([sys.executable, str(ROOT / "src" / "train.py"), *TINY, "model.width=0", f"hydra.run.dir={out}"],
+                       capture_output=True, text=True, cwd=ROOT, timeout=300, check=False)
+    assert r.returncode == 2 and r.stderr.strip() == "error: model.width=0: must be a positive integer", r.stderr
+    assert not out.exists()
+
+
+def test_a_run_that_fails_after_starting_writes_error_txt(tmp_path):
+    """A failure past composition (here: a boundary outside U) leaves error.txt with the one line, no metrics."""
+    out = tmp_path / "run"
+    r = subprocess.run([sys.executable, str(ROOT / "src" / "train.py"), *TINY, "boundary.radius=5",
+                        f"hydra.run.dir={out}"], capture_output=True, text=True, cwd=ROOT, timeout=300, check=False)
+    assert r.returncode == 2 and "outside data.domain" in r.stderr, r.stderr[-1500:]
+    assert "outside data.domain" in (out / "error.txt").read_text()
+    assert not (out / "metrics.json").exists()
+    from deepcurrents.results import FAILED, read_run
+
+    row = read_run(out)
+    assert row["status"] == FAILED and "outside data.domain" in row["error"]
+
+
+def test_sigkill_mid_evaluation_leaves_nothing_that_looks_finished(files, tmp_path):
+    """evaluate.py killed while it meshes: its output folder holds no metrics, mesh or picture (at most hidden
+    partial files), so the killed evaluation cannot pass for a finished one."""
+    out = tmp_path / "eval"
+    proc = subprocess.Popen([sys.executable, str(ROOT / "src" / "evaluate.py"), f"ckpt={files['ckpt']}",
+                             "resolution=256", "mass_samples=2000000", f"out_dir={out}"], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    line = proc.stdout.readline()  # "…: a checkpoint of a … run; evaluating into …" is printed before meshing
+    assert "evaluating into" in line, line
+    time.sleep(1.0)
+    assert proc.poll() is None, "the evaluation finished before it could be killed; raise its resolution"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    finished = [p.name for p in out.rglob("*") if p.is_file() and not p.name.startswith(".")] if out.exists() else []
+    assert finished == [], finished
+
+
+def test_a_partial_write_never_replaces_a_finished_file(tmp_path):
+    """The atomic writers: an exception while writing leaves the previous file and no partial one."""
+    from deepcurrents.utils.atomic import atomic_path, write_metrics_json
+
+    path = tmp_path / "metrics.json"
+    write_metrics_json(path, {"a": 1.0, "b": float("nan")})
+    assert _strict_json(path) == {"a": 1.0, "b": None, "nonfinite": ["b=nan"]}
+    with pytest.raises(RuntimeError), atomic_path(path) as tmp:
+        tmp.write_text('{"a": ')
+        raise RuntimeError("killed while writing")
+    assert _strict_json(path)["a"] == 1.0 and [p.name for p in tmp_path.iterdir()] == ["metrics.json"]

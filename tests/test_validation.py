@@ -1,0 +1,156 @@
+"""The validation layer (issue 15): config rules, boundaries inside U and near its walls, checkpoints of
+another problem, wall contact of an extracted surface."""
+
+import logging
+import math
+
+import numpy as np
+import pytest
+import torch
+import trimesh
+
+from deepcurrents.checkpoint import CheckpointError, check_resume, load_field
+from deepcurrents.errors import ConfigError
+from deepcurrents.evaluation import wall_contact
+from deepcurrents.geometry.curves import Boundary, BoundaryError, check_inside_domain, load_polyline_file
+from deepcurrents.validation import validate_config
+
+
+@pytest.mark.parametrize("override, message", [
+    ("data.points_per_step=0", "data.points_per_step=0: must be a positive integer"),
+    ("model.width=-4", "model.width=-4: must be a positive integer"),
+    ("model.hidden_layers=2.5", "model.hidden_layers=2.5: must be a positive integer"),
+    ("optimizer.lr=0", "optimizer.lr=0: must be a positive finite number"),
+    ("optimizer.lr=nan", "optimizer.lr=nan: must be a positive finite number"),
+    ("mesh.resolution=abc", "mesh.resolution='abc': must be a positive integer"),
+    ("mesh.prune_delta=-1e-3", "mesh.prune_delta=-0.001: must be a non-negative finite number"),
+    ("data.domain=[1,-1]", "data.domain=[1, -1]: must be [lo, hi] with lo < hi"),
+    ("num_threads=0", "num_threads=0: must be a positive integer or null"),
+    ("scheduler.gamma=1.5", "scheduler.gamma=1.5: must be a number in [0, 1]"),
+    ("model.encoding.sigma=-2", "model.encoding.sigma=-2: must be a positive finite number"),
+    ("seed=-1", "seed=-1: must be a non-negative integer"),
+])
+def test_each_rule_names_the_key_the_value_and_what_is_allowed(make_config, override, message):
+    with pytest.raises(ConfigError) as e:
+        validate_config(make_config([override]))
+    assert str(e.value) == message
+
+
+def test_rules_follow_the_application(make_config):
+    """Keys of other applications are skipped; each application's own are checked."""
+    validate_config(make_config(["+exp=recon_hand_fast"]))
+    validate_config(make_config(["+exp=hands_cpu"]))
+    validate_config(make_config(["model=grid"]))
+    with pytest.raises(ConfigError, match=r"^data.near_surface_fraction=1.0: must be a number in \[0, 1\)"):
+        validate_config(make_config(["+exp=recon_hand_fast", "data.near_surface_fraction=1.0"]))
+    with pytest.raises(ConfigError, match="^data.shapes_per_batch=0"):
+        validate_config(make_config(["+exp=hands_cpu", "data.shapes_per_batch=0"]))
+    with pytest.raises(ConfigError, match="^model.encoding.levels=0"):
+        validate_config(make_config(["model=grid", "model.encoding.levels=0"]))
+
+
+def _saddle_square(reach=0.8, n=50):
+    """A square loop of half-width `reach` in xy, lifted by the saddle z = 0.4 xy / reach²."""
+    corners = [(reach, reach), (-reach, reach), (-reach, -reach), (reach, -reach)]
+    pts = []
+    for k in range(4):
+        a, b = np.array(corners[k]), np.array(corners[(k + 1) % 4])
+        for t in np.linspace(0, 1, n, endpoint=False):
+            x, y = a + (b - a) * t
+            pts.append((x, y, 0.4 * x * y / reach**2))
+    return Boundary([torch.tensor(pts, dtype=torch.float64)])
+
+
+def test_a_loop_outside_the_domain_is_refused_and_one_near_a_wall_warned(caplog):
+    with pytest.raises(BoundaryError, match=r"outside data.domain=\[-1, 1\]"):
+        check_inside_domain(Boundary.from_config("circle", radius=5.0), (-1.0, 1.0))
+    with caplog.at_level(logging.WARNING):
+        assert check_inside_domain(_saddle_square(0.8), (-1.0, 1.0)) == pytest.approx(0.2)
+    assert "comes within 0.200 of the domain's wall" in caplog.text  # its wall band (1.43) < its vector area (2.56)
+    caplog.clear()
+    with caplog.at_level(logging.WARNING):
+        for name in ("circle", "trefoil", "hopf", "borromean"):  # the paper's curves: no warning
+            check_inside_domain(Boundary.from_config(name), (-1.0, 1.0))
+        check_inside_domain(_saddle_square(0.8), (-2.0, 2.0))  # the same loop in a wider U
+    assert caplog.text == ""
+
+
+def test_a_huge_coordinate_is_named_as_such_not_as_a_repeated_vertex(tmp_path):
+    t = np.linspace(0, 2 * np.pi, 41)
+    loop = np.stack([0.5 * np.cos(t), 0.5 * np.sin(t), 0 * t], 1)
+    loop[3, 0] = 1e30
+    p = tmp_path / "loop.txt"
+    np.savetxt(p, loop)
+    with pytest.raises(BoundaryError, match=r"vertex 3 lies at \[1e\+30.*far outside the domain"):
+        load_polyline_file(p)
+    (tmp_path / "bytes.txt").write_bytes(b"\xff\xfe\x00garbage")
+    with pytest.raises(BoundaryError, match="not a text file of x y z rows"):
+        load_polyline_file(tmp_path / "bytes.txt")
+
+
+def _grid_sheet(half, n):
+    """A flat square sheet z = 0, |x|, |y| <= half, triangulated on an n × n grid."""
+    xs = np.linspace(-half, half, n)
+    v = np.array([(x, y, 0.0) for y in xs for x in xs])
+    f = []
+    for j in range(n - 1):
+        for i in range(n - 1):
+            a, b, c, d = j * n + i, j * n + i + 1, (j + 1) * n + i + 1, (j + 1) * n + i
+            f += [(a, b, c), (a, c, d)]
+    return trimesh.Trimesh(v, np.array(f), process=False)
+
+
+def test_wall_contact_of_an_extracted_surface():
+    inside = wall_contact(_grid_sheet(0.5, 9), (-1.0, 1.0), 128)
+    assert inside == {"reaches_domain_wall": 0.0, "border_on_walls_fraction": 0.0}
+    # a sheet cut by the walls x = ±1 only: two of its four border sides lie on walls
+    v = _grid_sheet(1.0, 9).vertices * np.array([1.0, 0.5, 1.0])
+    half = wall_contact(trimesh.Trimesh(v, _grid_sheet(1.0, 9).faces, process=False), (-1.0, 1.0), 128)
+    assert half["reaches_domain_wall"] == 1.0
+    assert half["border_on_walls_fraction"] == pytest.approx(2 * 1.0 / (2 * 1.0 + 2 * 2.0))
+    assert wall_contact(_grid_sheet(1.0, 9), (-1.0, 1.0), 128)["border_on_walls_fraction"] == pytest.approx(1.0)
+
+
+def _tiny_checkpoint(tmp_path, make_config, extra=()):
+    from deepcurrents.training import train
+
+    cfg = make_config(["model=tiny", "trainer.max_steps=2", "data.points_per_step=64", "mesh.resolution=16",
+                       "mesh.mass_samples=0", *extra])
+    train(cfg)
+    return tmp_path / "checkpoints" / "last.ckpt", cfg
+
+
+def test_a_resume_of_another_problem_is_refused_unless_forced(tmp_path, make_config, caplog):
+    from omegaconf import OmegaConf
+
+    ckpt, cfg = _tiny_checkpoint(tmp_path, make_config)
+    same = OmegaConf.to_container(cfg, resolve=True)
+    check_resume(ckpt, same)  # the run's own config: accepted
+    other = make_config(["model=tiny", "boundary=trefoil"])
+    with pytest.raises(CheckpointError, match="was trained with boundary=.*circle.*this run has boundary=.*trefoil"):
+        check_resume(ckpt, OmegaConf.to_container(other, resolve=True))
+    wider = make_config(["model=tiny", "model.width=32"])
+    with pytest.raises(CheckpointError, match="model="):
+        check_resume(ckpt, OmegaConf.to_container(wider, resolve=True))
+    faster = make_config(["model=tiny", "model.precision=bf16"])  # how, not what: allowed
+    check_resume(ckpt, OmegaConf.to_container(faster, resolve=True))
+    with caplog.at_level(logging.WARNING):
+        check_resume(ckpt, OmegaConf.to_container(other, resolve=True), anyway=True)
+    assert "resume_anyway" in caplog.text
+
+
+def test_a_checkpoint_naming_a_foreign_class_is_refused(tmp_path, make_config):
+    ckpt, _ = _tiny_checkpoint(tmp_path, make_config)
+    state = torch.load(ckpt, weights_only=True)
+    state["config"]["model"]["_target_"] = "os.system"
+    evil = tmp_path / "evil.ckpt"
+    torch.save(state, evil)
+    with pytest.raises(CheckpointError, match="names 'os.system', not a class of this project"):
+        load_field(evil)
+    state["config"]["model"]["_target_"] = "deepcurrents.models.field.build_field"
+    state["config"]["model"]["width"] = 7  # weights of another shape than the config says
+    torch.save(state, evil)
+    with pytest.raises(CheckpointError, match="weights do not fit the network"):
+        load_field(evil)
+    with torch.no_grad():
+        assert math.isfinite(float(load_field(ckpt)[0](torch.zeros(2, 3)).sum()))
