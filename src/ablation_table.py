@@ -21,6 +21,7 @@ import matplotlib.pyplot as plt
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives beside this script
 from deepcurrents.results import override_lines
+from deepcurrents.utils.atomic import atomic_path, save_figure_atomic, write_text_atomic
 
 # Columns of the table, in order (the metrics SurfaceExport writes for reconstruction).
 COLUMNS = ("chamfer_target_to_recon", "chamfer_recon_to_target", "chamfer_symmetric", "normal_consistency",
@@ -46,14 +47,14 @@ def collect(root: Path) -> list[dict]:
 
 def write(root: Path, rows: list[dict]) -> None:
     fields = ["job", "run", "status", *COLUMNS]
-    with open(root / "ablation.csv", "w", newline="") as fh:
+    with atomic_path(root / "ablation.csv") as tmp, open(tmp, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=fields, extrasaction="ignore")
         w.writeheader()
         w.writerows(rows)
     fmt = lambda v: "" if v is None else (f"{v:.5f}" if isinstance(v, float) else str(v))
     lines = ["| " + " | ".join(fields) + " |", "|" + "---|" * len(fields)]
     lines += ["| " + " | ".join(fmt(r.get(k)) for k in fields) + " |" for r in rows]
-    (root / "ablation.md").write_text("\n".join(lines) + "\n")
+    write_text_atomic(root / "ablation.md", "\n".join(lines) + "\n")
     pngs = [(r["run"], Path(r["png"])) for r in rows if Path(r["png"]).is_file()]
     if pngs:
         fig, axes = plt.subplots(len(pngs), 1, figsize=(12, 8 * len(pngs)), squeeze=False)
@@ -62,7 +63,7 @@ def write(root: Path, rows: list[dict]) -> None:
             ax.set_title(name, fontsize=12)
             ax.set_axis_off()
         fig.tight_layout()
-        fig.savefig(root / "ablation.png", dpi=80)
+        save_figure_atomic(fig, root / "ablation.png", dpi=80)
         plt.close(fig)
 
 

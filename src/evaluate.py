@@ -21,7 +21,7 @@ APPLICATIONS = {
     "deepcurrents.planar.PlanarPairData": "planar (Figure 1)",
 }
 KEYS = {"ckpt": "text", "out_dir": "text", "resolution": "resolution", "prune_delta": "length",
-        "trim_outside_boundary": "bool", "mass_samples": "index", "adaptive": "bool"}
+        "trim_outside_boundary": "bool", "mass_samples": "samples", "adaptive": "bool"}
 
 
 def parse(argv: list[str]) -> dict:

@@ -70,7 +70,11 @@ def test_circulation_around_the_wire_is_4pi_scale():
     p = mid + rad * (torch.cos(th)[:, None] * u + torch.sin(th)[:, None] * v)
     dp = rad * (-torch.sin(th)[:, None] * u + torch.cos(th)[:, None] * v) * (2 * math.pi / n)
     circulation = (biot_savart(p, seg) * dp).sum()
-    assert abs(abs(circulation) - 4 * math.pi * BIOT_SAVART_SCALE) < 1e-8
+    # (u, v, t) is right-handed, so the small circle turns positively about the wire's direction t. α♯ is
+    # ∫ dℓ × (y − x)/|y − x|³ (eq. 15: vectors from x to the curve), the negative of the physical field
+    # ∫ dℓ × (x − y)/|x − y|³ whose circulation is +4π: α's is −4π·scale (a flipped α would give +).
+    assert torch.dot(torch.linalg.cross(u, v), t) == pytest.approx(1.0)
+    assert circulation == pytest.approx(-4 * math.pi * BIOT_SAVART_SCALE, abs=1e-8)
     # A loop that does not link the wire has zero circulation.
     far = p + torch.tensor([0.0, 0.0, 0.5])
     assert abs((biot_savart(far, seg) * dp).sum()) < 1e-10
@@ -122,6 +126,11 @@ def test_finite_on_and_near_the_curve():
     x = torch.cat([verts, mids, along, verts + 1e-7])
     a = biot_savart(x, seg)
     assert torch.isfinite(a).all()
+    # on a segment's line beyond its end its own term vanishes (dℓ × (y − x) = 0 along the whole segment): α
+    # there is exactly the sum of the other segments
+    for i in range(len(seg)):
+        others = torch.cat([seg[:i], seg[i + 1:]])
+        torch.testing.assert_close(biot_savart(along[i:i + 1], seg), biot_savart(along[i:i + 1], others))
 
 
 def test_chunking_padding_and_batching_do_not_change_the_result():

@@ -2,9 +2,16 @@
 
 Property tests draw argument values (negative, zero, huge, non-finite, wrong type, empty, garbage and missing
 files) for the entry scripts and check the one contract: the script either finishes (exit 0, strict-JSON
-metrics) or exits 2 with a single `error: ...` line naming the key or the file, never a traceback. CI runs a
-handful of examples per script (CLI_PROPERTY_EXAMPLES, default 4 for the subprocess-driven train.py, 25 for
-the in-process checkpoint tools); `pytest -m slow` runs the long profile.
+metrics) or exits 2 with a single `error: ...` line naming the key or the file, never a traceback.
+
+- train.py's values: in process, every drawn override is composed, validated and built (data, network,
+  objective) as `src/train.py` does before training: it must build or be refused by a `DeepCurrentsError`
+  naming the key (TRAIN_COMPOSE_EXAMPLES); a few drawn runs go through the real command line as subprocesses
+  (CLI_PROPERTY_EXAMPLES, default 3, without shrinking: each example is a process).
+- the checkpoint tools (evaluate, interpolate, fit_shape), in process (TOOL_EXAMPLES each). The fixture's
+  checkpoint is a minimal surface, so interpolate and fit_shape are exercised up to the checkpoint check
+  (their shape-space paths are tested in tests/test_shape_space.py).
+- `pytest -m slow` runs the long profile of both.
 """
 
 from __future__ import annotations
@@ -20,17 +27,22 @@ import time
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
-TRAIN_EXAMPLES = int(os.environ.get("CLI_PROPERTY_EXAMPLES", "4"))
+TRAIN_EXAMPLES = int(os.environ.get("CLI_PROPERTY_EXAMPLES", "3"))
+TRAIN_COMPOSE_EXAMPLES = 20
 TOOL_EXAMPLES = 25
 LONG_EXAMPLES = 60
+# Each example of a subprocess property is a whole process: a failure is reported as drawn, not shrunk.
+NO_SHRINK = (Phase.explicit, Phase.reuse, Phase.generate)
 TINY = ["logger=none", "model=tiny", "trainer.max_steps=2", "data.points_per_step=64", "mesh.resolution=16",
         "mesh.mass_samples=0", "trainer.enable_progress_bar=false", "callbacks.checkpoint.every_n_train_steps=1"]
+# A drawn value that is valid but large (trainer.max_steps=1347974) makes a real run: the budget ends it.
+BUDGET = ["budget.train_seconds=10"]
 
 
 def _strict_json(path: Path):
@@ -63,8 +75,9 @@ WEIRD_TEXT = ["", "abc", "true", "[1,2]", "null", "0x10", " ", "é", "16,32"]
 
 
 def values():
-    return st.one_of(st.sampled_from(WEIRD_NUMBERS + WEIRD_TEXT), st.integers(-10**12, 10**12).map(str),
-                     st.text(max_size=5))
+    # no NUL (no process argument can hold one) and no lone surrogates (not text)
+    text = st.text(st.characters(blacklist_characters="\x00", blacklist_categories=("Cs",)), max_size=5)
+    return st.one_of(st.sampled_from(WEIRD_NUMBERS + WEIRD_TEXT), st.integers(-10**12, 10**12).map(str), text)
 
 
 def _run_in_process(fn, argv, doc=""):
@@ -141,7 +154,55 @@ def test_checkpoint_tools_long_profile(files, name, data):
 
 TRAIN_KEYS = ("trainer.max_steps", "data.points_per_step", "model.width", "model.hidden_layers", "optimizer.lr",
               "mesh.resolution", "num_threads", "boundary.radius", "budget.train_seconds", "seed",
-              "model.encoding.sigma", "data.domain", "scheduler.gamma", "ckpt_path", "boundary.path", "nokey")
+              "model.encoding.sigma", "data.domain", "scheduler.gamma", "ckpt_path", "boundary.path", "nokey",
+              "boundary.n", "mesh.mass_samples", "mesh.prune_delta", "model.encoding.num_frequencies",
+              "callbacks.checkpoint.every_n_train_steps", "budget.eval_at_seconds", "model.activation")
+
+
+def _check_composed(files, data, tmp_path):
+    """One drawn override, composed / validated / built in process as train.py does before its first step."""
+    from conftest import compose_config
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    from deepcurrents.cli import hydra_error_line, user_error_in
+    from deepcurrents.training import build
+
+    key = data.draw(st.sampled_from(TRAIN_KEYS), label="key")
+    if key in ("ckpt_path", "boundary.path"):
+        value = str(data.draw(st.sampled_from(files["garbage"] + [files["ckpt"]]), label="file"))
+    else:
+        value = data.draw(values(), label="value")
+    extra = ["boundary=file"] if key == "boundary.path" else []
+    try:
+        cfg = compose_config([*TINY, *extra, f"{key}={value}"], tmp_path)
+    except (HydraException, OmegaConfBaseException) as e:  # train.py prints these as one line
+        line = hydra_error_line(e)
+        assert "\n" not in line and line.strip(), (key, value, str(e))
+        return
+    try:
+        build(cfg)
+    except Exception as raised:  # noqa: BLE001 - what train.py would print, or a bug
+        e = user_error_in(raised)  # the project's error, unwrapped from Hydra's InstantiationException as train.py does
+        assert e is not None, (key, value, repr(raised))
+        line = str(e).splitlines()[0]
+        assert len(str(e).splitlines()) == 1, (key, value, str(e))
+        assert key in line or (value.strip() and value.strip() in line) or key.split(".")[-1] in line, (key, value, line)
+
+
+@settings(max_examples=TRAIN_COMPOSE_EXAMPLES, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@given(data=st.data())
+def test_every_drawn_train_value_builds_or_is_refused_naming_its_key(files, tmp_path, data):
+    _check_composed(files, data, tmp_path)
+
+
+@pytest.mark.slow
+@settings(max_examples=10 * TRAIN_COMPOSE_EXAMPLES, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@given(data=st.data())
+def test_drawn_train_values_long_profile(files, tmp_path, data):
+    _check_composed(files, data, tmp_path)
 
 
 def _check_train(files, data, tmp_path):
@@ -153,7 +214,8 @@ def _check_train(files, data, tmp_path):
     extra = ["boundary=file"] if key == "boundary.path" else []
     arg = f"{key}={value}"
     out = tmp_path / f"run{time.monotonic_ns()}"
-    r = subprocess.run([sys.executable, str(ROOT / "src" / "train.py"), *TINY, *extra, arg, f"hydra.run.dir={out}"],
+    r = subprocess.run([sys.executable, str(ROOT / "src" / "train.py"), *TINY, *BUDGET, *extra, arg,
+                        f"hydra.run.dir={out}"],
                        capture_output=True, text=True, cwd=ROOT, timeout=300, check=False)
     if r.returncode == 0:
         metrics = _strict_json(out / "metrics.json")
@@ -161,27 +223,32 @@ def _check_train(files, data, tmp_path):
         assert not (out / "error.txt").exists()
         return
     lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    errors = [ln for ln in lines if ln.startswith("error: ")]
     assert r.returncode == 2 and "Traceback" not in r.stderr, (arg, r.returncode, r.stderr[-1500:])
-    assert len(lines) == 1 and lines[0].startswith("error: "), (arg, r.stderr[-1500:])
-    assert key in lines[0] or (value and value.strip() and value.strip() in lines[0]), (arg, lines[0])
+    # one error line, the last thing printed (a failure after training started follows Lightning's log lines)
+    assert len(errors) == 1 and lines[-1] == errors[0], (arg, r.stderr[-1500:])
+    assert key in errors[0] or (value and value.strip() and value.strip() in errors[0]), (arg, errors[0])
     assert not (out / "metrics.json").exists()  # a refused run leaves no result that looks finished
 
 
-@settings(max_examples=TRAIN_EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=TRAIN_EXAMPLES, deadline=None, phases=NO_SHRINK,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(data=st.data())
 def test_train_finishes_or_refuses_in_one_line(files, tmp_path, data):
     _check_train(files, data, tmp_path)
 
 
 @pytest.mark.slow
-@settings(max_examples=LONG_EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=LONG_EXAMPLES, deadline=None, phases=NO_SHRINK,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(data=st.data())
 def test_train_long_profile(files, tmp_path, data):
     _check_train(files, data, tmp_path)
 
 
 def test_a_non_utf8_path_is_one_line(tmp_path):
-    """A boundary path that is not valid UTF-8 (as a shell passes raw bytes) is refused naming the file."""
+    """A boundary path that is not valid UTF-8 (as a shell passes raw bytes): Hydra's override parser refuses the
+    unquoted value; train.py reports that as one line naming the override."""
     bad = os.fsencode(str(tmp_path)) + b"/loop\xff.txt"
     r = subprocess.run([sys.executable, os.fsencode(str(ROOT / "src" / "train.py")), *map(os.fsencode, TINY),
                         b"boundary=file", b"boundary.path=" + bad, os.fsencode(f"hydra.run.dir={tmp_path / 'run'}")],
@@ -196,7 +263,8 @@ def test_a_refused_value_creates_no_run_folder(tmp_path):
     out = tmp_path / "run"
     r = subprocess.run([sys.executable, str(ROOT / "src" / "train.py"), *TINY, "model.width=0", f"hydra.run.dir={out}"],
                        capture_output=True, text=True, cwd=ROOT, timeout=300, check=False)
-    assert r.returncode == 2 and r.stderr.strip() == "error: model.width=0: must be a positive integer", r.stderr
+    assert r.returncode == 2 and r.stderr.strip().splitlines()[-1] == "error: model.width=0: must be a positive integer", \
+        r.stderr
     assert not out.exists()
 
 
@@ -220,7 +288,8 @@ def test_sigkill_mid_evaluation_leaves_nothing_that_looks_finished(files, tmp_pa
     out = tmp_path / "eval"
     proc = subprocess.Popen([sys.executable, str(ROOT / "src" / "evaluate.py"), f"ckpt={files['ckpt']}",
                              "resolution=256", "mass_samples=2000000", f"out_dir={out}"], cwd=ROOT,
-                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
     line = proc.stdout.readline()  # "…: a checkpoint of a … run; evaluating into …" is printed before meshing
     assert "evaluating into" in line, line
     time.sleep(1.0)
@@ -242,3 +311,25 @@ def test_a_partial_write_never_replaces_a_finished_file(tmp_path):
         tmp.write_text('{"a": ')
         raise RuntimeError("killed while writing")
     assert _strict_json(path)["a"] == 1.0 and [p.name for p in tmp_path.iterdir()] == ["metrics.json"]
+
+
+def test_an_evaluation_that_fails_between_its_files_writes_no_metrics(tmp_path, monkeypatch):
+    """metrics.json is the evaluation's last file, its mark of completion: a failure after the mesh is written
+    (here the picture) leaves a complete mesh.ply and no metrics.json."""
+    from deepcurrents import evaluation
+    from deepcurrents.geometry.curves import Boundary
+    from deepcurrents.models.field import build_field
+    from deepcurrents.models.fourier import RandomFourierFeatures
+
+    def broken_picture(*args, **kwargs):
+        raise OSError("disk full while drawing")
+
+    monkeypatch.setattr(evaluation, "render_surface", broken_picture)
+    field = build_field(RandomFourierFeatures(3, 16, 2.0, seed=0), 16, 1, "softplus")
+    with pytest.raises(OSError, match="disk full"):
+        evaluation.evaluate_surface(field, Boundary.from_config("circle"), out_dir=tmp_path, resolution=16,
+                                    mass_samples=0)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mesh.ply"]
+    import trimesh
+
+    assert len(trimesh.load(tmp_path / "mesh.ply", process=False).faces) > 0

@@ -1,9 +1,11 @@
-"""A short disk run (CI size) whose bounds fail for a wrong current (issue 2).
+"""A short disk run (CI size) held to the exact answer, with bounds that fail for a wrong current (issues 2, 15).
 
-The exact minimal surface spanning a circle of radius 0.5 at z = 0 is the flat disk, area π/4. The run is
-far too short to converge (the benchmark measures convergence); the bounds below are set from what a
-correct current reaches in this budget and are checked to *fail* for a zero network, a wrong sign of α, a
-missing α and a wrong scale of α.
+The exact minimal surface spanning a circle of radius 0.5 at z = 0 is the flat disk, area π/4. The run is the
+fast preset's schedule (`+exp=minimal_fast`: the paper's network, warm-up + cosine at lr 1e-3) over 600 steps,
+in fp32 on every machine: measured on 2 cores of an AMD EPYC it meshes the disk to +0.013 % of its area at mean
+distance 0.0048, mass-derived area 1.38·π/4, axial flux −0.82…−0.92 (units of 4π·scale). The bounds below hold
+the mesh to 2 % and 0.01 and the current to a mass area below 1.45·π/4 and a flux in (−1.05, −0.75); each is
+checked to *fail* for a zero network, a flipped α, a missing α and α scaled by 2, by 1/2 and by 10.
 """
 
 import math
@@ -20,10 +22,11 @@ from deepcurrents.geometry.curves import Boundary
 from deepcurrents.training import train
 
 DISK_AREA = math.pi / 4
-STEPS = 300
-# The paper's network and learning rate (smaller networks barely move in this budget: see the README's
-# convergence notes); only the step count is cut.
-CI_OVERRIDES = ["boundary=circle", f"trainer.max_steps={STEPS}", "mesh.resolution=64"]
+STEPS = 600
+# The paper's network (the tiny one reaches only +62..98 % area error in 1000 steps: measured) with the fast
+# preset's schedule; fp32 forced so that machines with AMX train the same numbers.
+CI_OVERRIDES = ["+exp=minimal_fast", "model.precision=fp32", "boundary=circle", f"trainer.max_steps={STEPS}",
+                "mesh.resolution=64"]
 
 
 def disk_checks(field, alpha_fn):
@@ -36,10 +39,10 @@ def disk_checks(field, alpha_fn):
 
 
 def passes(m):
-    """The CI bounds for a correct current after the short run (300 steps of the paper network reach
-    mass area ≈ 1.8·π/4 and axial flux −0.54…−0.77; the zero network gives ≈ 2.3·π/4 and about −0.37)."""
-    ok_area = 0.95 * DISK_AREA < m["mass_area"] < 2.0 * DISK_AREA
-    ok_flux = -1.1 < float(m["flux"].median()) < -0.5 and bool((m["flux"] < 0).all())
+    """The CI bounds for a correct current after the short run (measured 1.38·π/4, flux −0.82…−0.92; the zero
+    network gives 2.29·π/4 and −0.32, α × 1/2 1.49·π/4 and −0.69, α × 2 3.54·π/4 and −1.17)."""
+    ok_area = 0.95 * DISK_AREA < m["mass_area"] < 1.45 * DISK_AREA
+    ok_flux = -1.05 < float(m["flux"].median()) < -0.75 and bool((m["flux"] < -0.7).all())
     return ok_area and ok_flux
 
 
@@ -61,13 +64,13 @@ def test_short_disk_run_meets_the_ci_bounds(trained_disk):
     assert passes(m), m
     # The extracted mesh: flat, close to the disk, with about the right area (the rim and the short run
     # make it inexact; the benchmark reports the converged numbers).
-    assert metrics["mean_distance"] < 0.03, metrics
-    assert abs(metrics["mesh_area_rel_error"]) < 0.25, metrics
+    assert metrics["mean_distance"] < 0.01, metrics
+    assert abs(metrics["mesh_area_rel_error"]) < 0.02, metrics
     assert (out / "surface" / "surface.png").stat().st_size > 10_000
     assert (out / "surface" / "mesh.ply").is_file()
 
 
-@pytest.mark.parametrize("bug", ["zero network", "wrong sign", "missing alpha", "wrong scale"])
+@pytest.mark.parametrize("bug", ["zero network", "wrong sign", "missing alpha", "scale 10", "scale 2", "scale 1/2"])
 def test_ci_bounds_fail_for_a_wrong_current(trained_disk, bug):
     _, field, cfg, _ = trained_disk
     seg = Boundary.from_config(**cfg.boundary).segments()
@@ -79,5 +82,6 @@ def test_ci_bounds_fail_for_a_wrong_current(trained_disk, bug):
     elif bug == "missing alpha":
         m = disk_checks(field, lambda x: 0 * x)
     else:
-        m = disk_checks(field, lambda x: 10 * alpha(x))
+        factor = {"scale 10": 10.0, "scale 2": 2.0, "scale 1/2": 0.5}[bug]
+        m = disk_checks(field, lambda x: factor * alpha(x))
     assert not passes(m), (bug, m)

@@ -50,6 +50,11 @@ def test_exact_segment_current_cancels_alpha_off_the_segment_and_jumps_by_scale_
 def test_point_pair_form_is_finite_at_the_end_points():
     a = point_pair_form(torch.stack([A, B]).float(), A.float(), B.float())
     assert torch.isfinite(a).all()
+    # at each end point its own vortex is clamped to 0: what is left is the other end's vortex, exactly
+    d = (A - B).float()
+    other = BIOT_SAVART_SCALE / (2 * math.pi) * torch.stack([-d[1], d[0]]) / (d * d).sum()
+    torch.testing.assert_close(a[0], other)  # at A: + vortex(B)
+    torch.testing.assert_close(a[1], other)  # at B: − vortex(A) = + rot(A − B)/|A − B|² as well
 
 
 def test_semicircle_metric_charges_nothing_for_its_normal_current_and_is_euclidean_below_the_diameter():

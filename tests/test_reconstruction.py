@@ -168,6 +168,47 @@ def test_exact_current_of_a_disk_satisfies_the_surface_loss_with_the_data_orient
     assert float(surface_hinge(f_exact, pts, -nrm, eps).min()) > PAPER_SURFACE_MARGIN
 
 
+def _solid_angle(x, loop):
+    """Signed solid angle (..., N) of a planar polygon (V, 3) seen from x (..., N, 3) (van Oosterom–Strackee,
+    fan from vertex 0): differentiable, so that f = SCALE·Ω is a field the objective can differentiate."""
+    om = torch.zeros(x.shape[:-1], dtype=x.dtype)
+    for i in range(1, loop.shape[0] - 1):
+        r1, r2, r3 = loop[0] - x, loop[i] - x, loop[i + 1] - x
+        n1, n2, n3 = r1.norm(dim=-1), r2.norm(dim=-1), r3.norm(dim=-1)
+        num = (r1 * torch.linalg.cross(r2, r3, dim=-1)).sum(-1)
+        den = n1 * n2 * n3 + (r1 * r2).sum(-1) * n3 + (r1 * r3).sum(-1) * n2 + (r2 * r3).sum(-1) * n1
+        om = om + 2 * torch.atan2(num, den)
+    return om
+
+
+def test_the_reconstruction_objective_vanishes_on_the_exact_current_and_not_without_alpha():
+    """The objective the short reconstruction trains, on a batch of its own stream for a flat disk: its exact
+    current f* = SCALE·Ω (α = −SCALE·∇Ω, so ω = ∇f* + α = 0 off the disk) gives a current term at fp64 rounding
+    and no surface-loss hinge away from the rim; with α removed from the batch (its segments collapsed) the same f*
+    costs E|B ∇f*| ≈ E|B α|, and with the normals flipped every hinge fires. A training objective that dropped α or
+    flipped its sign could not pass this."""
+    v, f = disk_fan()
+    t = target_of(v, f, "disk")
+    loop = t.vertices[t.loops[0]].double()  # the loop as points (loops hold vertex indices)
+    b = ReconstructionStream(t, points_per_step=2000, surface_points_per_step=500, seed=3).sample(
+        torch.Generator().manual_seed(3))
+    b = {k: (x.double() if torch.is_tensor(x) and x.is_floating_point() else x) for k, x in b.items()}
+
+    def f_exact(x, cond=None):
+        return BIOT_SAVART_SCALE * _solid_angle(x, loop)
+
+    objective = ReconstructionObjective()
+    exact = objective(f_exact, b)
+    no_alpha = objective(f_exact, {**b, "segments": b["segments"][..., :1, :].expand_as(b["segments"]).contiguous()})
+    flipped = objective(f_exact, {**b, "surface_normals": -b["surface_normals"]})
+    assert float(exact["current"]) < 1e-6 * float(no_alpha["current"]), (exact, no_alpha)
+    assert float(no_alpha["current"]) > 1e-4  # E|B α|: α is ~1e-3 / distance², over U
+    rim = (b["surface_points"][0, :, :2].norm(dim=-1) > 0.25)  # Ω's smooth part varies fast near Γ
+    hinge = surface_hinge(f_exact, b["surface_points"], b["surface_normals"], b["surface_eps"])[0]
+    assert float(hinge[~rim].max()) == 0.0
+    assert float(flipped["surface"]) > PAPER_SURFACE_MARGIN
+
+
 def test_prepared_loops_are_oriented_like_the_faces():
     prepared_or_skip("hands")
     t = load_target(REPO / "data" / "prepared", "hands", 0)
@@ -255,6 +296,8 @@ def test_stream_batch_carries_metric_data_and_oriented_surface_samples():
     assert torch.equal(nz, inside)
     terms = ReconstructionObjective()(lambda x, c=None: x.sum(-1), b)
     assert set(terms) == {"current", "surface"} and all(torch.isfinite(v) for v in terms.values())
+    # f = x + y + z rises by 2ε along the +z normals: every hinge is δ + 2ε, so the term is δ + 2 E[ε]
+    assert float(terms["surface"]) == pytest.approx(0.01 + 2 * float(b["surface_eps"].mean()), rel=1e-5)
 
 
 # ---------------------------------------------------------------- end to end

@@ -165,7 +165,9 @@ def test_a_time_horizon_schedule_decays_to_its_end_at_the_budget(make_config, tm
                        "scheduler=cosine", "scheduler.warmup_steps=0", "scheduler.final_fraction=0.1",
                        "scheduler.total_seconds=${budget.train_seconds}", "num_threads=1"])
     train(cfg)
-    ckpt = torch.load(tmp_path / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=False)
+    from deepcurrents.checkpoint import load_checkpoint
+
+    ckpt = load_checkpoint(tmp_path / "checkpoints" / "last.ckpt")  # weights_only: no clock object inside
     lr0 = cfg.optimizer.lr
     final_lr = ckpt["optimizer_states"][0]["param_groups"][0]["lr"]
     # the cosine's end, reached by time (to the last scheduler step before the stop: < 0.1 % of the span)

@@ -3,6 +3,7 @@ another problem, wall contact of an extracted surface."""
 
 import logging
 import math
+import os
 
 import numpy as np
 import pytest
@@ -10,7 +11,7 @@ import torch
 import trimesh
 
 from deepcurrents.checkpoint import CheckpointError, check_resume, load_field
-from deepcurrents.errors import ConfigError
+from deepcurrents.errors import ConfigError, DeepCurrentsError
 from deepcurrents.evaluation import wall_contact
 from deepcurrents.geometry.curves import Boundary, BoundaryError, check_inside_domain, load_polyline_file
 from deepcurrents.validation import validate_config
@@ -22,18 +23,28 @@ from deepcurrents.validation import validate_config
     ("model.hidden_layers=2.5", "model.hidden_layers=2.5: must be a positive integer"),
     ("optimizer.lr=0", "optimizer.lr=0: must be a positive finite number"),
     ("optimizer.lr=nan", "optimizer.lr=nan: must be a positive finite number"),
-    ("mesh.resolution=abc", "mesh.resolution='abc': must be a positive integer"),
+    ("mesh.resolution=abc", "mesh.resolution='abc': must be an integer >= 8"),
+    ("mesh.resolution=1", "mesh.resolution=1: must be an integer >= 8"),
+    ("mesh.mass_samples=1000000000", ("mesh.mass_samples=1000000000: must be an integer in [0, 16777216] (0 skips the "
+     "mass estimate)")),
+    ("boundary.radius=abc", "boundary.radius='abc': must be a positive finite number"),
+    ("boundary.n=2", "boundary.n=2: must be an integer >= 3 (vertices per loop)"),
     ("mesh.prune_delta=-1e-3", "mesh.prune_delta=-0.001: must be a non-negative finite number"),
     ("data.domain=[1,-1]", "data.domain=[1, -1]: must be [lo, hi] with lo < hi"),
-    ("num_threads=0", "num_threads=0: must be a positive integer or null"),
+    ("num_threads=0", (f"num_threads=0: must be a positive integer up to this machine's {os.cpu_count()} cores, or "
+     "null (torch's default)")),
+    ("model.encoding.sigma=null", "model.encoding.sigma=None: must be a positive finite number"),
     ("scheduler.gamma=1.5", "scheduler.gamma=1.5: must be a number in [0, 1]"),
     ("model.encoding.sigma=-2", "model.encoding.sigma=-2: must be a positive finite number"),
-    ("seed=-1", "seed=-1: must be a non-negative integer"),
+    ("seed=-1", "seed=-1: must be an integer in [0, 4294967295]"),
+    ("seed=4294967296", "seed=4294967296: must be an integer in [0, 4294967295]"),
+    ("model.hidden_layers=1000000000000", ("a network of 6.55e+16 parameters (model.width=256, "
+     "model.hidden_layers=1000000000000, model.encoding.num_frequencies=1024) needs about")),
 ])
 def test_each_rule_names_the_key_the_value_and_what_is_allowed(make_config, override, message):
-    with pytest.raises(ConfigError) as e:
+    with pytest.raises(DeepCurrentsError) as e:
         validate_config(make_config([override]))
-    assert str(e.value) == message
+    assert str(e.value) == message or (message.endswith("needs about") and str(e.value).startswith(message))
 
 
 def test_rules_follow_the_application(make_config):
@@ -41,6 +52,7 @@ def test_rules_follow_the_application(make_config):
     validate_config(make_config(["+exp=recon_hand_fast"]))
     validate_config(make_config(["+exp=hands_cpu"]))
     validate_config(make_config(["model=grid"]))
+    validate_config(make_config(["model/encoding=identity"]))  # null RFF settings are the identity's own
     with pytest.raises(ConfigError, match=r"^data.near_surface_fraction=1.0: must be a number in \[0, 1\)"):
         validate_config(make_config(["+exp=recon_hand_fast", "data.near_surface_fraction=1.0"]))
     with pytest.raises(ConfigError, match="^data.shapes_per_batch=0"):

@@ -139,7 +139,7 @@ class TrainingClock(pl.Callback):
 
         if train_seconds is not None:
             train_seconds = seconds(train_seconds, "budget.train_seconds", "a positive number of seconds or null")
-        if isinstance(eval_at_seconds, str):
+        if isinstance(eval_at_seconds, (str, int, float)):
             raise ConfigError(f"budget.eval_at_seconds={eval_at_seconds!r}: must be a list of increasing positive seconds")
         times = [seconds(t, "budget.eval_at_seconds", "increasing positive seconds") for t in (eval_at_seconds or ())]
         if times != sorted(set(times)):
@@ -181,7 +181,7 @@ class TrainingClock(pl.Callback):
 
         self._t0, self._eval_s, self._steps0 = time.perf_counter(), 0.0, trainer.global_step
         self._last_t = self._offset
-        for config in trainer.lr_scheduler_configs:  # a schedule with a time horizon reads this clock
+        for config in getattr(trainer, "lr_scheduler_configs", ()):  # a schedule with a time horizon reads this clock
             if hasattr(config.scheduler, "training_clock"):
                 config.scheduler.training_clock = self
         if self.stopped and self.budget is not None:

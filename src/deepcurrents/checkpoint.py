@@ -26,8 +26,9 @@ ALLOWED_TARGET_PREFIXES = ("deepcurrents.",)
 # would continue another problem (another boundary, target or network) without a word.
 RESUME_IDENTITY_KEYS = ("boundary", "data._target_", "data.category", "data.index", "data.mesh_path", "data.num_shapes",
                         "data.num_loops", "data.start", "data.end", "model")
-# Model keys that change how the same weights are computed, not what they are.
-RESUME_FREE_MODEL_KEYS = ("precision", "compile", "grad")
+# Model keys (at any depth) that change how the same weights are computed, initialised or stepped, not what they
+# are: the arithmetic, the RFF projection's seed and σ (B is a saved buffer), the features' lr and the codes' init.
+RESUME_FREE_MODEL_KEYS = ("precision", "compile", "grad", "seed", "sigma", "lr_scale", "code_std")
 
 
 def _short(e: BaseException) -> str:
@@ -57,12 +58,34 @@ def load_checkpoint(path: str | Path) -> dict:
     if not isinstance(ckpt, dict) or "state_dict" not in ckpt or not isinstance(ckpt.get("config"), dict) \
             or not ckpt["config"]:
         raise CheckpointError(f"{path}: not a deepcurrents checkpoint (no state_dict or no saved config)")
-    foreign = sorted(str(t) for s in INSTANTIATED_SECTIONS for t in _targets(ckpt["config"].get(s))
-                     if not str(t).startswith(ALLOWED_TARGET_PREFIXES))
-    if foreign:
-        raise CheckpointError(f"{path}: its config names {foreign[0]!r}, not a class of this project; refused "
-                              "(rebuilding the network would import and call it)")
+    for section in INSTANTIATED_SECTIONS:
+        for target in _targets(ckpt["config"].get(section)):
+            if not _is_project_object(target):
+                raise CheckpointError(f"{path}: its config names {target!r}, not a class of this project; refused "
+                                      "(rebuilding the network would import and call it)")
     return ckpt
+
+
+def _is_project_object(target) -> bool:
+    """Whether a `_target_` resolves to a class or function defined in the project (not merely reached through
+    one of its modules: `deepcurrents.x.os.system` is os.system). Only `deepcurrents.` paths are imported."""
+    import importlib
+
+    if not isinstance(target, str) or not target.startswith(ALLOWED_TARGET_PREFIXES):
+        return False
+    parts = target.split(".")
+    for i in range(len(parts) - 1, 0, -1):  # the longest importable module prefix, then attributes
+        try:
+            obj = importlib.import_module(".".join(parts[:i]))
+        except ImportError:
+            continue
+        try:
+            for name in parts[i:]:
+                obj = getattr(obj, name)
+        except AttributeError:
+            return False
+        return callable(obj) and str(getattr(obj, "__module__", "")).startswith(ALLOWED_TARGET_PREFIXES)
+    return False
 
 
 def _targets(node):
@@ -101,8 +124,12 @@ def _selected(container: dict, key: str):
         if not isinstance(node, dict) or part not in node:
             return None
         node = node[part]
-    if key == "model" and isinstance(node, dict):
-        node = {k: v for k, v in node.items() if k not in RESUME_FREE_MODEL_KEYS}
+    return _without_free_keys(node) if key == "model" else node
+
+
+def _without_free_keys(node):
+    if isinstance(node, dict):
+        return {k: _without_free_keys(v) for k, v in node.items() if k not in RESUME_FREE_MODEL_KEYS}
     return node
 
 

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from deepcurrents.errors import ConfigError, DeepCurrentsError
+from deepcurrents.validation import MAX_MASS_SAMPLES, MIN_MESH_RESOLUTION
 
 
 def user_error_in(exc: BaseException) -> DeepCurrentsError | None:
@@ -49,29 +50,31 @@ def run_reporting_errors(fn, *args, **kwargs):
         if job_dir is not None:
             from deepcurrents.utils.atomic import write_text_atomic
 
-            write_text_atomic(job_dir / "error.txt", message.splitlines()[0] + "\n")
+            line = (message.splitlines() or [message])[0]
+            try:  # never let the report hide the error it reports
+                write_text_atomic(job_dir / "error.txt", line.encode("utf-8", "backslashreplace").decode() + "\n")
+            except OSError:
+                pass
         if err is None or multirun:
             raise
         print(f"error: {err}", file=sys.stderr)
         sys.exit(2)
 
 
-# A marching-cubes grid coarser than this resolves no surface of the method's scenes (U's width / 8 = 0.25).
-MIN_MESH_RESOLUTION = 8
-
-
 def _number(text: str, cast):
     try:
         v = cast(text)
-    except (TypeError, ValueError):
+        return v if math.isfinite(v) else None
+    except (TypeError, ValueError, OverflowError):  # an int beyond float range is no size of ours either
         return None
-    return v if math.isfinite(v) else None
 
 
 # Kinds of checkpoint-tool arguments: (parse the text or None, what is allowed).
 ARGUMENT_KINDS = {
     "count": (lambda s: (v if (v := _number(s, int)) is not None and v > 0 else None), "a positive integer"),
     "index": (lambda s: (v if (v := _number(s, int)) is not None and v >= 0 else None), "a non-negative integer"),
+    "samples": (lambda s: (v if (v := _number(s, int)) is not None and 0 <= v <= MAX_MASS_SAMPLES else None),
+                f"an integer in [0, {MAX_MASS_SAMPLES}]"),
     "resolution": (lambda s: (v if (v := _number(s, int)) is not None and v >= MIN_MESH_RESOLUTION else None),
                    f"an integer >= {MIN_MESH_RESOLUTION}"),
     "rate": (lambda s: (v if (v := _number(s, float)) is not None and v > 0 else None), "a positive number"),
@@ -135,7 +138,7 @@ def precheck_overrides(config_dir: Path, config_name: str, argv: list[str], vali
     """Compose the config of a plain run (no Hydra flags) before Hydra starts it, so that an override Hydra
     cannot parse or apply, and a value `validate(cfg)` refuses, is one line and exit status 2, and no run folder
     is created for a run that cannot start. Runs with flags (-m, --cfg, --help, ...) go to Hydra unchanged."""
-    if any(a.startswith("-") for a in argv):
+    if any(a.startswith(("-", "hydra.mode", "hydra/sweeper")) for a in argv):
         return
     from hydra import compose, initialize_config_dir
     from hydra.errors import HydraException

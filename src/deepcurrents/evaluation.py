@@ -38,10 +38,10 @@ def estimate_mean_density(field, alpha_fn, domain=(-1.0, 1.0), n: int = DEFAULT_
     device, dtype = _device_dtype(field)
     lo, hi = domain
     sobol = torch.quasirandom.SobolEngine(3, scramble=True, seed=seed)
-    x = (lo + (hi - lo) * sobol.draw(n, dtype=torch.float64)).to(device, dtype)
     fn = field if condition is None else (lambda p, c: field(p[None], c)[0])
     total = 0.0
-    for xc in x.split(chunk):
+    for start in range(0, n, chunk):  # consecutive draws continue one sequence: the same points as one draw
+        xc = (lo + (hi - lo) * sobol.draw(min(chunk, n - start), dtype=torch.float64)).to(device, dtype)
         cs = evaluate_current(fn, xc, alpha_fn(xc), condition, create_graph=False)
         total += float(cs.omega.double().norm(dim=-1).sum())
     return total / n

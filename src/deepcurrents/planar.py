@@ -147,6 +147,11 @@ class PlanarPairData(pl.LightningDataModule):
             raise ConfigError(f"start and end must be 2-D points, got {list(start)} and {list(end)}")
         if torch.equal(self.start, self.end):
             raise ConfigError("start and end coincide: the current would have no boundary")
+        lo, hi = float(domain[0]), float(domain[1])
+        for name, p in (("data.start", self.start), ("data.end", self.end)):
+            if not bool(torch.isfinite(p).all()) or float(p.min()) <= lo or float(p.max()) >= hi:
+                raise ConfigError(f"{name}={p.tolist()}: must lie inside data.domain=[{lo:g}, {hi:g}]² (U, where "
+                                  "the mass is sampled)")
         self.points_per_step, self.domain, self.seed = points_per_step, tuple(domain), seed
 
     def train_dataloader(self) -> DataLoader:

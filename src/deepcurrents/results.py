@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from deepcurrents.errors import ConfigError
+from deepcurrents.utils.atomic import atomic_path, write_text_atomic
 
 # Status of a run folder.
 OK, FAILED, UNFINISHED = "ok", "failed", "unfinished"
@@ -61,7 +62,11 @@ def read_run(run: Path) -> dict:
     """One row: {run, status, error, params: {...}, metrics: {...}}."""
     metrics_file, error_file = run / "metrics.json", run / "error.txt"
     row = {"run": str(run), "params": overrides_of(run), "metrics": {}, "error": ""}
-    if metrics_file.is_file():
+    failed_since = error_file.is_file() and (not metrics_file.is_file()
+                                             or error_file.stat().st_mtime >= metrics_file.stat().st_mtime)
+    if failed_since:  # a later attempt in the folder (a refused resume, a failed re-run) failed
+        row["status"], row["error"] = FAILED, error_file.read_text().strip()
+    elif metrics_file.is_file():
         try:
             row["metrics"] = {k: float("nan") if v is None else v  # null: a non-finite value (strict JSON)
                               for k, v in json.loads(metrics_file.read_text()).items()
@@ -69,8 +74,6 @@ def read_run(run: Path) -> dict:
             row["status"] = OK
         except json.JSONDecodeError as e:
             row["status"], row["error"] = FAILED, f"unreadable metrics.json ({e})"
-    elif error_file.is_file():
-        row["status"], row["error"] = FAILED, error_file.read_text().strip()
     else:
         row["status"] = UNFINISHED
     return row
@@ -112,7 +115,7 @@ def write_tables(rows: list[dict], out_stem: Path, metrics: list[str] | None = N
     all_params = list(dict.fromkeys(k for r in rows for k in r["params"]))
     all_metrics = metric_names(rows)
     csv_path, md_path = out_stem.with_suffix(".csv"), out_stem.with_suffix(".md")
-    with open(csv_path, "w", newline="") as fh:
+    with atomic_path(csv_path) as tmp, open(tmp, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["run", "status", *all_params, *all_metrics, "error"])
         for r in rows:
@@ -125,7 +128,7 @@ def write_tables(rows: list[dict], out_stem: Path, metrics: list[str] | None = N
         cells = [Path(r["run"]).name, r["status"] if r["status"] == OK else f"{r['status']}: {r['error']}",
                  *(r["params"].get(k) for k in params), *(r["metrics"].get(k) for k in shown)]
         lines.append("| " + " | ".join(_fmt(c) for c in cells) + " |")
-    md_path.write_text("\n".join(lines) + "\n")
+    write_text_atomic(md_path, "\n".join(lines) + "\n")
     return csv_path, md_path
 
 
@@ -203,7 +206,7 @@ def write_group_table(rows: list[dict], param: str, out_stem: Path, metrics: lis
     stem.parent.mkdir(parents=True, exist_ok=True)
     keys = list(summary[0])
     csv_path, md_path = stem.with_suffix(".csv"), stem.with_suffix(".md")
-    with open(csv_path, "w", newline="") as fh:
+    with atomic_path(csv_path) as tmp, open(tmp, "w", newline="") as fh:
         w = csv.DictWriter(fh, keys)
         w.writeheader()
         w.writerows(summary)
@@ -217,7 +220,7 @@ def write_group_table(rows: list[dict], param: str, out_stem: Path, metrics: lis
             cells.append("" if mean is None else
                          f"{mean:.4g} ± {s[f'{m}/std']:.2g} [{s[f'{m}/min']:.4g}, {s[f'{m}/max']:.4g}]")
         lines.append("| " + " | ".join(cells) + " |")
-    md_path.write_text("\n".join(lines) + "\n")
+    write_text_atomic(md_path, "\n".join(lines) + "\n")
     return csv_path, md_path
 
 

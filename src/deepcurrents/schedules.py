@@ -38,6 +38,18 @@ class BudgetedLambdaLR(torch.optim.lr_scheduler.LambdaLR):
         self.total_seconds = float(total_seconds)
         super().__init__(optimizer, lambda s: factor(s, self.time_fraction()))
 
+    def state_dict(self) -> dict:
+        """LambdaLR's state without the clock (a callback: checkpoints hold tensors and plain values only, and
+        the clock saves its own state)."""
+        state = super().state_dict()
+        state.pop("training_clock", None)
+        return state
+
+    def load_state_dict(self, state_dict: dict) -> None:
+        clock = self.training_clock
+        super().load_state_dict(state_dict)
+        self.training_clock = clock
+
     def time_fraction(self) -> float:
         clock = self.training_clock
         return 0.0 if clock is None else clock.training_seconds_so_far() / self.total_seconds

@@ -15,9 +15,9 @@ from deepcurrents.checkpoint import CheckpointError, check_resume
 from deepcurrents.errors import ConfigError
 from deepcurrents.systems.current_module import CurrentModule
 from deepcurrents.systems.safety import AtomicCheckpointIO
-from deepcurrents.utils.atomic import strict_json, write_metrics_json
+from deepcurrents.utils.atomic import strict_json, write_metrics_json, write_text_atomic
 from deepcurrents.utils.memory import points_per_training_step, require_memory, training_step_bytes
-from deepcurrents.validation import validate_config
+from deepcurrents.validation import network_sizes, validate_config
 
 log = logging.getLogger(__name__)
 
@@ -45,6 +45,12 @@ def validate_run_config(cfg: DictConfig) -> None:
     """Every rule of `deepcurrents.validation` and the schedule's length: one line naming the first bad key."""
     validate_config(cfg)
     check_schedule_length(cfg)
+    resolution = (cfg.get("mesh") or {}).get("resolution")
+    if resolution:  # the final extraction's grid, refused now rather than after training
+        from deepcurrents.meshing import estimate_grid_bytes
+
+        require_memory(estimate_grid_bytes(int(resolution)), f"meshing at mesh.resolution={resolution}",
+                       "lower mesh.resolution")
 
 
 def build(cfg: DictConfig):
@@ -65,7 +71,7 @@ def build(cfg: DictConfig):
     require_memory(training_step_bytes(points, field),
                    f"a training step on {points[0]} points (+ {points[1]} surface-loss evaluations)",
                    "lower the points per step (data.points_per_step / points_per_shape, surface points, "
-                   "shapes_per_batch) or the network size")
+                   f"shapes_per_batch) or the network ({network_sizes(cfg)})")
     objective = hydra.utils.instantiate(cfg.objective)
     module = CurrentModule(
         field=field,
@@ -87,13 +93,14 @@ def build(cfg: DictConfig):
 
 
 def check_weights_fit(ckpt: dict, module, path) -> None:
-    """Every saved tensor has a place of its shape in this run's module (else `CheckpointError`)."""
-    mine = module.state_dict()
-    for k, v in ckpt["state_dict"].items():
-        if k not in mine or tuple(mine[k].shape) != tuple(v.shape):
-            have = tuple(mine[k].shape) if k in mine else "no such tensor"
-            raise CheckpointError(f"{path}: its {k} has shape {tuple(v.shape)}, this run's network has {have}; "
-                                  "a checkpoint resumes only the network it was trained with")
+    """The saved tensors and this run's module's are the same names with the same shapes (else `CheckpointError`)."""
+    mine, saved = module.state_dict(), ckpt["state_dict"]
+    for k in sorted(set(mine) | set(saved)):
+        have = tuple(mine[k].shape) if k in mine else "no such tensor"
+        had = tuple(saved[k].shape) if k in saved else "no such tensor"
+        if have != had:
+            raise CheckpointError(f"{path}: its {k} has shape {had}, this run's network has {have}; a checkpoint "
+                                  "resumes only the network it was trained with")
 
 
 def resume_checkpoint(cfg: DictConfig) -> str | None:
@@ -111,7 +118,7 @@ def train(cfg: DictConfig) -> dict:
     out = Path(cfg.paths.output_dir)
     out.mkdir(parents=True, exist_ok=True)
     (out / "error.txt").unlink(missing_ok=True)  # an earlier failure of this folder's run, now resumed
-    (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
+    write_text_atomic(out / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
     datamodule, module, trainer = build(cfg)
     log.info("f_θ has %d trainable parameters; output in %s",
              sum(p.numel() for p in module.parameters() if p.requires_grad), out)

@@ -10,28 +10,45 @@ run when it is built, still before the first step.
 from __future__ import annotations
 
 import math
+import os
 
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from deepcurrents.errors import ConfigError
 
-# Counts: number of samples, steps, units, layers, codes, cells, threads. At least one.
+# A marching-cubes grid coarser than this resolves no surface of the method's scenes (U's width / 8 = 0.25).
+MIN_MESH_RESOLUTION = 8
+# Sobol samples of the mass estimate: 2**18 (the default) already puts its quadrature error far below the
+# quality margins; 64 times that is the most that can still matter, and bounds the estimate's time.
+MAX_MASS_SAMPLES = 2**24
+# numpy's and Lightning's seeds are 32-bit.
+MAX_SEED = 2**32 - 1
+
+# Counts: number of samples, steps, units, layers, codes, cells. At least one.
 POSITIVE_INTS = (
     "data.points_per_step", "data.surface_points_per_step", "data.points_per_shape", "data.surface_points_per_shape",
     "data.shapes_per_batch", "data.num_shapes", "data.num_loops", "data.eval_samples", "data.fit_steps",
     "model.width", "model.hidden_layers", "model.latent_dim", "model.boundary_channels", "model.num_shapes",
     "model.num_loops", "model.encoding.num_frequencies", "model.encoding.levels", "model.encoding.features_per_level",
     "model.encoding.base_resolution", "model.encoding.max_resolution", "model.encoding.log2_table_size",
-    "mesh.resolution", "scheduler.step_size", "callbacks.checkpoint.every_n_train_steps", "num_threads",
-    "callbacks.progress_bar.refresh_rate",
+    "scheduler.step_size",
 )
-# Counts where 0 means "none" / "off".
-NON_NEGATIVE_INTS = ("mesh.mass_samples", "callbacks.surface.every_n_steps", "data.num_workers",
-                     "scheduler.warmup_steps", "seed", "data.index")
+# Counts where 0 means "none" / "off" (Lightning: a refresh rate or checkpoint interval of 0 disables it).
+NON_NEGATIVE_INTS = ("callbacks.surface.every_n_steps", "data.num_workers", "scheduler.warmup_steps", "data.index",
+                     "callbacks.checkpoint.every_n_train_steps", "callbacks.progress_bar.refresh_rate")
+# Counts with bounds of their own: key -> (lowest, highest, why).
+BOUNDED_INTS = {
+    "mesh.resolution": (MIN_MESH_RESOLUTION, None, ""),
+    "mesh.mass_samples": (0, MAX_MASS_SAMPLES, "0 skips the mass estimate"),
+    "seed": (0, MAX_SEED, ""),
+    "boundary.n": (3, None, "vertices per loop"),
+}
 # Rates and scales that must be > 0 (and finite).
 POSITIVE_FLOATS = ("optimizer.lr", "model.encoding.sigma", "data.boundary_sigma", "data.near_surface_radius",
-                   "data.fit_lr", "data.fscore_tau", "model.code_std", "model.encoding.lr_scale")
+                   "data.fit_lr", "data.fscore_tau", "model.code_std", "model.encoding.lr_scale", "boundary.radius",
+                   "boundary.half_height")
 NON_NEGATIVE_FLOATS = ("mesh.prune_delta", "data.shift", "data.rotation_deg", "optimizer.weight_decay")
+FINITE_FLOATS = ("boundary.z",)
 # Shares of something, in [0, 1].
 FRACTIONS = ("data.boundary_weighted_fraction", "scheduler.final_fraction", "scheduler.gamma")
 # Shares in [0, 1): all of the samples near Σ would leave the rest of U unsampled (the weights need both parts).
@@ -40,8 +57,9 @@ HALF_OPEN_FRACTIONS = ("data.near_surface_fraction",)
 INTERVALS = ("data.domain", "data.mesh_bounds")
 # Ranges of a draw, [lo, hi] with 0 < lo <= hi (lo = hi: a constant).
 POSITIVE_RANGES = ("data.surface_eps", "data.loop_scale")
-# Keys that are a count or null.
-NULLABLE = {"num_threads", "model.encoding.num_frequencies", "model.encoding.sigma"}
+# The identity encoding (the no-RFF ablation) takes null for the RFF's settings.
+IDENTITY_ENCODING = "deepcurrents.models.fourier.IdentityEncoding"
+RFF_ONLY_KEYS = ("model.encoding.num_frequencies", "model.encoding.sigma")
 
 
 def _is_int(v) -> bool:
@@ -57,7 +75,8 @@ def _select(cfg: DictConfig, key: str):
     try:
         v = OmegaConf.select(cfg, key, throw_on_missing=False, default=_ABSENT)
     except Exception as e:  # noqa: BLE001 - an interpolation that cannot resolve is the user's error too
-        raise ConfigError(f"{key}: {e}") from None
+        first = next((ln for ln in str(e).splitlines() if ln.strip()), type(e).__name__)
+        raise ConfigError(f"{key}: {first}") from None
     return v is not _ABSENT, v
 
 
@@ -69,21 +88,31 @@ def _rule(key: str, v, ok: bool, allowed: str) -> None:
         raise ConfigError(f"{key}={v!r}: must be {allowed}")
 
 
+def _bounded(key: str, v, low: int, high: int | None, why: str) -> None:
+    allowed = f"an integer >= {low}" if high is None else f"an integer in [{low}, {high}]"
+    _rule(key, v, _is_int(v) and v >= low and (high is None or v <= high), allowed + (f" ({why})" if why else ""))
+
+
 def validate_config(cfg: DictConfig) -> None:
     """Refuse the first value that breaks a rule, naming the key (see the module docstring)."""
-    for key in POSITIVE_INTS + NON_NEGATIVE_INTS + POSITIVE_FLOATS + NON_NEGATIVE_FLOATS + FRACTIONS \
-            + HALF_OPEN_FRACTIONS + INTERVALS + POSITIVE_RANGES:
+    identity = _select(cfg, "model.encoding._target_")[1] == IDENTITY_ENCODING
+    for key in POSITIVE_INTS + NON_NEGATIVE_INTS + tuple(BOUNDED_INTS) + POSITIVE_FLOATS + NON_NEGATIVE_FLOATS \
+            + FINITE_FLOATS + FRACTIONS + HALF_OPEN_FRACTIONS + INTERVALS + POSITIVE_RANGES:
         present, v = _select(cfg, key)
-        if not present or (v is None and key in NULLABLE):
+        if not present or (v is None and identity and key in RFF_ONLY_KEYS):
             continue
         if key in POSITIVE_INTS:
-            _rule(key, v, _is_int(v) and v > 0, "a positive integer" + (" or null" if key in NULLABLE else ""))
+            _rule(key, v, _is_int(v) and v > 0, "a positive integer")
         elif key in NON_NEGATIVE_INTS:
             _rule(key, v, _is_int(v) and v >= 0, "a non-negative integer")
+        elif key in BOUNDED_INTS:
+            _bounded(key, v, *BOUNDED_INTS[key])
         elif key in POSITIVE_FLOATS:
             _rule(key, v, _is_number(v) and v > 0, "a positive finite number")
         elif key in NON_NEGATIVE_FLOATS:
             _rule(key, v, _is_number(v) and v >= 0, "a non-negative finite number")
+        elif key in FINITE_FLOATS:
+            _rule(key, v, _is_number(v), "a finite number")
         elif key in FRACTIONS:
             _rule(key, v, _is_number(v) and 0 <= v <= 1, "a number in [0, 1]")
         elif key in HALF_OPEN_FRACTIONS:
@@ -95,3 +124,61 @@ def validate_config(cfg: DictConfig) -> None:
                 _rule(key, v, ok and pair[0] < pair[1], "[lo, hi] with lo < hi")
             else:
                 _rule(key, v, ok and 0 < pair[0] <= pair[1], "[lo, hi] with 0 < lo <= hi")
+    present, activation = _select(cfg, "model.activation")
+    if present:
+        from deepcurrents.models.mlp import ACTIVATIONS
+
+        _rule("model.activation", activation, activation in ACTIVATIONS, f"one of {', '.join(ACTIVATIONS)}")
+    present, threads = _select(cfg, "num_threads")
+    if present and threads is not None:
+        cores = os.cpu_count() or 1
+        _rule("num_threads", threads, _is_int(threads) and 0 < threads <= cores,
+              f"a positive integer up to this machine's {cores} cores, or null (torch's default)")
+    require_parameter_memory(cfg)
+
+
+# fp32 copies of each parameter while training: the value, its gradient and Adam's two moments.
+TRAINING_COPIES_PER_PARAMETER = 4
+
+
+def parameter_count(cfg: DictConfig) -> int:
+    """Parameters the config's network will have, from its sizes alone (before anything is allocated): the
+    decoder (input · width + (layers − 1) · width² + width), a grid encoding's tables, a shape space's codes."""
+    m = cfg.get("model") or {}
+    width, layers = m.get("width"), m.get("hidden_layers")
+    if not (_is_int(width) and _is_int(layers)):
+        return 0
+    enc = m.get("encoding") or {}
+    features = 3
+    if _is_int(enc.get("num_frequencies")):
+        features = 2 * enc["num_frequencies"]
+    tables = 0
+    if _is_int(enc.get("levels")) and _is_int(enc.get("features_per_level")):
+        features = enc["levels"] * enc["features_per_level"] + 3
+        if _is_int(enc.get("log2_table_size")):
+            tables = enc["levels"] * enc["features_per_level"] * 2 ** min(enc["log2_table_size"], 62)
+    for k in ("latent_dim", "boundary_channels"):
+        if _is_int(m.get(k)):
+            features += m[k]
+    codes = m["num_shapes"] * m["latent_dim"] if _is_int(m.get("num_shapes")) and _is_int(m.get("latent_dim")) else 0
+    return features * width + max(layers - 1, 0) * width * width + width + tables + codes
+
+
+def require_parameter_memory(cfg: DictConfig) -> None:
+    """Refuse a network whose parameters, gradients and optimiser state cannot fit (model.width=30000 ...)."""
+    from deepcurrents.utils.memory import require_memory
+
+    n = parameter_count(cfg)
+    if n:
+        require_memory(TRAINING_COPIES_PER_PARAMETER * 4 * n, f"a network of {n:.3g} parameters ({network_sizes(cfg)})",
+                       "lower these sizes")
+
+
+def network_sizes(cfg: DictConfig) -> str:
+    """The config keys that size the network, as `key=value, ...` (for messages that refuse a size)."""
+    m = cfg.get("model") or {}
+    sizes = [f"model.{k}={m[k]}" for k in ("width", "hidden_layers", "latent_dim", "num_shapes") if k in m]
+    enc = m.get("encoding") or {}
+    sizes += [f"model.encoding.{k}={enc[k]}" for k in ("num_frequencies", "levels", "features_per_level",
+                                                       "log2_table_size") if enc.get(k) is not None]
+    return ", ".join(sizes)

@@ -14,7 +14,9 @@ PAPER_HIDDEN_LAYERS = 4
 
 def make_activation(name: str) -> nn.Module:
     if name not in ACTIVATIONS:
-        raise ValueError(f"unknown activation {name!r}; known: {', '.join(ACTIVATIONS)}")
+        from deepcurrents.errors import ConfigError
+
+        raise ConfigError(f"model.activation={name!r}: unknown activation; known: {', '.join(ACTIVATIONS)}")
     return ACTIVATIONS[name]()
 
 

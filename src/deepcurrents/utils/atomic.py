@@ -1,8 +1,13 @@
 """Results written whole or not at all: every output file goes to a hidden partial file, then is renamed.
 
-A crash, SIGKILL or full disk while writing leaves at most a `.<name>.partial<suffix>` file beside the result,
-never a truncated `metrics.json`, mesh or picture that looks finished (rename is atomic on POSIX). The partial
-file keeps the result's suffix, so writers that pick a format from it (trimesh, matplotlib) still work.
+A crash, SIGKILL or full disk while writing leaves at most a hidden `.<name>.<random>.partial<suffix>` file beside
+the result, never a truncated `metrics.json`, mesh or picture that looks finished (the partial file is synced,
+then renamed: atomic on POSIX). Each write has its own partial file, so processes writing the same result (DDP
+ranks) do not trip over each other; the last rename wins. The partial file keeps the result's suffix, so writers
+that pick a format from it (trimesh, matplotlib, numpy) still work.
+
+Within a folder, files are complete one by one; the evaluations write `metrics.json` last, so its presence marks
+a finished evaluation.
 """
 
 from __future__ import annotations
@@ -14,8 +19,12 @@ from pathlib import Path
 
 
 def partial_path(path: Path) -> Path:
-    """The hidden file `path` is written to before it is renamed into place (same folder, same suffix)."""
-    return path.with_name(f".{path.stem}.partial{path.suffix}")
+    """A new hidden file for `path` to be written to before it is renamed into place (same folder, same suffix)."""
+    import tempfile
+
+    fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=f".partial{path.suffix}")
+    os.close(fd)
+    return Path(name)
 
 
 @contextmanager
@@ -30,6 +39,11 @@ def atomic_path(path: str | Path):
     tmp = partial_path(path)
     try:
         yield tmp
+        fd = os.open(tmp, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
