@@ -92,6 +92,8 @@ _REPEAT_TOL = 1e-9
 # scale mistake. Checked before the repeated-vertex test, whose tolerance such a vertex would blow up, and
 # long before α ~ 1/r² over- or underflows in float32.
 MAX_ABS_COORDINATE = 1e3
+# Every .npy file starts with these bytes (numpy's format, version-independent).
+NPY_MAGIC = b"\x93NUMPY"
 
 
 def validate_loop(v: np.ndarray, where: str, close: bool = False) -> np.ndarray:
@@ -167,11 +169,15 @@ def load_polyline_file(path: str | Path, close: bool = False) -> list[torch.Tens
     if path.suffix == ".txt":
         raw = _read_txt(path)
     elif path.suffix == ".npy":
+        with open(path, "rb") as fh:
+            if fh.read(len(NPY_MAGIC)) != NPY_MAGIC:
+                raise BoundaryError(f"{path}: not a readable numeric .npy array (no .npy header: another format, "
+                                    "or corrupt)")
         try:
             arr = np.load(path, allow_pickle=False)
         except ValueError as e:
-            if "pickled" in str(e):  # object arrays (or random bytes read as such) are never loaded
-                raise BoundaryError(f"{path}: not a numeric .npy array (it holds pickled objects, which are never "
+            if "pickled" in str(e) or "Object arrays" in str(e):  # object arrays are never unpickled
+                raise BoundaryError(f"{path}: not a numeric .npy array (it holds Python objects, which are never "
                                     "loaded)") from None
             raise BoundaryError(f"{path}: not a readable .npy array ({e})") from None
         except Exception as e:  # noqa: BLE001 - any unreadable file becomes one clear error
