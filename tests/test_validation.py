@@ -139,10 +139,10 @@ def test_a_resume_of_another_problem_is_refused_unless_forced(tmp_path, make_con
     same = OmegaConf.to_container(cfg, resolve=True)
     check_resume(ckpt, same)  # the run's own config: accepted
     other = make_config(["model=tiny", "boundary=trefoil"])
-    with pytest.raises(CheckpointError, match="was trained with boundary=.*circle.*this run has boundary=.*trefoil"):
+    with pytest.raises(CheckpointError, match="was trained with boundary.name=circle, this run has boundary.name=trefoil"):
         check_resume(ckpt, OmegaConf.to_container(other, resolve=True))
     wider = make_config(["model=tiny", "model.width=32"])
-    with pytest.raises(CheckpointError, match="model="):
+    with pytest.raises(CheckpointError, match="model.width=64, this run has model.width=32"):
         check_resume(ckpt, OmegaConf.to_container(wider, resolve=True))
     faster = make_config(["model=tiny", "model.precision=bf16"])  # how, not what: allowed
     check_resume(ckpt, OmegaConf.to_container(faster, resolve=True))

@@ -145,12 +145,22 @@ def check_resume(path: str | Path, run_config: dict, anyway: bool = False) -> di
         mine, theirs = _selected(run_config, key), _selected(saved, key)
         if mine == theirs:
             continue
+        key, theirs, mine = _first_difference(key, theirs, mine)
         what = f"{path} was trained with {key}={_brief(theirs)}, this run has {key}={_brief(mine)}"
         if not anyway:
             raise CheckpointError(f"{what}; resuming would continue another problem (resume_anyway=true to "
                                   "force it, or start without ckpt_path)")
         logging.getLogger(__name__).warning("resume_anyway: %s", what)
     return ckpt
+
+
+def _first_difference(key: str, a, b):
+    """(dotted key, a's value, b's value) of the first leaf where two nested configs differ."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in sorted(set(a) | set(b), key=str):
+            if a.get(k) != b.get(k):
+                return _first_difference(f"{key}.{k}", a.get(k), b.get(k))
+    return key, a, b
 
 
 def _brief(v) -> str:
