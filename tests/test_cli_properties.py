@@ -159,6 +159,16 @@ TRAIN_KEYS = ("trainer.max_steps", "data.points_per_step", "model.width", "model
               "callbacks.checkpoint.every_n_train_steps", "budget.eval_at_seconds", "model.activation")
 
 
+def _draw_train_override(files, data):
+    """(key, value, extra overrides): one drawn train.py override (a file for the path keys)."""
+    key = data.draw(st.sampled_from(TRAIN_KEYS), label="key")
+    if key in ("ckpt_path", "boundary.path"):
+        value = str(data.draw(st.sampled_from(files["garbage"] + [files["ckpt"]]), label="file"))
+    else:
+        value = data.draw(values(), label="value")
+    return key, value, (["boundary=file"] if key == "boundary.path" else [])
+
+
 def _check_composed(files, data, tmp_path):
     """One drawn override, composed / validated / built in process as train.py does before its first step."""
     from conftest import compose_config
@@ -168,12 +178,7 @@ def _check_composed(files, data, tmp_path):
     from deepcurrents.cli import hydra_error_line, user_error_in
     from deepcurrents.training import build
 
-    key = data.draw(st.sampled_from(TRAIN_KEYS), label="key")
-    if key in ("ckpt_path", "boundary.path"):
-        value = str(data.draw(st.sampled_from(files["garbage"] + [files["ckpt"]]), label="file"))
-    else:
-        value = data.draw(values(), label="value")
-    extra = ["boundary=file"] if key == "boundary.path" else []
+    key, value, extra = _draw_train_override(files, data)
     try:
         cfg = compose_config([*TINY, *extra, f"{key}={value}"], tmp_path)
     except (HydraException, OmegaConfBaseException) as e:  # train.py prints these as one line
@@ -206,12 +211,7 @@ def test_drawn_train_values_long_profile(files, tmp_path, data):
 
 
 def _check_train(files, data, tmp_path):
-    key = data.draw(st.sampled_from(TRAIN_KEYS), label="key")
-    if key in ("ckpt_path", "boundary.path"):
-        value = str(data.draw(st.sampled_from(files["garbage"] + [files["ckpt"]]), label="file"))
-    else:
-        value = data.draw(values(), label="value")
-    extra = ["boundary=file"] if key == "boundary.path" else []
+    key, value, extra = _draw_train_override(files, data)
     arg = f"{key}={value}"
     out = tmp_path / f"run{time.monotonic_ns()}"
     r = subprocess.run([sys.executable, str(ROOT / "src" / "train.py"), *TINY, *BUDGET, *extra, arg,
