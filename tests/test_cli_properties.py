@@ -219,7 +219,11 @@ def _check_train(files, data, tmp_path):
                        capture_output=True, text=True, cwd=ROOT, timeout=300, check=False)
     if r.returncode == 0:
         metrics = _strict_json(out / "metrics.json")
-        assert "nonfinite" not in metrics, (arg, metrics)
+        # the one non-finite result a finished run may report: the distances of an empty surface (a δ that prunes
+        # everything, a current without a level set), null in strict JSON, named, and warned about
+        if "nonfinite" in metrics:
+            assert metrics["mesh_faces"] == 0 and "extracted surface is empty" in r.stderr, (arg, metrics)
+            assert all(k.split("=")[0] in ("mean_distance", "max_distance") for k in metrics["nonfinite"]), metrics
         assert not (out / "error.txt").exists()
         return
     lines = [ln for ln in r.stderr.splitlines() if ln.strip()]

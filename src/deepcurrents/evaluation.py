@@ -111,6 +111,12 @@ def evaluate_surface(field, boundary, domain=(-1.0, 1.0), exact=None, out_dir: s
             "%.0f%% of the extracted surface's border lies on the walls of U, not on Γ: the current ends on ∂U "
             "instead of spanning the curve (widen data.domain or scale the curve down)",
             100 * metrics["border_on_walls_fraction"])
+    if len(mesh.faces) == 0:
+        import logging
+
+        logging.getLogger(__name__).warning(
+            "the extracted surface is empty (|ω| < mesh.prune_delta=%g everywhere on the level set, or no level set): "
+            "its distances are infinite, null in metrics.json; train longer or lower mesh.prune_delta", prune_delta)
     if exact is not None:
         pts = _sample_mesh(mesh, DISTANCE_SAMPLES)
         d = exact.distance(pts) if len(pts) else np.array([math.inf])
