@@ -81,14 +81,15 @@ def test_circulation_around_the_wire_is_4pi_scale():
 
 
 def _solid_angle(x, loop):
-    """Signed solid angle of a planar polygon seen from x (van Oosterom–Strackee, fan from vertex 0)."""
-    om = torch.zeros(x.shape[0])
+    """Signed solid angle (..., N) of a planar polygon (V, 3) seen from x (..., N, 3) (van Oosterom–Strackee,
+    fan from vertex 0); differentiable, so that f = SCALE·Ω can serve as an exact field."""
+    om = torch.zeros(x.shape[:-1], dtype=x.dtype)
     for i in range(1, loop.shape[0] - 1):
         r1, r2, r3 = loop[0] - x, loop[i] - x, loop[i + 1] - x
         n1, n2, n3 = r1.norm(dim=-1), r2.norm(dim=-1), r3.norm(dim=-1)
         num = (r1 * torch.linalg.cross(r2, r3, dim=-1)).sum(-1)
         den = n1 * n2 * n3 + (r1 * r2).sum(-1) * n3 + (r1 * r3).sum(-1) * n2 + (r2 * r3).sum(-1) * n1
-        om += 2 * torch.atan2(num, den)
+        om = om + 2 * torch.atan2(num, den)
     return om
 
 

@@ -168,19 +168,6 @@ def test_exact_current_of_a_disk_satisfies_the_surface_loss_with_the_data_orient
     assert float(surface_hinge(f_exact, pts, -nrm, eps).min()) > PAPER_SURFACE_MARGIN
 
 
-def _solid_angle(x, loop):
-    """Signed solid angle (..., N) of a planar polygon (V, 3) seen from x (..., N, 3) (van Oosterom–Strackee,
-    fan from vertex 0): differentiable, so that f = SCALE·Ω is a field the objective can differentiate."""
-    om = torch.zeros(x.shape[:-1], dtype=x.dtype)
-    for i in range(1, loop.shape[0] - 1):
-        r1, r2, r3 = loop[0] - x, loop[i] - x, loop[i + 1] - x
-        n1, n2, n3 = r1.norm(dim=-1), r2.norm(dim=-1), r3.norm(dim=-1)
-        num = (r1 * torch.linalg.cross(r2, r3, dim=-1)).sum(-1)
-        den = n1 * n2 * n3 + (r1 * r2).sum(-1) * n3 + (r1 * r3).sum(-1) * n2 + (r2 * r3).sum(-1) * n1
-        om = om + 2 * torch.atan2(num, den)
-    return om
-
-
 def test_the_reconstruction_objective_vanishes_on_the_exact_current_and_not_without_alpha():
     """The objective the short reconstruction trains, on a batch of its own stream for a flat disk: its exact
     current f* = SCALE·Ω (α = −SCALE·∇Ω, so ω = ∇f* + α = 0 off the disk) gives a current term at fp64 rounding
@@ -193,6 +180,8 @@ def test_the_reconstruction_objective_vanishes_on_the_exact_current_and_not_with
     b = ReconstructionStream(t, points_per_step=2000, surface_points_per_step=500, seed=3).sample(
         torch.Generator().manual_seed(3))
     b = {k: (x.double() if torch.is_tensor(x) and x.is_floating_point() else x) for k, x in b.items()}
+
+    from test_biot_savart import _solid_angle
 
     def f_exact(x, cond=None):
         return BIOT_SAVART_SCALE * _solid_angle(x, loop)

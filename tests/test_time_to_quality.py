@@ -274,7 +274,7 @@ def test_a_missing_optimized_metric_fails_a_sweep_but_only_warns_in_a_plain_run(
 
 
 def test_metrics_json_is_strict_json():
-    from deepcurrents.training import strict_json_metrics
+    from deepcurrents.utils.atomic import strict_json_metrics
 
     out = strict_json_metrics({"a": 1.0, "b": float("nan"), "c": float("inf"), "d": 3})
     text = json.dumps(out, allow_nan=False)

@@ -206,7 +206,7 @@ class TrainingClock(pl.Callback):
         try:
             metrics = trainer.datamodule.evaluate(pl_module.field, folder, title=f"step {trainer.global_step}, "
                                                   f"{t_train:.0f} s of training", **self.kw)
-            from deepcurrents.training import strict_json_metrics
+            from deepcurrents.utils.atomic import strict_json_metrics
 
             point.update(strict_json_metrics({k: float(v) for k, v in metrics.items() if isinstance(v, (int, float))}))
         except DeepCurrentsError as e:  # e.g. no level set yet early in training: a point without a surface

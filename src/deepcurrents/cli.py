@@ -69,16 +69,19 @@ def _number(text: str, cast):
         return None
 
 
+def _numeric(cast, ok):
+    """A parser: the text as a finite `cast` number satisfying `ok`, else None."""
+    return lambda s: v if (v := _number(s, cast)) is not None and ok(v) else None
+
+
 # Kinds of checkpoint-tool arguments: (parse the text or None, what is allowed).
 ARGUMENT_KINDS = {
-    "count": (lambda s: (v if (v := _number(s, int)) is not None and v > 0 else None), "a positive integer"),
-    "index": (lambda s: (v if (v := _number(s, int)) is not None and v >= 0 else None), "a non-negative integer"),
-    "samples": (lambda s: (v if (v := _number(s, int)) is not None and 0 <= v <= MAX_MASS_SAMPLES else None),
-                f"an integer in [0, {MAX_MASS_SAMPLES}]"),
-    "resolution": (lambda s: (v if (v := _number(s, int)) is not None and v >= MIN_MESH_RESOLUTION else None),
-                   f"an integer >= {MIN_MESH_RESOLUTION}"),
-    "rate": (lambda s: (v if (v := _number(s, float)) is not None and v > 0 else None), "a positive number"),
-    "length": (lambda s: (v if (v := _number(s, float)) is not None and v >= 0 else None), "a non-negative number"),
+    "count": (_numeric(int, lambda v: v > 0), "a positive integer"),
+    "index": (_numeric(int, lambda v: v >= 0), "a non-negative integer"),
+    "samples": (_numeric(int, lambda v: 0 <= v <= MAX_MASS_SAMPLES), f"an integer in [0, {MAX_MASS_SAMPLES}]"),
+    "resolution": (_numeric(int, lambda v: v >= MIN_MESH_RESOLUTION), f"an integer >= {MIN_MESH_RESOLUTION}"),
+    "rate": (_numeric(float, lambda v: v > 0), "a positive number"),
+    "length": (_numeric(float, lambda v: v >= 0), "a non-negative number"),
     "bool": (lambda s: {"true": True, "false": False}.get(s.lower()), "true or false"),
     "numbers": (lambda s: (vs if s and None not in (vs := [_number(x, float) for x in s.split(",")]) else None),
                 "comma-separated numbers"),

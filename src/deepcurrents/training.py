@@ -15,7 +15,7 @@ from deepcurrents.checkpoint import CheckpointError, check_resume
 from deepcurrents.errors import ConfigError
 from deepcurrents.systems.current_module import CurrentModule
 from deepcurrents.systems.safety import AtomicCheckpointIO
-from deepcurrents.utils.atomic import strict_json, write_metrics_json, write_text_atomic
+from deepcurrents.utils.atomic import write_metrics_json, write_text_atomic
 from deepcurrents.utils.memory import points_per_training_step, require_memory, training_step_bytes
 from deepcurrents.validation import network_sizes, validate_config
 
@@ -163,14 +163,6 @@ def optimized_value(cfg: DictConfig, metrics: dict, in_sweep: bool | None = None
         log.warning("%s (only a sweep needs it)", msg)
         return None
     return metrics[name]
-
-
-def strict_json_metrics(metrics: dict) -> dict:
-    """Metrics as strict JSON values: a non-finite number becomes null and is named under "nonfinite"."""
-    out, bad = strict_json(metrics)
-    if bad:
-        out["nonfinite"] = bad
-    return out
 
 
 def train_for_sweep(cfg: DictConfig) -> float | None:

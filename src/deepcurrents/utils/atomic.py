@@ -55,7 +55,7 @@ def write_text_atomic(path: str | Path, text: str) -> None:
 
 
 def write_json_atomic(path: str | Path, payload) -> None:
-    """Strict JSON (NaN / inf refused: use `training.strict_json_metrics` first) written atomically."""
+    """Strict JSON (NaN / inf refused: use `strict_json_metrics` first) written atomically."""
     write_text_atomic(path, json.dumps(payload, indent=2, allow_nan=False) + "\n")
 
 
@@ -90,9 +90,14 @@ def strict_json(value, where: str = ""):
     return value, []
 
 
-def write_metrics_json(path: str | Path, metrics: dict) -> None:
-    """Metrics as strict JSON, atomically: non-finite numbers become null and are listed under "nonfinite"."""
+def strict_json_metrics(metrics: dict) -> dict:
+    """Metrics as strict JSON values: a non-finite number becomes null and is named under "nonfinite"."""
     out, bad = strict_json(metrics)
     if bad:
         out["nonfinite"] = bad
-    write_json_atomic(path, out)
+    return out
+
+
+def write_metrics_json(path: str | Path, metrics: dict) -> None:
+    """`strict_json_metrics(metrics)` written atomically."""
+    write_json_atomic(path, strict_json_metrics(metrics))
