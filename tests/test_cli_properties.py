@@ -35,6 +35,9 @@ sys.path.insert(0, str(ROOT / "src"))
 
 TRAIN_EXAMPLES = int(os.environ.get("CLI_PROPERTY_EXAMPLES", "3"))
 TRAIN_COMPOSE_EXAMPLES = 20
+# Memory the in-process builds may believe they have: drawn sizes that pass are built in this process, one after
+# another, and the test must not take the CI machine's memory (it was OOM-killed once with the real figure).
+TEST_MEMORY_BYTES = 2 * 2**30
 TOOL_EXAMPLES = 25
 LONG_EXAMPLES = 60
 # Each example of a subprocess property is a whole process: a failure is reported as drawn, not shrunk.
@@ -185,6 +188,10 @@ def _check_composed(files, data, tmp_path):
         line = hydra_error_line(e)
         assert "\n" not in line and line.strip(), (key, value, str(e))
         return
+    from deepcurrents.utils import memory
+
+    real = memory.available_memory_bytes
+    memory.available_memory_bytes = lambda: TEST_MEMORY_BYTES  # a drawn size that passes builds at most this much
     try:
         build(cfg)
     except Exception as raised:  # noqa: BLE001 - what train.py would print, or a bug
@@ -193,6 +200,8 @@ def _check_composed(files, data, tmp_path):
         line = str(e).splitlines()[0]
         assert len(str(e).splitlines()) == 1, (key, value, str(e))
         assert key in line or (value.strip() and value.strip() in line) or key.split(".")[-1] in line, (key, value, line)
+    finally:
+        memory.available_memory_bytes = real
 
 
 @settings(max_examples=TRAIN_COMPOSE_EXAMPLES, deadline=None,
