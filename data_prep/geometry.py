@@ -10,6 +10,7 @@ import igl
 import numpy as np
 
 from data_prep.errors import DataPrepError
+from deepcurrents.geometry.rigid import kabsch_rotation  # noqa: F401 (re-exported: one home for the fit)
 
 # Coordinates are rounded to this many decimals before they decide an order (loop order, loop start,
 # component order), so that the order does not depend on float summation order (vertex permutations).
@@ -128,15 +129,6 @@ def boundary_loops(V: np.ndarray, F: np.ndarray, where: str) -> list[np.ndarray]
         loops.append(loop)
         keys.append((-len(loop), *np.round(V[loop].mean(axis=0), ORDER_DECIMALS).tolist()))
     return [loops[i] for i in sorted(range(len(loops)), key=lambda i: keys[i])]
-
-
-def kabsch_rotation(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
-    """Proper rotation R (det +1) minimizing sum ||R p_i - q_i||^2 for centered point sets P, Q (n, 3)."""
-    H = P.T @ Q
-    U, _, Wt = np.linalg.svd(H)
-    d = np.sign(np.linalg.det(Wt.T @ U.T))
-    D = np.diag([1.0, 1.0, d if d != 0 else 1.0])
-    return Wt.T @ D @ U.T
 
 
 def face_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:

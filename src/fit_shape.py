@@ -1,10 +1,17 @@
-"""Fit an unseen mesh with a trained shape space: `python src/fit_shape.py ckpt=path/to/last.ckpt index=96`.
+"""Fit an unseen mesh with a trained shape space: `python src/fit_shape.py ckpt=path/to/last.ckpt index=96`,
+or any triangle mesh of the checkpoint's category: `python src/fit_shape.py ckpt=... mesh=path/to/scan.ply`.
 
-The network is frozen and only a new identity code is optimised (`deepcurrents.code_fitting`) against prepared
-mesh `index` of the checkpoint's category (its boundary loops are given); the fitted shape is then meshed and
-compared with the mesh like a reconstruction. Options (key=value): index (required), steps (300), lr (1e-2),
-out (<ckpt dir>/../fit_<index>), resolution (the run's mesh.resolution), category (the mesh's category;
-default and only allowed value: the checkpoint's).
+The network is frozen and only a new identity code is optimised (`deepcurrents.code_fitting`); the fitted shape
+is then meshed and compared with the mesh like a reconstruction. A prepared mesh (`index`) comes with its loops;
+a file (`mesh`) of any vertex count and triangulation is checked (manifold, open, the category's loop count),
+aligned to the category's mean training mesh (`deepcurrents.user_mesh`), its loops ordered and resampled for the
+boundary encoders; its distances are also reported in the file's own units.
+
+Options (key=value): index or mesh (one of them), units (mesh only: the factor from the file's units to the
+category's source units, metres for Anny, e.g. 0.001 for millimetres; default: the mesh's area is matched to the
+mean training mesh), steps (300), lr (1e-2), out (<ckpt dir>/../fit_<index or file name>), resolution (the
+run's mesh.resolution), category (the mesh's category; default and only allowed value: the checkpoint's).
+Writes mesh.ply, comparison.png, metrics.json (and for a file: aligned.ply, the aligned input).
 """
 
 import sys
@@ -15,33 +22,60 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives be
 from deepcurrents.cli import parse_key_values, run_script
 from deepcurrents.errors import ConfigError
 
-KEYS = {"ckpt": "text", "category": "text", "index": "index", "steps": "count", "lr": "rate", "out": "text",
-        "resolution": "resolution"}
+KEYS = {"ckpt": "text", "category": "text", "index": "index", "mesh": "text", "units": "rate", "steps": "count",
+        "lr": "rate", "out": "text", "resolution": "resolution"}
+USAGE = "python src/fit_shape.py ckpt=path/to/last.ckpt (index=<held-out mesh> | mesh=path/to/mesh.ply) [steps=300]"
+# Distances of metrics.json that are also given in the user's units for a mesh file.
+LENGTH_METRICS = ("chamfer_target_to_recon", "chamfer_recon_to_target", "chamfer_symmetric", "boundary_error")
 
 
 def fit_shape(argv: list[str]) -> dict:
     import hydra
+    import trimesh
 
     from deepcurrents.checkpoint import load_shape_space
+    from deepcurrents.user_mesh import prepare_user_mesh
+    from deepcurrents.utils.atomic import export_mesh_atomic, write_metrics_json
 
-    args = parse_key_values(argv, KEYS, ("ckpt", "index"),
-                            "python src/fit_shape.py ckpt=path/to/last.ckpt index=<held-out mesh> [steps=300]")
-    ckpt, index = Path(args["ckpt"]), args["index"]
+    args = parse_key_values(argv, KEYS, ("ckpt",), USAGE)
+    if ("index" in args) == ("mesh" in args):
+        raise ConfigError(f"give exactly one of index= and mesh=; usage: {USAGE}")
+    if "units" in args and "mesh" not in args:
+        raise ConfigError("units= applies to a mesh file (mesh=...), not to a prepared mesh")
+    ckpt = Path(args["ckpt"])
     field, cfg = load_shape_space(ckpt, args.get("category"))
-    if index < field.num_shapes:
-        raise ConfigError(f"index={index} is a training shape (0..{field.num_shapes - 1}) with its own code, not a "
-                          f"held-out mesh: pick index >= {field.num_shapes}")
-    dm = hydra.utils.instantiate(cfg.data, heldout_shapes=[index], num_workers=0)
-    cond, history = dm.fit_heldout(field, index, args.get("steps", dm.fit_steps), args.get("lr", dm.fit_lr))
-    out = Path(args.get("out") or ckpt.parent.parent / f"fit_{index}")
+    dm = hydra.utils.instantiate(cfg.data, heldout_shapes=[], eval_shapes=[0], num_workers=0)
+    if "index" in args:
+        index = args["index"]
+        if index < field.num_shapes:
+            raise ConfigError(f"index={index} is a training shape (0..{field.num_shapes - 1}) with its own code, not "
+                              f"a held-out mesh: pick index >= {field.num_shapes}")
+        if index >= len(dm.category):
+            raise ConfigError(f"index={index} is out of range: {cfg.data.category} has {len(dm.category)} meshes")
+        item, label, similarity = dm.category[index], str(index), None
+    else:
+        path = Path(args["mesh"])
+        item, similarity, align_err = prepare_user_mesh(path, dm.category, field.num_shapes, args.get("units"))
+        label = path.stem
+        print(f"{path}: {len(item['vertices'])} vertices, {len(item['loops'])} loop(s); aligned to the mean "
+              f"{cfg.data.category} mesh (scale {similarity.scale:.6g}, mean distance {align_err:.4f})")
+    cond, history = dm.fit_item(field, item, args.get("steps", dm.fit_steps), args.get("lr", dm.fit_lr))
+    out = Path(args.get("out") or ckpt.parent.parent / f"fit_{label}")
     resolution = int(args.get("resolution", (cfg.get("mesh") or {}).get("resolution", 128)))
-    m = dm.compare(field, dm.category[index], cond, f"held out, code fitted in {len(history)} steps", out,
-                   title=f"{ckpt.name}", resolution=resolution)
+    m = dm.compare(field, item, cond, f"{'held out' if similarity is None else 'user mesh'}, code fitted in "
+                   f"{len(history)} steps", out, title=f"{ckpt.name}", resolution=resolution)
     m.update(fit_loss_first=history[0], fit_loss_last=history[-1])
-    print(f"{ckpt}: {cfg.data.category} mesh {index} fitted in {len(history)} steps (loss {history[0]:.5f} -> "
+    if similarity is not None:
+        m.update(alignment_error=align_err, alignment_scale=similarity.scale, source_mesh=str(path))
+        m.update({f"{k}_user_units": m[k] / similarity.scale for k in LENGTH_METRICS})
+        export_mesh_atomic(trimesh.Trimesh(item["vertices"].numpy(), item["faces"].numpy(), process=False),
+                           out / "aligned.ply")
+        write_metrics_json(out / "metrics.json", {"target": item["name"], **m})
+    print(f"{ckpt}: {cfg.data.category} mesh {label} fitted in {len(history)} steps (loss {history[0]:.5f} -> "
           f"{history[-1]:.5f}) -> {out}")
     for k in ("chamfer_target_to_recon", "chamfer_recon_to_target", "fscore@0.01", "boundary_error"):
-        print(f"  {k}: {m[k]:.6g}")
+        extra = f" ({m[k + '_user_units']:.6g} in the file's units)" if f"{k}_user_units" in m else ""
+        print(f"  {k}: {m[k]:.6g}{extra}")
     return m
 
 

@@ -8,8 +8,11 @@ about its centroid. The config comes from the checkpoint; the loops from its pre
 
 Options (key=value): a (0), b (1), steps (5), out (<ckpt dir>/../interpolation), resolution (64),
 loop (0: the loop the strip edits), scales (0.8,0.9,1.0,1.1,1.2), view (25,-60: elevation, azimuth),
-category (the category a and b come from; default and only allowed value: the checkpoint's).
-Writes grid.png, strip.png and metrics.json (boundary error and faces of every cell).
+category (the category a and b come from; default and only allowed value: the checkpoint's),
+sharpness_samples (32768; 0 skips the sharpness of the cells).
+Writes grid.png, strip.png and metrics.json (faces, boundary error and sharpness of every cell: the ratio of the
+mass-derived area to the mesh area and the share of |ω| mass within data.sharpness_radius of the mesh; the
+grid's interpolated cells beside its corner cells, the training shapes, as `sharpness`).
 """
 
 import sys
@@ -22,39 +25,49 @@ from deepcurrents.errors import ConfigError
 from deepcurrents.utils.atomic import save_figure_atomic, write_metrics_json
 
 KEYS = {"ckpt": "text", "category": "text", "a": "index", "b": "index", "steps": "count", "out": "text",
-        "resolution": "resolution", "loop": "index", "scales": "numbers", "view": "numbers"}
+        "resolution": "resolution", "loop": "index", "scales": "numbers", "view": "numbers",
+        "sharpness_samples": "index"}
 
 
 def parse(argv: list[str]) -> dict:
     return parse_key_values(argv, KEYS, ("ckpt",), "python src/interpolate.py ckpt=path/to/last.ckpt [a=0 b=1 steps=5 out=...]")
 
 
-def mesh_cell(field, code, loops, cfg, resolution):
-    """Mesh one (code, loops) cell: (vertices, faces, metrics). An empty mesh if the current has no surface."""
-    import numpy as np
-    import torch
-
-    from deepcurrents.data.reconstruction import orient_like_current
-    from deepcurrents.geometry.biot_savart import loops_to_segments
+def mesh_cell(field, code, loops, cfg, resolution, sharpness_samples: int = 0):
+    """Mesh one (code, loops) cell: (vertices, faces, metrics): faces, boundary error and, with
+    `sharpness_samples`, the sharpness measures (`deepcurrents.shape_space_measures`). An empty mesh if the
+    current has no surface."""
     from deepcurrents.mesh_comparison import boundary_error
-    from deepcurrents.meshing import MeshingError, extract_surface
-    from deepcurrents.models.shape_space import FixedCondition
+    from deepcurrents.meshing import PAPER_PRUNE_DELTA
+    from deepcurrents.shape_space_evaluation import cell_sharpness, decode_surface
+    from deepcurrents.shape_space_measures import DEFAULT_SHARPNESS_RADIUS
 
-    with torch.no_grad():
-        cond = field.condition(code[None], [lp[None] for lp in loops])
-    one = FixedCondition(field, cond)
-    seg = loops_to_segments(loops)
     mesh = cfg.get("mesh") or {}
-    try:
-        surf = extract_surface(one, seg, resolution, tuple(cfg.data.mesh_bounds), float(mesh.get("prune_delta", 5e-3)),
-                               bool(mesh.get("trim_outside_boundary", True)), boundary_vertices=torch.cat(loops))
-    except MeshingError as e:
-        print(f"  no surface: {e}")
-        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64), {"mesh_faces": 0}
-    v = np.asarray(surf.mesh.vertices)
-    f = orient_like_current(one, seg, v, np.asarray(surf.mesh.faces))
+    v, f, one, seg = decode_surface(field, code, loops, cfg.data.mesh_bounds, resolution,
+                                    float(mesh.get("prune_delta", PAPER_PRUNE_DELTA)),
+                                    bool(mesh.get("trim_outside_boundary", True)))
+    if len(f) == 0:
+        print("  no surface")
+        return v, f, {"mesh_faces": 0}
     m = {"mesh_faces": len(f), **boundary_error(v, f, seg.numpy())}
+    if sharpness_samples:
+        radius = float(cfg.data.get("sharpness_radius", DEFAULT_SHARPNESS_RADIUS))
+        m.update(cell_sharpness(one, seg, (v, f), tuple(cfg.data.domain), sharpness_samples, radius))
     return v, f, m
+
+
+def grid_sharpness(cells: list[dict]) -> dict:
+    """Mean sharpness of the grid's corner cells (training codes at training loops) and of the other cells."""
+    import numpy as np
+
+    out = {}
+    for name, keep in (("corners", lambda c: c["code_t"] in (0.0, 1.0) and c["code_t"] == c["boundary_t"]),
+                       ("interp", lambda c: not (c["code_t"] in (0.0, 1.0) and c["code_t"] == c["boundary_t"]))):
+        for k in ("mass_to_mesh_area", "mass_near_mesh_share"):
+            vals = [c[k] for c in cells if keep(c) and np.isfinite(c.get(k, np.nan))]
+            if vals:
+                out[f"{name}/{k}"] = float(np.mean(vals))
+    return out
 
 
 def interpolate(argv: list[str]) -> dict:
@@ -66,6 +79,7 @@ def interpolate(argv: list[str]) -> dict:
     from deepcurrents.data.augmentation import scale_loop
     from deepcurrents.data.prepared import PreparedCategory
     from deepcurrents.render import draw_surface
+    from deepcurrents.shape_space_measures import DEFAULT_SHARPNESS_SAMPLES
 
     args = parse(argv)
     ckpt = Path(args["ckpt"])
@@ -74,6 +88,7 @@ def interpolate(argv: list[str]) -> dict:
     resolution, which = args.get("resolution", 64), args.get("loop", 0)
     scales = args.get("scales", [0.8, 0.9, 1.0, 1.1, 1.2])
     view = tuple(args.get("view", [25.0, -60.0]))
+    sharp_n = args.get("sharpness_samples", DEFAULT_SHARPNESS_SAMPLES)
     for name, i in (("a", a), ("b", b)):
         if not 0 <= i < field.num_shapes:
             raise ConfigError(f"{name}={i} is out of range: the checkpoint has {field.num_shapes} training shapes "
@@ -111,7 +126,7 @@ def interpolate(argv: list[str]) -> dict:
         code = (1 - s) * codes[0] + s * codes[1]
         for c, t in enumerate(ts):  # columns: boundaries
             lps = [(1 - t) * la + t * lb for la, lb in zip(*loops)]
-            v, f, m = mesh_cell(field, code, lps, cfg, resolution)
+            v, f, m = mesh_cell(field, code, lps, cfg, resolution, sharp_n)
             report["grid_cells"].append({"code_t": float(s), "boundary_t": float(t), **m})
             ax = fig.add_subplot(steps, steps, r * steps + c + 1, projection="3d")
             draw(ax, v, f, lps, f"code {s:.2f}, Γ {t:.2f}" + ("" if len(f) else " (empty)"))
@@ -132,8 +147,14 @@ def interpolate(argv: list[str]) -> dict:
     fig.tight_layout()
     save_figure_atomic(fig, out / "strip.png")
     plt.close(fig)
+    report["sharpness"] = grid_sharpness(report["grid_cells"])
     write_metrics_json(out / "metrics.json", report)
     errs = [m["boundary_error"] for m in report["grid_cells"] + report["strip_cells"] if "boundary_error" in m]
+    sh = report["sharpness"]
+    if sh:
+        print(f"  sharpness (mass near the mesh, mass/mesh area): corners {sh['corners/mass_near_mesh_share']:.3f}, "
+              f"{sh['corners/mass_to_mesh_area']:.3f}; interpolated cells {sh['interp/mass_near_mesh_share']:.3f}, "
+              f"{sh['interp/mass_to_mesh_area']:.3f}")
     print(f"  {len(errs)} cells meshed; boundary error mean {np.mean(errs) if errs else float('nan'):.4f}, "
           f"max {np.max(errs) if errs else float('nan'):.4f}; wrote {out / 'grid.png'}, {out / 'strip.png'}")
     return {**report, "grid": out / "grid.png", "strip": out / "strip.png"}

@@ -22,3 +22,14 @@ def make_config(tmp_path):
     def _make(overrides=(), name="train"):
         return compose_config(list(overrides), tmp_path, name)
     return _make
+
+
+@pytest.fixture
+def one_thread():
+    """torch on one thread for the test: tiny ops on a shared 2-core machine lose more to threading than they gain."""
+    import torch
+
+    n = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(n)

@@ -35,14 +35,6 @@ def prepared_or_skip(category="hands"):
         pytest.skip(f"data/prepared/{category} missing: run `python -m data_prep` (make prep)")
 
 
-@pytest.fixture
-def one_thread():
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)  # tiny ops on a shared 2-core machine: threading costs more than it gives
-    yield
-    torch.set_num_threads(n)
-
-
 def tiny_field(num_shapes=3, num_loops=2, latent=8, channels=8, grad="explicit"):
     torch.manual_seed(0)
     return ShapeSpaceField(RandomFourierFeatures(3, 16, 2.0), 16, 2, "softplus", num_shapes, num_loops, latent,
@@ -245,6 +237,33 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread):
     assert "chamfer_target_to_recon" in m and (tmp_path / "fit" / "comparison.png").is_file()
     with pytest.raises(ConfigError, match="held-out"):
         fit.fit_shape([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "index=1"])
+    # a mesh file of another triangulation, size and placement (issue 14): aligned, fitted, reported in its units
+    import trimesh
+
+    hand = PreparedCategory(REPO / "data" / "prepared", "hands")[7]
+    v2, f2 = trimesh.remesh.subdivide(hand["vertices"].double().numpy(), hand["faces"].numpy())
+    trimesh.Trimesh(10.0 * v2[:, [1, 0, 2]] * [1, 1, -1] + 3.0, f2, process=False).export(tmp_path / "scan.ply")
+    m = fit.fit_shape([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", f"mesh={tmp_path / 'scan.ply'}",
+                       "steps=2", "resolution=20", f"out={tmp_path / 'fit_scan'}"])
+    assert m["alignment_scale"] == pytest.approx(0.1, rel=0.2) and m["alignment_error"] < 0.02
+    assert m["chamfer_target_to_recon_user_units"] == pytest.approx(m["chamfer_target_to_recon"] / m["alignment_scale"])
+    assert (tmp_path / "fit_scan" / "aligned.ply").is_file() and (tmp_path / "fit_scan" / "comparison.png").is_file()
+    with pytest.raises(ConfigError, match="exactly one of index= and mesh="):
+        fit.fit_shape([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "index=7", "mesh=x.ply"])
+    # the shape-space measures from the checkpoint alone
+    spec = importlib.util.spec_from_file_location("evaluate_shape_space", REPO / "src" / "evaluate_shape_space.py")
+    ev = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ev)
+    sm = ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "shapes=all",
+                                  "heldout=none", "pairs=0:2", "resolution=20", "sharpness_samples=512",
+                                  f"out={tmp_path / 'measures'}"])
+    assert {"worst/chamfer_target_to_recon", "code_usage", "sharpness/train/mass_near_mesh_share",
+            "pair0-2/cell_both_half/mass_near_mesh_share"} <= set(sm) and (tmp_path / "measures" / "summary.json").is_file()
+    assert sm["worst/chamfer_target_to_recon"] >= sm["chamfer_target_to_recon"]
+    with pytest.raises(ConfigError, match="pairs="):
+        ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "pairs=0-2"])
+    with pytest.raises(Exception, match="code_usage_pairs"):  # Hydra wraps it; the script prints its one line
+        ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "pairs=0:9"])
     with pytest.raises(ConfigError, match="out of range"):
         script.interpolate([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "b=3"])
     with pytest.raises(ConfigError, match="unknown argument"):

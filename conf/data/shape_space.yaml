@@ -25,3 +25,10 @@ fit_steps: 300                  # Adam steps of that fit (fresh samples of the h
 fit_lr: 1.0e-2                  # its learning rate (codes live at scale 0.1)
 seed: ${seed}
 num_workers: 0                  # DataLoader workers running the augmentation (0: in the main process)
+near_surface_fraction: 0.0      # share of the current-loss points drawn near each augmented mesh (0: the paper's uniform)
+near_surface_radius: 0.05       # the band those points are drawn from
+interpolant_points: 0           # P > 0: per mesh, a random code/loop mixture and P points for its Euclidean mass (0: off)
+interpolant_start_step: 0       # the first step with interpolants (let the data terms form the sheets first)
+code_usage_pairs: [[0, 1]]      # pairs of training shapes: code usage + interpolant sharpness at the end of training
+sharpness_samples: 32768        # points of each sharpness estimate (0: skip the sharpness measures)
+sharpness_radius: 0.02          # |ω| mass within this distance of the mesh counts as on the sheet

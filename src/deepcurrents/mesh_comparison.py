@@ -49,6 +49,14 @@ def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return n / np.linalg.norm(n, axis=1, keepdims=True).clip(1e-300)
 
 
+def mesh_area(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """Total area of a triangle mesh (V, 3), (F, 3); 0 for no faces."""
+    if len(faces) == 0:
+        return 0.0
+    tri = np.asarray(vertices, np.float64)[np.asarray(faces, np.int64)]
+    return 0.5 * float(np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum())
+
+
 def border_segments(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Edges used by exactly one face: (E, 2, 3)."""
     mesh = trimesh.Trimesh(vertices, faces, process=False)

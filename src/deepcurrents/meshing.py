@@ -130,7 +130,7 @@ def evaluate_near_level(fn, resolution: int, level: float, lo: float = -1.0, hi:
     return fine
 
 
-def _current_at(field, x, segments, condition, chunk):
+def current_at(field, x, segments, condition, chunk):
     """f, ∇f and ω at x (n, 3), evaluated in chunks without a training graph."""
     fs, grads, omegas = [], [], []
     for xc in x.split(chunk):
@@ -191,9 +191,9 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds
 
     def current(p):
         if batched:
-            f, g, w = _current_at(lambda x, c: field(x[None], c)[0], p, segments, condition, chunk)
+            f, g, w = current_at(lambda x, c: field(x[None], c)[0], p, segments, condition, chunk)
         else:
-            f, g, w = _current_at(field, p, segments, None, chunk)
+            f, g, w = current_at(field, p, segments, None, chunk)
         return f, g, w
 
     if adaptive:

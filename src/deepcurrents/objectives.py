@@ -171,3 +171,56 @@ class ReconstructionObjective(CurrentObjective):
 
     def load_state_dict(self, state: dict) -> None:
         self.active_share = float(state["active_share"])
+
+
+def interpolant_mass(field, batch: dict, biot_savart_method: str = "fused") -> torch.Tensor:
+    """E_x |∇f(x | c_mix) + α_{Γ_mix}(x)| at the batch's interpolants (Euclidean, x uniform in U).
+
+    Each item i is mixed with its partner j = mix_partner[i] at λ = mix_weight[i]: code (1 − λ) z_i + λ z_j and
+    loops (1 − λ) Γ_i + λ Γ_j vertex by vertex (loop k is the same anatomical boundary in every mesh of a
+    category), whose segments give α. The data term does not see these shapes; this one asks each of them to be
+    a minimal, sharp sheet spanning its loops (the paper's §6 future work). Batch keys: shape_index (Bt,),
+    loops [(Bt, b_k, 3)], mix_partner (Bt,), mix_weight (Bt,), mix_points (Bt, P, 3). Returns a scalar.
+    """
+    from deepcurrents.geometry.biot_savart import loops_to_segments
+
+    j, lam = batch["mix_partner"], batch["mix_weight"]
+    codes = batch.get("codes")
+    if codes is None:
+        codes = field.codes(batch["shape_index"])
+    w = lam.to(codes.dtype)[:, None]
+    mixed_codes = (1 - w) * codes + w * codes[j]
+    mixed_loops = [(1 - w[:, :, None]) * lp + w[:, :, None] * lp[j] for lp in batch["loops"]]
+    x = batch["mix_points"]
+    with torch.no_grad():
+        seg = torch.stack([loops_to_segments([lp[i] for lp in mixed_loops]) for i in range(len(j))]).to(x)
+        alpha = biot_savart(x, seg, method=biot_savart_method)
+    cs = evaluate_current(field, x, alpha, field.condition(mixed_codes, mixed_loops), create_graph=True)
+    return cs.omega.norm(dim=-1).mean()
+
+
+class ShapeSpaceObjective(ReconstructionObjective):
+    """The shape-space objective: §5.3's (current loss with the anisotropic metric + surface loss) and two
+    optional terms, each weighed by `loss_weights`:
+
+    - ``interpolant_mass`` (`interpolant_mass`), present when the batch carries interpolants
+      (``data.interpolant_points`` > 0): the Euclidean mass of currents decoded at random convex combinations
+      of the batch's codes and loops;
+    - ``code_norm`` with `code_penalty`: E_i |z_i|² over the batch's codes (DeepSDF's prior on the codes; the
+      paper has none).
+
+    With neither (the defaults), the terms are exactly `ReconstructionObjective`'s.
+    """
+
+    def __init__(self, metric=None, surface_loss: bool = True, margin: float = PAPER_SURFACE_MARGIN,
+                 code_penalty: bool = False):
+        super().__init__(metric, surface_loss, margin)
+        self.code_penalty = bool(code_penalty)
+
+    def __call__(self, field, batch: dict) -> dict[str, torch.Tensor]:
+        terms = super().__call__(field, batch)
+        if "mix_points" in batch:
+            terms["interpolant_mass"] = interpolant_mass(field, batch, self.biot_savart_method)
+        if self.code_penalty and "codes" not in batch:
+            terms["code_norm"] = field.codes(batch["shape_index"]).pow(2).sum(-1).mean()
+        return terms

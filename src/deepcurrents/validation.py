@@ -35,7 +35,8 @@ POSITIVE_INTS = (
 )
 # Counts where 0 means "none" / "off" (Lightning: a refresh rate or checkpoint interval of 0 disables it).
 NON_NEGATIVE_INTS = ("callbacks.surface.every_n_steps", "data.num_workers", "scheduler.warmup_steps", "data.index",
-                     "callbacks.checkpoint.every_n_train_steps", "callbacks.progress_bar.refresh_rate")
+                     "callbacks.checkpoint.every_n_train_steps", "callbacks.progress_bar.refresh_rate",
+                     "data.interpolant_points", "data.sharpness_samples", "data.interpolant_start_step")
 # Counts with bounds of their own: key -> (lowest, highest, why).
 BOUNDED_INTS = {
     "mesh.resolution": (MIN_MESH_RESOLUTION, None, ""),
@@ -46,7 +47,7 @@ BOUNDED_INTS = {
 # Rates and scales that must be > 0 (and finite).
 POSITIVE_FLOATS = ("optimizer.lr", "model.encoding.sigma", "data.boundary_sigma", "data.near_surface_radius",
                    "data.fit_lr", "data.fscore_tau", "model.code_std", "model.encoding.lr_scale", "boundary.radius",
-                   "boundary.half_height")
+                   "boundary.half_height", "model.code_lr_scale", "data.sharpness_radius")
 NON_NEGATIVE_FLOATS = ("mesh.prune_delta", "data.shift", "data.rotation_deg", "optimizer.weight_decay")
 FINITE_FLOATS = ("boundary.z",)
 # Shares of something, in [0, 1].

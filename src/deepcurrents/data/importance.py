@@ -25,6 +25,44 @@ from deepcurrents.errors import ConfigError
 OCCUPANCY_RESOLUTION = 64
 
 
+def _occupancy_by_distance(vertices, faces, lo: float, cell: float, resolution: int, radius: float) -> np.ndarray:
+    """Voxels whose centre lies within radius + half a diagonal of Σ (one closest-point query per voxel)."""
+    from deepcurrents.riemannian_metric import closest_points_on_mesh
+
+    axis = lo + cell * (np.arange(resolution) + 0.5)
+    centres = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), -1).reshape(-1, 3)
+    sqd, _, _ = closest_points_on_mesh(centres, vertices.numpy(), faces.numpy())
+    return np.sqrt(np.maximum(sqd, 0)) <= radius + 0.5 * np.sqrt(3) * cell
+
+
+# Area samples per voxel-sized patch of Σ for the sampled occupancy: enough that a patch is rarely missed (a
+# missed voxel only narrows M; the weights stay exact for the M that `in_band` tests).
+SAMPLES_PER_CELL_AREA = 8
+
+
+def _occupancy_by_samples(vertices, faces, lo: float, cell: float, resolution: int, radius: float) -> np.ndarray:
+    """Voxels holding an area sample of Σ, dilated by ⌈radius / cell⌉ voxels along each axis (a cube).
+
+    About a hundred times faster than `_occupancy_by_distance` (no closest-point queries): for meshes that
+    change every step, such as the augmented meshes of a shape space.
+    """
+    from deepcurrents.mesh_comparison import mesh_area, sample_surface
+
+    v, f = vertices.double().numpy(), faces.numpy()
+    n = max(1, int(SAMPLES_PER_CELL_AREA * mesh_area(v, f) / cell**2))
+    y, _ = sample_surface(v, f, n, seed=0)
+    ijk = np.clip(np.floor((y - lo) / cell).astype(np.int64), 0, resolution - 1)
+    grid = torch.zeros(1, 1, resolution, resolution, resolution)
+    grid[0, 0, ijk[:, 0], ijk[:, 1], ijk[:, 2]] = 1.0
+    k = int(np.ceil(radius / cell))
+    grid = torch.nn.functional.max_pool3d(grid, 2 * k + 1, stride=1, padding=k)
+    return grid.reshape(-1).numpy() > 0
+
+
+# How M is found: by distance (exact, ~1 s on the 64³ grid) or from area samples (~10 ms).
+OCCUPANCY_METHODS = {"distance": _occupancy_by_distance, "samples": _occupancy_by_samples}
+
+
 class NearSurfaceSampler:
     """Draws N points of U, a share `fraction` of them uniformly in the voxels near a mesh, with their weights.
 
@@ -34,23 +72,22 @@ class NearSurfaceSampler:
         fraction: β ∈ (0, 1): the share of points drawn near Σ.
         radius: a voxel belongs to M when its centre lies within radius + half its diagonal of Σ.
         resolution: cells per axis of the occupancy grid.
+        occupancy: how M is found, "distance" (voxel centres within radius + half a diagonal of Σ) or
+            "samples" (voxels holding an area sample, dilated; for meshes that change every step).
     """
 
     def __init__(self, vertices: torch.Tensor, faces: torch.Tensor, domain=(-1.0, 1.0), fraction: float = 0.5,
-                 radius: float = 0.05, resolution: int = OCCUPANCY_RESOLUTION):
+                 radius: float = 0.05, resolution: int = OCCUPANCY_RESOLUTION, occupancy: str = "distance"):
         if not 0 < fraction < 1:
             raise ConfigError(f"data.near_surface_fraction={fraction}: must be in [0, 1) (0 = uniform sampling)")
         if not radius > 0:
             raise ConfigError(f"data.near_surface_radius={radius}: must be positive")
-        from deepcurrents.riemannian_metric import closest_points_on_mesh
-
+        if occupancy not in OCCUPANCY_METHODS:
+            raise ConfigError(f"near-surface occupancy={occupancy!r}: one of {', '.join(OCCUPANCY_METHODS)}")
         lo, hi = (float(d) for d in domain)
         self.lo, self.hi, self.fraction = lo, hi, float(fraction)
         self.cell = (hi - lo) / resolution
-        axis = lo + self.cell * (np.arange(resolution) + 0.5)
-        centres = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), -1).reshape(-1, 3)
-        sqd, _, _ = closest_points_on_mesh(centres, vertices.numpy(), faces.numpy())
-        near = np.sqrt(np.maximum(sqd, 0)) <= radius + 0.5 * np.sqrt(3) * self.cell
+        near = OCCUPANCY_METHODS[occupancy](vertices, faces, lo, self.cell, resolution, radius)
         self.cells = torch.from_numpy(np.nonzero(near)[0])  # flat indices of M's voxels
         self.resolution = resolution
         if len(self.cells) == 0:

@@ -37,6 +37,7 @@ from deepcurrents.mesh_comparison import (
     DEFAULT_SAMPLES,
     boundary_error,
     compare_meshes,
+    mesh_area,
     sample_surface,
 )
 from deepcurrents.meshing import PAPER_PRUNE_DELTA, MeshingError, extract_surface
@@ -196,7 +197,8 @@ class ReconstructionStream(IterableDataset):
     def __init__(self, target: TargetSurface, points_per_step: int = 4000, surface_points_per_step: int = 4000,
                  domain=(-1.0, 1.0), boundary_weighted_fraction: float = PAPER_BOUNDARY_WEIGHTED_FRACTION,
                  boundary_sigma: float = PAPER_BOUNDARY_SIGMA, surface_eps=PAPER_SURFACE_EPS_RANGE, seed: int = 0,
-                 start: int = 0, near_surface_fraction: float = 0.0, near_surface_radius: float = 0.05):
+                 start: int = 0, near_surface_fraction: float = 0.0, near_surface_radius: float = 0.05,
+                 near_surface_occupancy: str = "distance"):
         self.target = target
         self.segments = target.segments()
         self.n, self.m = points_per_step, surface_points_per_step
@@ -209,7 +211,7 @@ class ReconstructionStream(IterableDataset):
             from deepcurrents.data.importance import NearSurfaceSampler
 
             self.near = NearSurfaceSampler(target.vertices, target.faces, self.domain, near_surface_fraction,
-                                           near_surface_radius)
+                                           near_surface_radius, occupancy=near_surface_occupancy)
 
     def _ambient_points(self, generator: torch.Generator) -> tuple[torch.Tensor, torch.Tensor | None]:
         """N points of U for the current loss and their importance weights (None: uniform, weight 1)."""
@@ -345,6 +347,13 @@ class ReconstructionData(pl.LightningDataModule):
         of a reconstruction is measured on its mesh). A current without a level set in the box gives an empty
         mesh and infinite distances, not an exception.
         """
+        return self.evaluate_with_mesh(field, out_dir, title, resolution, prune_delta, trim_outside_boundary,
+                                       mass_samples, adaptive)[0]
+
+    def evaluate_with_mesh(self, field, out_dir=None, title: str = "", resolution: int = 128,
+                           prune_delta: float = PAPER_PRUNE_DELTA, trim_outside_boundary: bool = True,
+                           mass_samples: int = 0, adaptive: bool = False) -> tuple[dict, tuple[np.ndarray, np.ndarray]]:
+        """`evaluate`, also returning the oriented reconstruction (vertices (V, 3), faces (F, 3))."""
         from deepcurrents.render import render_comparison
 
         was_training = field.training
@@ -366,7 +375,7 @@ class ReconstructionData(pl.LightningDataModule):
         metrics.update(compare_meshes(tv, tf, rv, rf, self.eval_samples, self.fscore_tau))
         metrics.update(boundary_error(rv, rf, seg.numpy()))
         metrics["oriented_normal_consistency"] = oriented_normal_consistency(field, t, rv, rf)
-        recon_area = float(_area(rv, rf))
+        recon_area = mesh_area(rv, rf)
         metrics.update(mesh_faces=len(rf), mesh_area=recon_area, target_area=float(t.face_areas.sum()))
         metrics["mesh_area_rel_error"] = recon_area / metrics["target_area"] - 1
         if out_dir is not None:
@@ -386,12 +395,4 @@ class ReconstructionData(pl.LightningDataModule):
                 writer.writeheader()
                 writer.writerow({"target": t.name, **metrics})
         field.train(was_training)
-        return metrics
-
-
-def _area(v: np.ndarray, f: np.ndarray) -> float:
-    if len(f) == 0:
-        return 0.0
-    tri = v[f]
-    return 0.5 * float(np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum())
-
+        return metrics, (rv, rf)

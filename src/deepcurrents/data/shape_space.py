@@ -10,6 +10,13 @@ that mesh's *augmented* geometry, plus what the conditioned field reads:
     loops           list of L tensors (Bt, b_i, 3): the augmented loops (the boundary encoders' input)
     shape_index     (Bt,) long: which identity code
 
+With ``interpolant_points`` P > 0 (the interpolant regulariser, `deepcurrents.objectives.ShapeSpaceObjective`)
+each item also names a random convex combination of itself and another item of the batch:
+
+    mix_partner     (Bt,) long: the other item (a position in the batch, never the item itself when Bt > 1)
+    mix_weight      (Bt,) λ ~ U[0, 1]: code and loops (1 − λ)·item + λ·partner
+    mix_points      (Bt, P, 3) uniform in U: where the interpolant's Euclidean mass is sampled
+
 The samples of step k depend on (seed, k) only (`deepcurrents.data.minimal.step_generator`), as in the other
 applications; with W DataLoader workers, worker i produces steps start + i, start + i + W, ..., so the
 augmentation runs in the workers while the main process trains. Under DDP with R processes, process r draws
@@ -19,7 +26,6 @@ step k from stream index k·R + r: every process gets its own meshes and points,
 from __future__ import annotations
 
 import logging
-from pathlib import Path
 
 import numpy as np
 import pytorch_lightning as pl
@@ -45,13 +51,14 @@ from deepcurrents.data.reconstruction import (
     TargetSurface,
     _face_normals,
 )
+from deepcurrents.data.sampling import uniform_box
 from deepcurrents.errors import ConfigError
 from deepcurrents.geometry.biot_savart import pad_segments
 from deepcurrents.mesh_comparison import DEFAULT_FSCORE_TAU
 from deepcurrents.models.shape_space import FixedCondition
 from deepcurrents.objectives import PAPER_SURFACE_EPS_RANGE
 from deepcurrents.riemannian_metric import PAPER_BOUNDARY_SIGMA, PAPER_BOUNDARY_WEIGHTED_FRACTION
-from deepcurrents.utils.atomic import write_metrics_json
+from deepcurrents.shape_space_measures import DEFAULT_SHARPNESS_RADIUS, DEFAULT_SHARPNESS_SAMPLES
 
 log = logging.getLogger(__name__)
 
@@ -83,14 +90,18 @@ class ShapeSpaceStream(IterableDataset):
     """
 
     def __init__(self, items: list[dict], shapes_per_batch: int, sample_kw: dict, augment: bool = True,
-                 aug_kw: dict | None = None, seed: int = 0, start: int = 0, rank: int = 0, world_size: int = 1):
+                 aug_kw: dict | None = None, seed: int = 0, start: int = 0, rank: int = 0, world_size: int = 1,
+                 interpolant_points: int = 0, interpolant_start_step: int = 0):
         self.items, self.bt, self.sample_kw = items, shapes_per_batch, sample_kw
+        self.interpolant_points, self.interpolant_start_step = int(interpolant_points), int(interpolant_start_step)
         self.rank, self.world_size = rank, world_size
         self.augment, self.aug_kw = augment, dict(aug_kw or {})
         self.seed, self.start = seed, start
 
     def augmented(self, i: int, generator: torch.Generator) -> TargetSurface:
         item = self.items[i]
+        if not self.augment and "harmonic_weights" not in item:  # a user's mesh (fitted as given)
+            return target_of(item)
         params = AugmentParams.identity(len(item["loops"]))
         kw = dict(self.aug_kw)
         max_extent = kw.pop("max_extent", DEFAULT_MAX_EXTENT)
@@ -99,7 +110,9 @@ class ShapeSpaceStream(IterableDataset):
         v = augment_vertices(item["vertices"], item["loops"], item["harmonic_weights"], params, max_extent)
         return target_of(item, v)
 
-    def sample(self, generator: torch.Generator) -> dict:
+    def sample(self, generator: torch.Generator, step: int | None = None) -> dict:
+        """The batch drawn with `generator`; the interpolant keys from `interpolant_start_step` on (a `step` of
+        None, outside the training stream, counts as past it)."""
         n = len(self.items)
         if self.bt <= n:
             pick = torch.randperm(n, generator=generator)[: self.bt]
@@ -109,19 +122,39 @@ class ShapeSpaceStream(IterableDataset):
         for i in pick.tolist():
             t = self.augmented(i, generator)
             parts.append(ReconstructionStream(t, **self.sample_kw).sample(generator))
-            loops.append([t.vertices[lp] for lp in t.loops])
+            own = self.items[i].get("encoder_loops")  # a user's mesh: its loops resampled (deepcurrents.user_mesh)
+            loops.append(list(own) if own is not None and not self.augment else [t.vertices[lp] for lp in t.loops])
         batch = {k: torch.cat([p[k] for p in parts]) for k in parts[0] if k != "segments"}
         batch["segments"] = pad_segments([p["segments"][0] for p in parts])
         batch["loops"] = [torch.stack([lp[k] for lp in loops]) for k in range(len(loops[0]))]
         batch["shape_index"] = pick
+        if self.interpolant_points > 0 and (step is None or step >= self.interpolant_start_step):
+            batch.update(self.interpolants(len(pick), generator))
         return batch
+
+    def interpolants(self, bt: int, generator: torch.Generator) -> dict:
+        """The mix_* keys of the module docstring for a batch of `bt` items."""
+        shift = 1 + torch.randint(max(bt - 1, 1), (bt,), generator=generator)  # 1 … bt−1: another item
+        partner = (torch.arange(bt) + shift) % bt if bt > 1 else torch.zeros(1, dtype=torch.long)
+        lo, hi = self.sample_kw.get("domain", (-1.0, 1.0))
+        points = uniform_box(self.interpolant_points, lo, hi, generator=generator, batch=bt)
+        return {"mix_partner": partner, "mix_weight": torch.rand(bt, generator=generator), "mix_points": points}
 
     def __iter__(self):
         info = get_worker_info()
         step, stride = (self.start, 1) if info is None else (self.start + info.id, info.num_workers)
         while True:
-            yield self.sample(step_generator(self.seed, step * self.world_size + self.rank))
+            yield self.sample(step_generator(self.seed, step * self.world_size + self.rank), step)
             step += stride
+
+
+def _all_or(shapes, everything: range, key: str) -> list[int]:
+    """A list of shape indices, or every index of `everything` for the string "all"."""
+    if isinstance(shapes, str):
+        if shapes != "all":
+            raise ShapeSpaceDataError(f"{key}={shapes!r}: a list of mesh indices or 'all'")
+        return list(everything)
+    return [int(i) for i in shapes]
 
 
 class _OneShape:
@@ -129,6 +162,7 @@ class _OneShape:
     evaluation is reused as is (meshing, orientation, Chamfer / F-score / boundary error, comparison.png)."""
 
     evaluate = ReconstructionData.evaluate
+    evaluate_with_mesh = ReconstructionData.evaluate_with_mesh
 
     def __init__(self, target: TargetSurface, mesh_bounds, eval_samples: int, fscore_tau: float):
         self.target, self.mesh_bounds = target, tuple(mesh_bounds)
@@ -150,6 +184,16 @@ class ShapeSpaceData(pl.LightningDataModule):
         heldout_shapes: meshes of the category (>= num_shapes) fitted by code optimisation with the network
             frozen (`deepcurrents.code_fitting`), then meshed and compared; fit_steps, fit_lr: that fit.
         seed, num_workers: sample stream seed; DataLoader workers doing the augmentation (0: main process).
+        near_surface_fraction, near_surface_radius: importance sampling of the current loss around each
+            augmented mesh (`deepcurrents.data.importance`, occupancy from area samples); 0: the paper's uniform.
+        interpolant_points: P > 0 adds the interpolant keys (see the module docstring) for the interpolant
+            regulariser of `ShapeSpaceObjective`; 0 (the paper): none. interpolant_start_step: the first step that
+            carries them (the data terms first form the training shapes' sheets: from step 0 the regulariser
+            wins and every shape collapses onto the minimal surface of its loops, measured on hands).
+        code_usage_pairs: pairs of training shapes [a, b] whose code usage and interpolant sharpness are measured
+            at the end of training (`deepcurrents.shape_space_evaluation`); sharpness_samples: points of each
+            sharpness estimate (0: skip the sharpness measures); sharpness_radius: the band counted as the sheet.
+        eval_shapes and heldout_shapes also take "all": every training mesh / every held-out mesh.
     """
 
     def __init__(self, root: str = "data/prepared", category: str = "hands", num_shapes: int = 100,
@@ -162,9 +206,13 @@ class ShapeSpaceData(pl.LightningDataModule):
                  mesh_bounds=DEFAULT_MESH_BOUNDS, eval_samples: int = DEFAULT_EVAL_SAMPLES,
                  fscore_tau: float = DEFAULT_FSCORE_TAU, eval_shapes=(0, 1), heldout_shapes=(),
                  fit_steps: int = DEFAULT_FIT_STEPS, fit_lr: float = DEFAULT_FIT_LR, seed: int = 0,
-                 num_workers: int = 0):
+                 num_workers: int = 0, near_surface_fraction: float = 0.0, near_surface_radius: float = 0.05,
+                 interpolant_points: int = 0, interpolant_start_step: int = 0, code_usage_pairs=(), sharpness_samples: int = DEFAULT_SHARPNESS_SAMPLES,
+                 sharpness_radius: float = DEFAULT_SHARPNESS_RADIUS):
         super().__init__()
         self.category = PreparedCategory(root, category, in_memory=False)
+        eval_shapes = _all_or(eval_shapes, range(num_shapes), "data.eval_shapes")
+        heldout_shapes = _all_or(heldout_shapes, range(num_shapes, len(self.category)), "data.heldout_shapes")
         if not 1 <= num_shapes <= len(self.category):
             raise ShapeSpaceDataError(f"data.num_shapes={num_shapes}: category {category} has {len(self.category)} "
                                       f"meshes (need 1 <= num_shapes <= {len(self.category)})")
@@ -179,6 +227,18 @@ class ShapeSpaceData(pl.LightningDataModule):
         if bad:
             raise ShapeSpaceDataError(f"data.heldout_shapes {bad} are not held-out meshes of {category} "
                                       f"({num_shapes}..{len(self.category) - 1})")
+        pairs = [tuple(int(i) for i in p) for p in (code_usage_pairs or ())]
+        bad = [list(p) for p in pairs if len(p) != 2 or p[0] == p[1] or not all(0 <= i < num_shapes for i in p)]
+        if bad:
+            raise ShapeSpaceDataError(f"data.code_usage_pairs {bad}: each pair must be two different training "
+                                      f"shapes (0..{num_shapes - 1})")
+        if interpolant_points < 0:
+            raise ShapeSpaceDataError(f"data.interpolant_points={interpolant_points}: must be >= 0 (0: off)")
+        if interpolant_start_step < 0:
+            raise ShapeSpaceDataError(f"data.interpolant_start_step={interpolant_start_step}: must be >= 0")
+        self.code_usage_pairs, self.interpolant_points = pairs, int(interpolant_points)
+        self.interpolant_start_step = int(interpolant_start_step)
+        self.sharpness_samples, self.sharpness_radius = int(sharpness_samples), float(sharpness_radius)
         self.heldout_shapes, self.fit_steps, self.fit_lr = [int(i) for i in heldout_shapes], fit_steps, fit_lr
         self.category_name, self.num_shapes, self.num_loops = category, num_shapes, num_loops
         self.items = [self.category[i] for i in range(num_shapes)]
@@ -188,13 +248,17 @@ class ShapeSpaceData(pl.LightningDataModule):
         self.sample_kw = {"points_per_step": points_per_shape, "surface_points_per_step": surface_points_per_shape,
                           "domain": tuple(domain), "boundary_weighted_fraction": boundary_weighted_fraction,
                           "boundary_sigma": boundary_sigma, "surface_eps": tuple(surface_eps)}
+        if near_surface_fraction > 0:  # the occupancy of every augmented mesh from area samples (~10 ms)
+            self.sample_kw.update(near_surface_fraction=near_surface_fraction, near_surface_radius=near_surface_radius,
+                                  near_surface_occupancy="samples")
         self.mesh_bounds, self.eval_samples, self.fscore_tau = tuple(mesh_bounds), eval_samples, fscore_tau
         self.eval_shapes = [int(i) for i in eval_shapes]
         self.seed, self.num_workers = seed, num_workers
 
     def stream(self, start: int = 0, rank: int = 0, world_size: int = 1) -> ShapeSpaceStream:
         return ShapeSpaceStream(self.items, self.shapes_per_batch, self.sample_kw, self.augment, self.aug_kw,
-                                self.seed, start, rank, world_size)
+                                self.seed, start, rank, world_size, self.interpolant_points,
+                                self.interpolant_start_step)
 
     def train_dataloader(self) -> DataLoader:
         t = self.trainer
@@ -215,52 +279,35 @@ class ShapeSpaceData(pl.LightningDataModule):
     def compare(self, field, item: dict, condition: torch.Tensor, label: str, out_dir=None, title: str = "",
                 **mesh_kw) -> dict:
         """Mesh one shape (condition (1, C)) and compare it with `item` (`ReconstructionData.evaluate`)."""
+        return self.compare_with_mesh(field, item, condition, label, out_dir, title, **mesh_kw)[0]
+
+    def compare_with_mesh(self, field, item: dict, condition: torch.Tensor, label: str, out_dir=None,
+                          title: str = "", **mesh_kw) -> tuple[dict, tuple[np.ndarray, np.ndarray]]:
+        """`compare`, also returning the decoded mesh (vertices (V, 3), faces (F, 3))."""
         target = target_of(item, name=f"{self.category_name}/{item['name']} ({label})")
         one = _OneShape(target, self.mesh_bounds, self.eval_samples, self.fscore_tau)
-        return one.evaluate(FixedCondition(field, condition), out_dir, title=title, **mesh_kw)
+        return one.evaluate_with_mesh(FixedCondition(field, condition), out_dir, title=title, **mesh_kw)
 
     def fit_heldout(self, field, index: int, steps: int | None = None, lr: float | None = None):
         """(condition (1, C), loss history) of held-out mesh `index` fitted with the network frozen."""
-        item = self.category[index]
+        return self.fit_item(field, self.category[index], steps, lr)
+
+    def fit_item(self, field, item: dict, steps: int | None = None, lr: float | None = None):
+        """(condition (1, C), loss history) of a mesh item (prepared, or `deepcurrents.user_mesh`'s with its
+        ``encoder_loops``) fitted by code optimisation with the network frozen."""
         kw = {k: v for k, v in self.sample_kw.items()}
         code, history = fit_code(field, item, kw, steps or self.fit_steps, lr or self.fit_lr, seed=self.seed)
         p = next(field.parameters())
+        loops = item.get("encoder_loops") or [item["vertices"][lp] for lp in item["loops"]]
         with torch.no_grad():
-            cond = field.condition(code[None], [item["vertices"][lp][None].to(p) for lp in item["loops"]])
+            cond = field.condition(code[None], [lp[None].to(p) for lp in loops])
         return cond, history
 
     def evaluate(self, field, out_dir=None, title: str = "", **mesh_kw) -> dict:
-        """Mesh `eval_shapes` from their codes (and `heldout_shapes` from fitted codes) and compare each with
-        its mesh (`ReconstructionData.evaluate`).
+        """Training fidelity, held-out fits, code usage and sharpness (`deepcurrents.shape_space_evaluation`).
 
-        Writes <out_dir>/shape<i>/ and heldout<i>/ {mesh.ply, comparison.png, metrics.json}; returns per-shape
-        metrics as ``shape<i>/<name>``, their means under the plain names, the held-out means under
-        ``heldout/<name>``, plus summary.json in out_dir.
+        Writes <out_dir>/shape<i>/ and heldout<i>/ {mesh.ply, comparison.png, metrics.json} and summary.json.
         """
-        was_training = field.training
-        field.eval()
-        metrics: dict = {}
-        groups = {"": [], "heldout/": []}
-        for i in self.eval_shapes:
-            sub = None if out_dir is None else Path(out_dir) / f"shape{i}"
-            m = self.compare(field, self.items[i], self.shape_condition(field, i), f"code {i}", sub, title, **mesh_kw)
-            groups[""].append(m)
-            metrics.update({f"shape{i}/{k}": v for k, v in m.items()})
-        for i in self.heldout_shapes:
-            cond, history = self.fit_heldout(field, i)
-            sub = None if out_dir is None else Path(out_dir) / f"heldout{i}"
-            m = self.compare(field, self.category[i], cond, f"held out, code fitted in {len(history)} steps", sub,
-                             title, **mesh_kw)
-            m["fit_loss_first"], m["fit_loss_last"] = history[0], history[-1]
-            groups["heldout/"].append(m)
-            metrics.update({f"heldout{i}/{k}": v for k, v in m.items()})
-        for prefix, ms in groups.items():
-            for k in (ms[0] if ms else {}):
-                vals = [m[k] for m in ms if isinstance(m.get(k), (int, float))]
-                if vals:
-                    metrics[prefix + k] = float(np.mean(vals))
-        if out_dir is not None:
-            Path(out_dir).mkdir(parents=True, exist_ok=True)
-            write_metrics_json(Path(out_dir) / "summary.json", metrics)
-        field.train(was_training)
-        return metrics
+        from deepcurrents.shape_space_evaluation import evaluate_shape_space
+
+        return evaluate_shape_space(self, field, out_dir, title, **mesh_kw)

@@ -39,19 +39,22 @@ class ShapeSpaceField(nn.Module):
         latent_dim: size of an identity code (paper: 256).
         boundary_channels: size of a boundary code (paper: 256); boundary_kernels: the encoder's kernels.
         code_std: std of the codes' initialisation (paper: 0.1).
+        code_lr_scale: the codes' learning rate as a multiple of the optimiser's (paper: 1).
     Shapes: forward x (Bt, N, 3), condition (Bt, C) → (Bt, N); C = latent_dim + num_loops·boundary_channels.
     """
 
     def __init__(self, encoding: nn.Module, width: int, hidden_layers: int, activation: str, num_shapes: int,
                  num_loops: int, latent_dim: int = PAPER_LATENT_DIM, boundary_channels: int = PAPER_BOUNDARY_CHANNELS,
                  boundary_kernels=PAPER_BOUNDARY_KERNELS, code_std: float = PAPER_CODE_STD, grad: str = "explicit",
-                 precision: str = "fp32", compile: bool = False):
+                 precision: str = "fp32", compile: bool = False, code_lr_scale: float = 1.0):
         super().__init__()
         if num_shapes < 1 or num_loops < 1:
             raise ValueError(f"a shape space needs num_shapes >= 1 and num_loops >= 1, got {num_shapes}, {num_loops}")
         self.num_shapes, self.num_loops, self.latent_dim = int(num_shapes), int(num_loops), int(latent_dim)
         self.codes = nn.Embedding(self.num_shapes, self.latent_dim)
         nn.init.normal_(self.codes.weight, 0.0, code_std)
+        if code_lr_scale != 1.0:  # the optimiser gives the codes lr × this (`CurrentModule.parameter_groups`)
+            self.codes.weight._lr_scale = float(code_lr_scale)
         self.boundary_encoders = nn.ModuleList(BoundaryEncoder(boundary_channels, boundary_kernels)
                                                for _ in range(self.num_loops))
         self.condition_dim = self.latent_dim + self.num_loops * boundary_channels

@@ -1,0 +1,204 @@
+"""Evaluation of a trained shape space, shared by the end of training, `src/evaluate_shape_space.py` and
+`src/interpolate.py`.
+
+For a `ShapeSpaceData` datamodule and its field:
+- **training fidelity**: every shape of `eval_shapes` decoded from its code at its own loops and compared with
+  its mesh (`ReconstructionData.evaluate`'s metrics), mean under the plain names and worst under ``worst/``;
+- **generalisation**: every mesh of `heldout_shapes` fitted by code optimisation (network frozen), mean under
+  ``heldout/`` and worst under ``heldout_worst/``;
+- for every pair (a, b) of `code_usage_pairs`: **code usage** (`deepcurrents.shape_space_measures.code_usage`,
+  at Γ_a and at Γ_b) and the **sharpness of interpolants** — the cells (code ½, Γ_a), (code a, Γ ½) and
+  (code ½, Γ ½) of the a → b grid — beside the sharpness of the training shapes a and b themselves.
+
+Summary keys: ``code_usage`` (mean over pairs), ``sharpness/train/<m>`` and ``sharpness/interp/<m>`` (means,
+m = mass_to_mesh_area, mass_near_mesh_share), ``sharpness/interp_to_train`` = the interpolants'
+mass_to_mesh_area over the training shapes' and ``sharpness/train_to_interp_near_share`` = the training shapes'
+near-mesh share over the interpolants' (both 1: interpolants as sharp as the data; larger: fuzzier).
+mass_to_mesh_area is below 1 while the jump of f across the sheet is still short of 4π·scale (early training).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from deepcurrents.utils.atomic import write_metrics_json
+
+log = logging.getLogger(__name__)
+
+# Metrics whose worst value over shapes is the largest (distances); the rest are scores (worst = smallest).
+DISTANCE_METRICS = ("chamfer_target_to_recon", "chamfer_recon_to_target", "chamfer_symmetric", "boundary_error")
+SCORE_METRICS = ("normal_consistency", "oriented_normal_consistency")
+SHARPNESS_KEYS = ("mass_to_mesh_area", "mass_near_mesh_share")
+# Mesh settings a cell is decoded with when the caller gives none (the run's `mesh.*` are usually passed).
+DEFAULT_CELL_RESOLUTION = 96
+
+
+def decode_surface(field, code: torch.Tensor, loops: list[torch.Tensor], mesh_bounds, resolution: int,
+                   prune_delta: float, trim_outside_boundary: bool = True, adaptive: bool = False):
+    """Mesh the shape decoded from `code` (latent_dim,) at `loops` [(b_i, 3)].
+
+    Returns (vertices (V, 3), faces (F, 3) oriented along −ω, the single-shape field, segments (S, 2, 3));
+    an empty mesh (logged) if the current has no surface in the box.
+    """
+    from deepcurrents.data.reconstruction import orient_like_current
+    from deepcurrents.geometry.biot_savart import loops_to_segments
+    from deepcurrents.meshing import MeshingError, extract_surface
+    from deepcurrents.models.shape_space import FixedCondition
+
+    p = next(field.parameters())
+    loops = [lp.to(p) for lp in loops]
+    with torch.no_grad():
+        one = FixedCondition(field, field.condition(code.to(p)[None], [lp[None] for lp in loops]))
+    seg = loops_to_segments(loops)
+    try:
+        surf = extract_surface(one, seg, resolution, tuple(mesh_bounds), prune_delta, trim_outside_boundary,
+                               boundary_vertices=torch.cat(loops), adaptive=adaptive)
+    except MeshingError as e:
+        log.warning("no surface: %s", e)
+        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64), one, seg
+    v = np.asarray(surf.mesh.vertices)
+    return v, orient_like_current(one, seg, v, np.asarray(surf.mesh.faces)), one, seg
+
+
+def cell_sharpness(one, seg: torch.Tensor, mesh: tuple, domain, samples: int, radius: float) -> dict:
+    """`sharpness` of one decoded shape (a single-shape field and its segments) against its mesh."""
+    from deepcurrents.shape_space_measures import field_omega, sharpness
+
+    return sharpness(field_omega(one, seg), *mesh, domain=domain, radius=radius, n=samples)
+
+
+def _summarise(metrics: dict, shapes: list[dict], mean_prefix: str, worst_prefix: str) -> None:
+    """Means of every numeric metric of `shapes` under mean_prefix, worst distances / scores under worst_prefix."""
+    for k in shapes[0] if shapes else {}:
+        vals = [m[k] for m in shapes if isinstance(m.get(k), (int, float)) and not isinstance(m.get(k), bool)]
+        if not vals:
+            continue
+        metrics[mean_prefix + k] = float(np.mean(vals))
+        if k in DISTANCE_METRICS or k.startswith("fscore") or k in SCORE_METRICS:
+            worst = max(vals) if k in DISTANCE_METRICS else min(vals)
+            metrics[worst_prefix + k] = float(worst)
+
+
+def _mean(vals: list[float]) -> float:
+    vals = [v for v in vals if math.isfinite(v)]
+    return float(np.mean(vals)) if vals else math.nan
+
+
+def evaluate_shape_space(dm, field, out_dir=None, title: str = "", resolution: int = DEFAULT_CELL_RESOLUTION,
+                         prune_delta: float = 5e-3, trim_outside_boundary: bool = True, mass_samples: int = 0,
+                         adaptive: bool = False) -> dict:
+    """The measures of the module docstring; `dm` is a `ShapeSpaceData`.
+
+    Writes <out_dir>/shape<i>/ and heldout<i>/ {mesh.ply, comparison.png, metrics.json} and summary.json;
+    returns per-shape metrics as ``shape<i>/<name>`` and ``heldout<i>/<name>``, per pair as ``pair<a>-<b>/…``,
+    plus the summary keys. `mass_samples` is accepted for the common protocol (sharpness has its own count).
+    """
+    from deepcurrents.shape_space_measures import code_usage
+
+    mesh_kw = {"resolution": resolution, "prune_delta": prune_delta, "trim_outside_boundary": trim_outside_boundary,
+               "adaptive": adaptive}
+    sharp_n, radius = dm.sharpness_samples, dm.sharpness_radius
+    domain = dm.sample_kw["domain"]
+    was_training = field.training
+    field.eval()
+    try:
+        metrics: dict = {}
+        train, heldout, decoded = [], [], {}  # decoded: training shape i → (mesh, sharpness)
+        for i in dm.eval_shapes:
+            sub = None if out_dir is None else Path(out_dir) / f"shape{i}"
+            cond = dm.shape_condition(field, i)
+            m, mesh = dm.compare_with_mesh(field, dm.items[i], cond, f"code {i}", sub, title, **mesh_kw)
+            decoded[i] = mesh
+            train.append(m)
+            metrics.update({f"shape{i}/{k}": v for k, v in m.items()})
+        for i in dm.heldout_shapes:
+            cond, history = dm.fit_heldout(field, i)
+            sub = None if out_dir is None else Path(out_dir) / f"heldout{i}"
+            m = dm.compare(field, dm.category[i], cond, f"held out, code fitted in {len(history)} steps", sub,
+                           title, **mesh_kw)
+            m["fit_loss_first"], m["fit_loss_last"] = history[0], history[-1]
+            heldout.append(m)
+            metrics.update({f"heldout{i}/{k}": v for k, v in m.items()})
+        _summarise(metrics, train, "", "worst/")
+        _summarise(metrics, heldout, "heldout/", "heldout_worst/")
+        usages, train_sharp, interp_sharp = [], [], []
+        for a, b in dm.code_usage_pairs:
+            pm = _pair_measures(field, dm, a, b, decoded, mesh_kw, sharp_n, radius, domain, code_usage)
+            metrics.update({f"pair{a}-{b}/{k}": v for k, v in pm.items()})
+            usages.append(pm["code_usage"])
+            for k in SHARPNESS_KEYS:
+                train_sharp += [(k, pm[f"train{j}/{k}"]) for j in (a, b) if f"train{j}/{k}" in pm]
+                interp_sharp += [(k, v) for key, v in pm.items() if key.startswith("cell") and key.endswith(k)]
+        if dm.code_usage_pairs:
+            metrics["code_usage"] = _mean(usages)
+        for name, group in (("train", train_sharp), ("interp", interp_sharp)):
+            for k in SHARPNESS_KEYS:
+                vals = [v for kk, v in group if kk == k]
+                if vals:
+                    metrics[f"sharpness/{name}/{k}"] = _mean(vals)
+        if "sharpness/train/mass_to_mesh_area" in metrics and "sharpness/interp/mass_to_mesh_area" in metrics:
+            metrics["sharpness/interp_to_train"] = (metrics["sharpness/interp/mass_to_mesh_area"]
+                                                    / metrics["sharpness/train/mass_to_mesh_area"])
+        if metrics.get("sharpness/interp/mass_near_mesh_share", 0) > 0 and "sharpness/train/mass_near_mesh_share" in metrics:
+            metrics["sharpness/train_to_interp_near_share"] = (metrics["sharpness/train/mass_near_mesh_share"]
+                                                               / metrics["sharpness/interp/mass_near_mesh_share"])
+        if out_dir is not None:
+            Path(out_dir).mkdir(parents=True, exist_ok=True)
+            write_metrics_json(Path(out_dir) / "summary.json", metrics)
+        return metrics
+    finally:
+        field.train(was_training)
+
+
+def _one_shape(field, dm, i: int):
+    """(single-shape field, segments) of training shape i at its own loops."""
+    from deepcurrents.geometry.biot_savart import loops_to_segments
+    from deepcurrents.models.shape_space import FixedCondition
+
+    item = dm.items[i]
+    return FixedCondition(field, dm.shape_condition(field, i)), loops_to_segments(
+        [item["vertices"][lp] for lp in item["loops"]])
+
+
+def _pair_measures(field, dm, a: int, b: int, decoded: dict, mesh_kw: dict, sharp_n: int, radius: float, domain,
+                   code_usage) -> dict:
+    """Code usage of shapes a, b and the sharpness of the training shapes and of three interpolated cells."""
+    p = next(field.parameters())
+    items = {j: dm.items[j] for j in (a, b)}
+    loops = {j: [items[j]["vertices"][lp].to(p) for lp in items[j]["loops"]] for j in (a, b)}
+    codes = {j: field.codes.weight.detach()[j] for j in (a, b)}
+    bounds = dm.mesh_bounds
+    out: dict = {}
+    own = {}
+    for j in (a, b):
+        if j in decoded:
+            own[j] = decoded[j]
+        else:
+            v, f, _, _ = decode_surface(field, codes[j], loops[j], bounds, **mesh_kw)
+            own[j] = (v, f)
+        if sharp_n:
+            one, seg = _one_shape(field, dm, j)
+            s = cell_sharpness(one, seg, own[j], domain, sharp_n, radius)
+            out.update({f"train{j}/{k}": s[k] for k in SHARPNESS_KEYS})
+    data = {j: (items[j]["vertices"].numpy(), items[j]["faces"].numpy()) for j in (a, b)}
+    ratios = []
+    for g, other in ((a, b), (b, a)):  # at Γ_g: code g (its own shape) against the other code
+        v, f, _, _ = decode_surface(field, codes[other], loops[g], bounds, **mesh_kw)
+        u = code_usage(own[g], (v, f), data[g], data[other], seed=dm.seed)
+        out.update({f"at{g}/{k}": val for k, val in u.items()})
+        ratios.append(u["code_usage"])
+    out["code_usage"] = _mean(ratios)
+    if sharp_n:
+        mid_code = 0.5 * (codes[a] + codes[b])
+        mid_loops = [0.5 * (la + lb) for la, lb in zip(loops[a], loops[b])]
+        for name, code, lps in (("cell_code_half", mid_code, loops[a]), ("cell_boundary_half", codes[a], mid_loops),
+                                ("cell_both_half", mid_code, mid_loops)):
+            v, f, one, seg = decode_surface(field, code, lps, bounds, **mesh_kw)
+            s = cell_sharpness(one, seg, (v, f), domain, sharp_n, radius)
+            out.update({f"{name}/{k}": s[k] for k in ("mesh_area", "mass_area", *SHARPNESS_KEYS)})
+    return out

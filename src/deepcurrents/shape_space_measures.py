@@ -1,0 +1,120 @@
+"""Measures of a shape space beyond the per-shape Chamfer: how sharp a decoded current is, and how much of the
+identity difference between two training shapes their codes carry.
+
+**Sharpness** of one decoded current ω (a training shape or an interpolated cell) against its extracted mesh Σ*:
+
+    mass_area            = ∫_U |ω| dx / (4π·scale)        (`deepcurrents.current.mass_to_area`)
+    mass_to_mesh_area    = mass_area / area(Σ*)            ≈ 1 for a sharp sheet, larger where mass is spread
+    mass_near_mesh_share = ∫_{d(x, Σ*) < r} |ω| / ∫_U |ω|  ≈ 1 for a sharp sheet, smaller for fuzz
+
+The integrals are split where the mass lives. The band B = {d(x, Σ*) < r} is sampled through the mesh:
+points y + t·n(y) with y area-uniform on Σ* and t uniform in (−r, r), each standing for 2r·area(Σ*)/n of volume
+(exact for a flat sheet; the curvature term is O(r/R) for curvature radius R ≫ r). The rest of U is sampled by
+scrambled Sobol points, keeping those farther than r from Σ*. A uniform draw alone would put a handful of its
+points in the band where a sharp current has nearly all its mass.
+
+**Code usage** of two training shapes a, b at a fixed boundary Γ:
+
+    usage = Chamfer(decode(z_a, Γ), decode(z_b, Γ)) / Chamfer(M_a, M_b)
+
+(symmetric Chamfer). 1: the codes carry all the identity difference of the two meshes; 0: the decoder ignores
+them and the shape follows Γ alone. Γ = Γ_a and Γ = Γ_b are both used and the two ratios averaged.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+
+from deepcurrents.current import mass_to_area
+from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE
+from deepcurrents.mesh_comparison import compare_meshes, face_normals, mesh_area, sample_surface
+from deepcurrents.riemannian_metric import closest_points_on_mesh
+
+# Half-width r of the band counted as "on the mesh": the surface loss's offset ε (0.02) — a current whose jump
+# is narrower than the surface loss's probe is as sharp as training asks it to be.
+DEFAULT_SHARPNESS_RADIUS = 0.02
+# Points of the band and of the rest of U: 2**15 each keeps the share's quadrature error below 1 % on the
+# constructed sheets of tests/test_shape_space_measures.py and costs ~1 s per cell for the CPU preset network.
+DEFAULT_SHARPNESS_SAMPLES = 2**15
+# Points per mesh for the Chamfer distances of code usage.
+DEFAULT_USAGE_SAMPLES = 20_000
+# Two training meshes closer than this (symmetric Chamfer) coincide: closest-point rounding is ~1e-16, and a
+# ratio to it would be noise.
+COINCIDENT_CHAMFER = 1e-9
+
+
+def sharpness(omega_fn, vertices: np.ndarray, faces: np.ndarray, domain=(-1.0, 1.0),
+              radius: float = DEFAULT_SHARPNESS_RADIUS, n: int = DEFAULT_SHARPNESS_SAMPLES, seed: int = 0,
+              scale: float = BIOT_SAVART_SCALE) -> dict:
+    """The sharpness measures of the module docstring for the current `omega_fn` against mesh (V, 3), (F, 3).
+
+    Args:
+        omega_fn: x (n, 3) float64 → ω(x) (n, 3) (any float dtype; no graph is needed).
+        domain: (lo, hi), U = [lo, hi]³. radius: r. n: points of the band and points of the rest of U, each.
+    Returns mass_area, mesh_area, mass_to_mesh_area, mass_near_mesh_share (NaN ratios for an empty mesh).
+    """
+    if radius <= 0 or n < 1:
+        raise ValueError(f"sharpness needs radius > 0 and n >= 1, got radius={radius}, n={n}")
+    v, f = np.asarray(vertices, np.float64), np.asarray(faces, np.int64)
+    lo, hi = domain
+    area = mesh_area(v, f)
+    sobol = torch.quasirandom.SobolEngine(3, scramble=True, seed=seed)
+    x = (lo + (hi - lo) * sobol.draw(n, dtype=torch.float64)).numpy()
+    if area > 0:
+        far = np.sqrt(np.maximum(closest_points_on_mesh(x, v, f)[0], 0)) >= radius
+    else:
+        far = np.ones(len(x), bool)
+    density = _norm(omega_fn, x)
+    far_mass = (hi - lo) ** 3 * float((density * far).sum()) / n
+    near_mass = 0.0
+    if area > 0:
+        y, face = sample_surface(v, f, n, seed)
+        t = radius * (2 * torch.quasirandom.SobolEngine(1, scramble=True, seed=seed + 1).draw(n, dtype=torch.float64)
+                      .numpy()[:, 0] - 1)
+        band = y + t[:, None] * face_normals(v, f)[face]
+        near_mass = 2 * radius * area * float(_norm(omega_fn, band).mean())
+    total = near_mass + far_mass
+    m_area = mass_to_area(total / (hi - lo) ** 3, (hi - lo) ** 3, scale)
+    return {"mass_area": m_area, "mesh_area": area,
+            "mass_to_mesh_area": m_area / area if area > 0 else math.nan,
+            "mass_near_mesh_share": near_mass / total if area > 0 and total > 0 else math.nan}
+
+
+def _norm(omega_fn, x: np.ndarray) -> np.ndarray:
+    """|ω| at x (n, 3) as float64 (n,)."""
+    with torch.no_grad():
+        w = omega_fn(torch.from_numpy(x))
+    return w.double().norm(dim=-1).cpu().numpy()
+
+
+def field_omega(field, segments: torch.Tensor, chunk: int = 16384):
+    """ω = ∇f + α of a single-surface field (e.g. `FixedCondition`) as the `omega_fn` of `sharpness`."""
+    from deepcurrents.meshing import current_at
+
+    p = next(iter(field.parameters()), None)
+    dtype = p.dtype if p is not None else torch.float32
+
+    def omega(x: torch.Tensor) -> torch.Tensor:
+        return current_at(field, x.to(dtype), segments.to(dtype), None, chunk)[2]
+
+    return omega
+
+
+def code_usage(decoded_a: tuple, decoded_b: tuple, mesh_a: tuple, mesh_b: tuple,
+               n_samples: int = DEFAULT_USAGE_SAMPLES, seed: int = 0) -> dict:
+    """The usage ratio of one fixed boundary: meshes are (vertices (V, 3), faces (F, 3)) pairs.
+
+    decoded_a, decoded_b: the shapes decoded from codes a and b at the same Γ; mesh_a, mesh_b: the two training
+    meshes. Returns decoded_chamfer, data_chamfer and code_usage (NaN if a decoded mesh is empty or the two
+    meshes coincide).
+    """
+    if min(len(decoded_a[1]), len(decoded_b[1])) == 0:
+        decoded = math.inf
+    else:
+        decoded = compare_meshes(*decoded_a, *decoded_b, n_samples, seed=seed)["chamfer_symmetric"]
+    data = compare_meshes(*mesh_a, *mesh_b, n_samples, seed=seed)["chamfer_symmetric"]
+    usage = decoded / data if data > COINCIDENT_CHAMFER and math.isfinite(decoded) else math.nan
+    return {"decoded_chamfer": decoded, "data_chamfer": data, "code_usage": usage}

@@ -1,0 +1,87 @@
+"""Measure a trained shape space: `python src/evaluate_shape_space.py ckpt=path/to/last.ckpt`.
+
+Training fidelity (every training shape decoded from its code: mean and worst Chamfer), generalisation (held-out
+meshes fitted by code optimisation with the network frozen: mean and worst), code usage and the sharpness of
+interpolants against that of the training shapes (`deepcurrents.shape_space_evaluation`). The config comes from
+the checkpoint; the options override its data.* settings for this evaluation only.
+
+Options (key=value): shapes (training shapes to decode: all, or e.g. 0,3; default all), heldout (held-out meshes
+to fit: all, none, or e.g. 8,9; default: the run's data.heldout_shapes), pairs (code-usage pairs, e.g. 0:3,1:5;
+default: the run's), fit_steps (the run's), sharpness_samples (the run's; 0 skips sharpness), resolution (the
+run's mesh.resolution), out (<ckpt dir>/../shape_space_eval). Writes per-shape folders and summary.json.
+"""
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives beside this script
+
+from deepcurrents.cli import parse_key_values, run_script
+from deepcurrents.errors import ConfigError
+
+KEYS = {"ckpt": "text", "shapes": "text", "heldout": "text", "pairs": "text", "fit_steps": "count",
+        "sharpness_samples": "index", "resolution": "resolution", "out": "text"}
+USAGE = "python src/evaluate_shape_space.py ckpt=path/to/last.ckpt [shapes=all heldout=8,9 pairs=0:3]"
+# The summary lines printed at the end (all keys are in summary.json).
+HEADLINE = ("chamfer_target_to_recon", "worst/chamfer_target_to_recon", "heldout/chamfer_target_to_recon",
+            "heldout_worst/chamfer_target_to_recon", "code_usage", "sharpness/train/mass_near_mesh_share",
+            "sharpness/interp/mass_near_mesh_share", "sharpness/train/mass_to_mesh_area",
+            "sharpness/interp/mass_to_mesh_area", "sharpness/interp_to_train", "boundary_error")
+
+
+def _indices(key: str, text: str):
+    """'all', 'none' or comma-separated non-negative integers."""
+    if text in ("all", "none"):
+        return "all" if text == "all" else []
+    try:
+        vals = [int(t) for t in text.split(",")]
+    except ValueError:
+        vals = None
+    if not vals or min(vals) < 0:
+        raise ConfigError(f"{key}={text!r}: must be all, none or comma-separated mesh indices (e.g. 0,3)")
+    return vals
+
+
+def _pairs(text: str) -> list[list[int]]:
+    out = []
+    for part in text.split(","):
+        a, sep, b = part.partition(":")
+        if not sep or not a.strip().isdigit() or not b.strip().isdigit():
+            raise ConfigError(f"pairs={text!r}: must be pairs of training shapes a:b, comma-separated (e.g. 0:3,1:5)")
+        out.append([int(a), int(b)])
+    return out
+
+
+def evaluate_shape_space(argv: list[str]) -> dict:
+    import hydra
+
+    from deepcurrents.checkpoint import load_shape_space
+
+    args = parse_key_values(argv, KEYS, ("ckpt",), USAGE)
+    ckpt = Path(args["ckpt"])
+    field, cfg = load_shape_space(ckpt)
+    over = {"num_workers": 0, "eval_shapes": _indices("shapes", args.get("shapes", "all"))}
+    if "heldout" in args:
+        over["heldout_shapes"] = _indices("heldout", args["heldout"])
+    if "pairs" in args:
+        over["code_usage_pairs"] = _pairs(args["pairs"])
+    for key in ("fit_steps", "sharpness_samples"):
+        if key in args:
+            over[key] = args[key]
+    dm = hydra.utils.instantiate(cfg.data, **over)
+    mesh = cfg.get("mesh") or {}
+    resolution = int(args.get("resolution", mesh.get("resolution", 128)))
+    out = Path(args.get("out") or ckpt.parent.parent / "shape_space_eval")
+    print(f"{ckpt}: {cfg.data.category}, {len(dm.eval_shapes)} training shapes, {len(dm.heldout_shapes)} held-out, "
+          f"pairs {dm.code_usage_pairs}, resolution {resolution} -> {out}")
+    metrics = dm.evaluate(field, out, title=ckpt.name, resolution=resolution,
+                          prune_delta=float(mesh.get("prune_delta", 5e-3)),
+                          trim_outside_boundary=bool(mesh.get("trim_outside_boundary", True)))
+    for k in HEADLINE:
+        if k in metrics:
+            print(f"  {k}: {metrics[k]:.6g}")
+    return metrics
+
+
+if __name__ == "__main__":
+    run_script(evaluate_shape_space, sys.argv[1:], __doc__)
