@@ -23,9 +23,9 @@ prep: install-data  ## prepare the default body-part datasets into data/prepared
 DEMO_STAMP := $(shell date +%Y-%m-%d_%H-%M-%S)
 DEMO_DIR ?= outputs/demo/$(DEMO_STAMP)
 
-demo: install-data  ## the main job: Anny hands -> a hand shape space sized for 2 CPU cores (~30 min) -> its Figure 5 grid
+demo: install-data  ## the main job: Anny hands -> a hand shape space on 2 CPU cores (13 min of training, ~25 min in all) -> its Figure 5 grid
 	$(PY) -m data_prep 'categories=[hands]'
-	$(PY) src/train.py +exp=hands_cpu hydra.run.dir=$(DEMO_DIR)
+	$(PY) src/train.py +exp=hands_demo hydra.run.dir=$(DEMO_DIR)
 	$(PY) src/interpolate.py ckpt=$(DEMO_DIR)/checkpoints/last.ckpt a=0 b=3
 
 demo-disk: install  ## a short minimal surface (the disk spanning a circle, a few minutes): outputs/demo/

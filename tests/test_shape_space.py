@@ -199,6 +199,26 @@ def test_cpu_presets_of_other_categories_keep_the_hands_cpu_budget(exp, loops, t
         assert OmegaConf.select(cfg, key) == OmegaConf.select(ref, key), key
 
 
+@pytest.mark.parametrize("exp,loops", [("hands_fast", 1), ("heads_fast", 1), ("feet_fast", 1), ("torsos_fast", 5)])
+def test_fast_presets_are_the_paper_objective_plus_the_documented_departures(exp, loops, tmp_path):
+    from conftest import compose_config
+
+    cfg = compose_config([f"+exp={exp}"], tmp_path / exp)
+    category = exp.removesuffix("_fast")
+    assert cfg.data.category == category and cfg.data.num_loops == cfg.model.num_loops == loops
+    assert cfg.task_name == f"shape_space_{category}_fast" and cfg.budget.train_seconds == 7200
+    assert cfg.scheduler._target_ == "deepcurrents.schedules.warmup_cosine" and "step_size" not in cfg.scheduler
+    assert cfg.scheduler.total_seconds == cfg.budget.train_seconds
+    assert cfg.objective._target_ == "deepcurrents.objectives.ShapeSpaceObjective" and cfg.objective.surface_loss
+    assert cfg.data.interpolant_points > 0 and cfg.loss_weights.interpolant_mass > 0
+    assert cfg.data.augment and cfg.data.rotation_deg == 10.0 and list(cfg.data.loop_scale) == [0.85, 1.15]
+    off = compose_config([f"+exp={exp}", "+ablation=no_interpolant_mass"], tmp_path / f"{exp}_off")
+    assert off.data.interpolant_points == 0
+    paper = compose_config([f"+exp={category}"], tmp_path / f"{exp}_paper")  # the published one is untouched
+    assert paper.objective._target_ == "deepcurrents.objectives.ReconstructionObjective"
+    assert paper.data.interpolant_points == 0 and paper.data.near_surface_fraction == 0 and paper.model.code_lr_scale == 1
+
+
 def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread):
     prepared_or_skip()
     from conftest import compose_config

@@ -48,7 +48,9 @@ class StepProgressBar(pl.callbacks.TQDMProgressBar):
 
     def on_train_epoch_start(self, trainer, *args) -> None:
         super().on_train_epoch_start(trainer, *args)
-        self.train_progress_bar.set_description(f"train steps (max {trainer.max_steps})")
+        budget = next((cb.budget for cb in trainer.callbacks if isinstance(cb, TrainingClock) and cb.budget), None)
+        limit = f"max {trainer.max_steps}" + ("" if budget is None else f" or {budget:g} s of training, whichever first")
+        self.train_progress_bar.set_description(f"train steps ({limit})")
 
 
 def _mesh_kw(resolution: int, prune_delta: float, trim_outside_boundary: bool, mass_samples: int,

@@ -1,0 +1,13 @@
+# @package _global_
+# `make demo`: hands_fast cut to a ~25-minute job on 2 CPU cores including set-up (issue 14): 13 minutes of
+# training, then an evaluation sized to match (every training hand, one held-out hand, one code-usage pair).
+defaults:
+  - hands_fast
+  - _self_
+task_name: shape_space_hands_demo
+budget:
+  train_seconds: 780
+data:
+  heldout_shapes: [8]
+  fit_steps: 100
+  code_usage_pairs: [[0, 3]]
