@@ -89,6 +89,23 @@ def test_shape_space_ablation_sweep_runs_and_tabulates(tmp_path):
     assert float(rows[0]["chamfer_target_to_recon"]) > 0
 
 
+def test_fast_shape_space_ablation_sweep_runs_with_and_without_the_interpolant_term(tmp_path):
+    _prepared_or_skip("hands")
+    tiny = [o for o in SHAPE_TINY if not o.startswith("data.eval_shapes")]
+    r = _sweep("ablation_shape_space_fast", *tiny, "data.eval_shapes=[0,1]",
+               "data.interpolant_start_step=0", "data.code_usage_pairs=[[0,1]]", "data.sharpness_samples=256",
+               "data.near_surface_fraction=0", "budget.train_seconds=null", "model.precision=fp32",
+               f"hydra.sweep.dir={tmp_path}")
+    assert r.returncode == 0, r.stderr[-4000:]
+    saved = [yaml.safe_load((tmp_path / str(j) / "config.yaml").read_text()) for j in (0, 1)]
+    assert saved[0]["data"]["interpolant_points"] > 0 and saved[1]["data"]["interpolant_points"] == 0
+    c = _script("collect_results.py", str(tmp_path))
+    assert c.returncode == 0, c.stderr
+    rows = _rows(tmp_path / "results.csv")
+    assert [(row["ablation"], row["status"]) for row in rows] == [("full", "ok"), ("no_interpolant_mass", "ok")]
+    assert all(0 < float(row["code_usage"]) < 10 for row in rows)
+
+
 def test_submitit_launcher_runs_jobs_in_processes_and_keeps_results_of_a_failed_sweep(tmp_path):
     """hydra/launcher=slurm and this local launcher share submitit's code path; one job fails on purpose."""
     r = _script("train.py", "-m", "hydra/launcher=local_processes", "boundary.name=trefoyl,circle", *MINIMAL_TINY,
