@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from deepcurrents.meshing import PAPER_PRUNE_DELTA
 from deepcurrents.utils.atomic import write_metrics_json
 
 log = logging.getLogger(__name__)
@@ -34,6 +35,8 @@ log = logging.getLogger(__name__)
 DISTANCE_METRICS = ("chamfer_target_to_recon", "chamfer_recon_to_target", "chamfer_symmetric", "boundary_error")
 SCORE_METRICS = ("normal_consistency", "oriented_normal_consistency")
 SHARPNESS_KEYS = ("mass_to_mesh_area", "mass_near_mesh_share")
+# The interpolated cells measured per pair: (code ½, Γ_a), (code a, Γ ½), (code ½, Γ ½).
+INTERPOLANT_CELLS = ("cell_code_half", "cell_boundary_half", "cell_both_half")
 # Mesh settings a cell is decoded with when the caller gives none (the run's `mesh.*` are usually passed).
 DEFAULT_CELL_RESOLUTION = 96
 
@@ -90,7 +93,7 @@ def _mean(vals: list[float]) -> float:
 
 
 def evaluate_shape_space(dm, field, out_dir=None, title: str = "", resolution: int = DEFAULT_CELL_RESOLUTION,
-                         prune_delta: float = 5e-3, trim_outside_boundary: bool = True, mass_samples: int = 0,
+                         prune_delta: float = PAPER_PRUNE_DELTA, trim_outside_boundary: bool = True, mass_samples: int = 0,
                          adaptive: bool = False) -> dict:
     """The measures of the module docstring; `dm` is a `ShapeSpaceData`.
 
@@ -108,7 +111,7 @@ def evaluate_shape_space(dm, field, out_dir=None, title: str = "", resolution: i
     field.eval()
     try:
         metrics: dict = {}
-        train, heldout, decoded = [], [], {}  # decoded: training shape i → (mesh, sharpness)
+        train, heldout, decoded = [], [], {}  # decoded: training shape i → its mesh (vertices, faces)
         for i in dm.eval_shapes:
             sub = None if out_dir is None else Path(out_dir) / f"shape{i}"
             cond = dm.shape_condition(field, i)
@@ -126,27 +129,26 @@ def evaluate_shape_space(dm, field, out_dir=None, title: str = "", resolution: i
             metrics.update({f"heldout{i}/{k}": v for k, v in m.items()})
         _summarise(metrics, train, "", "worst/")
         _summarise(metrics, heldout, "heldout/", "heldout_worst/")
-        usages, train_sharp, interp_sharp = [], [], []
+        usages, sharp = [], {(group, k): [] for group in ("train", "interp") for k in SHARPNESS_KEYS}
         for a, b in dm.code_usage_pairs:
             pm = _pair_measures(field, dm, a, b, decoded, mesh_kw, sharp_n, radius, domain, code_usage)
             metrics.update({f"pair{a}-{b}/{k}": v for k, v in pm.items()})
             usages.append(pm["code_usage"])
             for k in SHARPNESS_KEYS:
-                train_sharp += [(k, pm[f"train{j}/{k}"]) for j in (a, b) if f"train{j}/{k}" in pm]
-                interp_sharp += [(k, v) for key, v in pm.items() if key.startswith("cell") and key.endswith(k)]
+                sharp["train", k] += [pm[f"train{j}/{k}"] for j in (a, b) if f"train{j}/{k}" in pm]
+                sharp["interp", k] += [pm[f"{c}/{k}"] for c in INTERPOLANT_CELLS if f"{c}/{k}" in pm]
         if dm.code_usage_pairs:
             metrics["code_usage"] = _mean(usages)
-        for name, group in (("train", train_sharp), ("interp", interp_sharp)):
-            for k in SHARPNESS_KEYS:
-                vals = [v for kk, v in group if kk == k]
-                if vals:
-                    metrics[f"sharpness/{name}/{k}"] = _mean(vals)
+        for (group, k), vals in sharp.items():
+            if vals:
+                metrics[f"sharpness/{group}/{k}"] = _mean(vals)
         if "sharpness/train/mass_to_mesh_area" in metrics and "sharpness/interp/mass_to_mesh_area" in metrics:
             metrics["sharpness/interp_to_train"] = (metrics["sharpness/interp/mass_to_mesh_area"]
                                                     / metrics["sharpness/train/mass_to_mesh_area"])
-        if metrics.get("sharpness/interp/mass_near_mesh_share", 0) > 0 and "sharpness/train/mass_near_mesh_share" in metrics:
+        near = metrics.get("sharpness/interp/mass_near_mesh_share", 0)
+        if near > 0 and "sharpness/train/mass_near_mesh_share" in metrics:
             metrics["sharpness/train_to_interp_near_share"] = (metrics["sharpness/train/mass_near_mesh_share"]
-                                                               / metrics["sharpness/interp/mass_near_mesh_share"])
+                                                               / near)
         if out_dir is not None:
             Path(out_dir).mkdir(parents=True, exist_ok=True)
             write_metrics_json(Path(out_dir) / "summary.json", metrics)
@@ -196,8 +198,8 @@ def _pair_measures(field, dm, a: int, b: int, decoded: dict, mesh_kw: dict, shar
     if sharp_n:
         mid_code = 0.5 * (codes[a] + codes[b])
         mid_loops = [0.5 * (la + lb) for la, lb in zip(loops[a], loops[b])]
-        for name, code, lps in (("cell_code_half", mid_code, loops[a]), ("cell_boundary_half", codes[a], mid_loops),
-                                ("cell_both_half", mid_code, mid_loops)):
+        cells = dict(zip(INTERPOLANT_CELLS, ((mid_code, loops[a]), (codes[a], mid_loops), (mid_code, mid_loops))))
+        for name, (code, lps) in cells.items():
             v, f, one, seg = decode_surface(field, code, lps, bounds, **mesh_kw)
             s = cell_sharpness(one, seg, (v, f), domain, sharp_n, radius)
             out.update({f"{name}/{k}": s[k] for k in ("mesh_area", "mass_area", *SHARPNESS_KEYS)})

@@ -207,8 +207,8 @@ class ShapeSpaceData(pl.LightningDataModule):
                  fscore_tau: float = DEFAULT_FSCORE_TAU, eval_shapes=(0, 1), heldout_shapes=(),
                  fit_steps: int = DEFAULT_FIT_STEPS, fit_lr: float = DEFAULT_FIT_LR, seed: int = 0,
                  num_workers: int = 0, near_surface_fraction: float = 0.0, near_surface_radius: float = 0.05,
-                 interpolant_points: int = 0, interpolant_start_step: int = 0, code_usage_pairs=(), sharpness_samples: int = DEFAULT_SHARPNESS_SAMPLES,
-                 sharpness_radius: float = DEFAULT_SHARPNESS_RADIUS):
+                 interpolant_points: int = 0, interpolant_start_step: int = 0, code_usage_pairs=(),
+                 sharpness_samples: int = DEFAULT_SHARPNESS_SAMPLES, sharpness_radius: float = DEFAULT_SHARPNESS_RADIUS):
         super().__init__()
         self.category = PreparedCategory(root, category, in_memory=False)
         eval_shapes = _all_or(eval_shapes, range(num_shapes), "data.eval_shapes")
@@ -239,7 +239,7 @@ class ShapeSpaceData(pl.LightningDataModule):
         self.code_usage_pairs, self.interpolant_points = pairs, int(interpolant_points)
         self.interpolant_start_step = int(interpolant_start_step)
         self.sharpness_samples, self.sharpness_radius = int(sharpness_samples), float(sharpness_radius)
-        self.heldout_shapes, self.fit_steps, self.fit_lr = [int(i) for i in heldout_shapes], fit_steps, fit_lr
+        self.heldout_shapes, self.fit_steps, self.fit_lr = heldout_shapes, fit_steps, fit_lr
         self.category_name, self.num_shapes, self.num_loops = category, num_shapes, num_loops
         self.items = [self.category[i] for i in range(num_shapes)]
         self.shapes_per_batch, self.augment = shapes_per_batch, augment
@@ -252,7 +252,7 @@ class ShapeSpaceData(pl.LightningDataModule):
             self.sample_kw.update(near_surface_fraction=near_surface_fraction, near_surface_radius=near_surface_radius,
                                   near_surface_occupancy="samples")
         self.mesh_bounds, self.eval_samples, self.fscore_tau = tuple(mesh_bounds), eval_samples, fscore_tau
-        self.eval_shapes = [int(i) for i in eval_shapes]
+        self.eval_shapes = eval_shapes
         self.seed, self.num_workers = seed, num_workers
 
     def stream(self, start: int = 0, rank: int = 0, world_size: int = 1) -> ShapeSpaceStream:
