@@ -4,7 +4,7 @@ PY ?= python
 # run `make install TORCH_SPEC=` to keep it.
 TORCH_SPEC ?= torch==2.13.0
 
-.PHONY: help install install-data prep demo demo-disk train test test-full bench figures lint clean
+.PHONY: help install install-data install-browser prep demo demo-disk train view test test-full bench figures lint clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-12s %s\n", $$1, $$2}'
@@ -15,6 +15,15 @@ install:  ## install torch (CPU build), the package and the test tools
 
 install-data: install  ## also install the default dataset source (anny)
 	$(PY) -m pip install -q -e ".[data]"
+
+# Debian's Chromium for the viewer's browser test (apt; as root, or through sudo). playwright drives it and never
+# downloads a browser of its own.
+install-browser: install  ## install the system Chromium the viewer's browser test drives (Debian: apt)
+	@command -v chromium >/dev/null 2>&1 || { \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get install -y -q chromium >/dev/null 2>&1 || \
+	  { $$SUDO apt-get update -q >/dev/null && $$SUDO apt-get install -y -q chromium >/dev/null; } || \
+	  echo "install-browser: could not install chromium with apt; the browser test will be skipped"; }
 
 prep: install-data  ## prepare the default body-part datasets into data/prepared
 	$(PY) -m data_prep
@@ -34,11 +43,16 @@ demo-disk: install  ## a short minimal surface (the disk spanning a circle, a fe
 train: install  ## python src/train.py with ARGS, e.g. make train ARGS="+exp=minimal_trefoil"
 	$(PY) src/train.py $(ARGS)
 
-test: install-data  ## the test suite (CPU, a few minutes); prepares the default data first (no-op if done)
+view: install  ## the browser viewer of a checkpoint: make view CKPT=outputs/.../checkpoints/last.ckpt [ARGS="port=8081"]
+	@test -n "$(CKPT)" || { echo "make view: give CKPT=<run>/checkpoints/last.ckpt"; exit 2; }
+	$(PY) -m pip install -q -e ".[viewer]"
+	$(PY) src/view.py ckpt=$(CKPT) $(ARGS)
+
+test: install-data install-browser  ## the test suite (CPU, a few minutes); prepares the default data first (no-op if done)
 	$(PY) -m data_prep
 	$(PY) -m pytest -q -m "not slow"
 
-test-full: install-data  ## every test, slow ones included
+test-full: install-data install-browser  ## every test, slow ones included
 	$(PY) -m data_prep
 	$(PY) -m pytest -q
 

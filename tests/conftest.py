@@ -33,3 +33,31 @@ def one_thread():
     torch.set_num_threads(1)
     yield
     torch.set_num_threads(n)
+
+
+# A shape space trained for 2 steps on 3 hands with a tiny network (seconds): for the tools that read checkpoints.
+TINY_SHAPE_SPACE = ["+exp=hands", "data.num_shapes=3", "data.shapes_per_batch=2", "data.points_per_shape=128",
+                    "data.surface_points_per_shape=128", "data.num_workers=0", "data.eval_samples=2000",
+                    "data.eval_shapes=[0]", "model.encoding.num_frequencies=16", "model.width=16",
+                    "model.hidden_layers=2", "model.latent_dim=8", "model.boundary_channels=8", "mesh.resolution=24",
+                    "trainer.max_steps=2", "data.heldout_shapes=[3]", "data.fit_steps=3"]
+
+
+@pytest.fixture(scope="session")
+def tiny_shape_space_ckpt(tmp_path_factory):
+    """checkpoints/last.ckpt of a `TINY_SHAPE_SPACE` run (skips without data/prepared/hands)."""
+    import torch
+
+    repo = Path(CONF_DIR).parent
+    if not (repo / "data" / "prepared" / "hands" / "manifest.json").is_file():
+        pytest.skip("data/prepared/hands missing: run `python -m data_prep` (make prep)")
+    from deepcurrents.training import train
+
+    run = tmp_path_factory.mktemp("tiny_shape_space") / "run"
+    n = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        train(compose_config([f"paths.root_dir={repo}", *TINY_SHAPE_SPACE], run))
+    finally:
+        torch.set_num_threads(n)
+    return run / "checkpoints" / "last.ckpt"

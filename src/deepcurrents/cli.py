@@ -74,10 +74,13 @@ def _numeric(cast, ok):
     return lambda s: v if (v := _number(s, cast)) is not None and ok(v) else None
 
 
+MAX_PORT = 65535  # TCP ports are 16-bit
+
 # Kinds of checkpoint-tool arguments: (parse the text or None, what is allowed).
 ARGUMENT_KINDS = {
     "count": (_numeric(int, lambda v: v > 0), "a positive integer"),
     "index": (_numeric(int, lambda v: v >= 0), "a non-negative integer"),
+    "port": (_numeric(int, lambda v: 0 <= v <= MAX_PORT), f"a TCP port in [0, {MAX_PORT}] (0: any free port)"),
     "samples": (_numeric(int, lambda v: 0 <= v <= MAX_MASS_SAMPLES), f"an integer in [0, {MAX_MASS_SAMPLES}]"),
     "resolution": (_numeric(int, lambda v: v >= MIN_MESH_RESOLUTION), f"an integer >= {MIN_MESH_RESOLUTION}"),
     "rate": (_numeric(float, lambda v: v > 0), "a positive number"),

@@ -42,12 +42,15 @@ class ExtractedSurface:
     """The extracted open surface and what it was cut from.
 
     mesh: the pruned surface. level: s. omega_norm: |ω| at the pruned mesh's vertices.
+    removed: with `keep_removed`, the rest of the level set (trimmed outside Γ, then pruned at |ω| < δ), cut
+    along the same curves, so that mesh and removed together are the level set; else None.
     """
 
     mesh: trimesh.Trimesh
     level: float
     omega_norm: np.ndarray
     level_set_faces: int
+    removed: trimesh.Trimesh | None = None
 
 
 # Marching cubes holds the float32 grid plus work arrays of about the same size (measured: ≈ 4 grids).
@@ -164,7 +167,7 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds
                     prune_delta: float = PAPER_PRUNE_DELTA, trim_outside_boundary: bool = True,
                     trim_radius: float = DEFAULT_TRIM_RADIUS, condition: torch.Tensor | None = None,
                     boundary_vertices: torch.Tensor | None = None, chunk: int = DEFAULT_CHUNK,
-                    adaptive: bool = False) -> ExtractedSurface:
+                    adaptive: bool = False, keep_removed: bool = False) -> ExtractedSurface:
     """Mesh the surface a current ∇f + α_Γ represents.
 
     Args:
@@ -177,6 +180,7 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds
         adaptive: evaluate f at full resolution only near the level set (`evaluate_near_level`; the
             resolution is rounded up by `adaptive_resolution`): 256³ costs about 1.5× what 128³ costs densely;
             parts thinner than about two fine cells' worth of coarse grid may be missed (see ADAPTIVE_COARSENING).
+        keep_removed: also return the trimmed and pruned parts of the level set (`ExtractedSurface.removed`).
     Returns:
         `ExtractedSurface`; raises `MeshingError` when f has no level set at s inside the box.
     """
@@ -219,11 +223,24 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds
     _, grad_f, omega = current(v)
     omega_norm = omega.norm(dim=-1)
     omega_np = omega_norm.cpu().numpy().astype(np.float64)
+    removed = []  # (vertices, faces) of each cut-away part, with keep_removed
+
+    def cut(verts, faces, keep, omega_np):
+        if keep_removed:
+            removed.append(clip_mesh(verts, faces, -keep)[:2])
+        return clip_mesh(verts, faces, keep, (omega_np,))
+
     if trim_outside_boundary:
         normals = grad_f / grad_f.norm(dim=-1, keepdim=True).clamp_min(1e-30)
         side = side_of_boundary(v, normals, segments, trim_radius).cpu().numpy()
-        verts, faces, (omega_np,) = clip_mesh(verts, faces, side, (omega_np,))
+        verts, faces, (omega_np,) = cut(verts, faces, side, omega_np)
     if prune_delta > 0:
-        verts, faces, (omega_np,) = clip_mesh(verts, faces, omega_np - prune_delta, (omega_np,))
+        verts, faces, (omega_np,) = cut(verts, faces, omega_np - prune_delta, omega_np)
     mesh = trimesh.Trimesh(verts, faces, process=False)
-    return ExtractedSurface(mesh, level, omega_np, n_level_set_faces)
+    rest = None
+    if keep_removed:
+        offsets = np.cumsum([0] + [len(rv) for rv, _ in removed])
+        rest = trimesh.Trimesh(np.concatenate([rv for rv, _ in removed]) if removed else np.zeros((0, 3)),
+                               np.concatenate([rf + o for (_, rf), o in zip(removed, offsets)]) if removed
+                               else np.zeros((0, 3), np.int64), process=False)
+    return ExtractedSurface(mesh, level, omega_np, n_level_set_faces, rest)

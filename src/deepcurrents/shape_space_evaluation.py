@@ -41,6 +41,19 @@ INTERPOLANT_CELLS = ("cell_code_half", "cell_boundary_half", "cell_both_half")
 DEFAULT_CELL_RESOLUTION = 96
 
 
+def fixed_shape(field, code: torch.Tensor, loops: list[torch.Tensor]):
+    """The single-shape field of `code` (latent_dim,) at `loops` [(b_i, 3)]: (`FixedCondition` field, segments of
+    the loops (S, 2, 3), the loops in the field's dtype)."""
+    from deepcurrents.geometry.biot_savart import loops_to_segments
+    from deepcurrents.models.shape_space import FixedCondition
+
+    p = next(field.parameters())
+    loops = [torch.as_tensor(lp).to(p) for lp in loops]
+    with torch.no_grad():
+        one = FixedCondition(field, field.condition(code.to(p)[None], [lp[None] for lp in loops]))
+    return one, loops_to_segments(loops), loops
+
+
 def decode_surface(field, code: torch.Tensor, loops: list[torch.Tensor], mesh_bounds, resolution: int,
                    prune_delta: float, trim_outside_boundary: bool = True, adaptive: bool = False):
     """Mesh the shape decoded from `code` (latent_dim,) at `loops` [(b_i, 3)].
@@ -49,15 +62,9 @@ def decode_surface(field, code: torch.Tensor, loops: list[torch.Tensor], mesh_bo
     an empty mesh (logged) if the current has no surface in the box.
     """
     from deepcurrents.data.reconstruction import orient_like_current
-    from deepcurrents.geometry.biot_savart import loops_to_segments
     from deepcurrents.meshing import MeshingError, extract_surface
-    from deepcurrents.models.shape_space import FixedCondition
 
-    p = next(field.parameters())
-    loops = [lp.to(p) for lp in loops]
-    with torch.no_grad():
-        one = FixedCondition(field, field.condition(code.to(p)[None], [lp[None] for lp in loops]))
-    seg = loops_to_segments(loops)
+    one, seg, loops = fixed_shape(field, code, loops)
     try:
         surf = extract_surface(one, seg, resolution, tuple(mesh_bounds), prune_delta, trim_outside_boundary,
                                boundary_vertices=torch.cat(loops), adaptive=adaptive)

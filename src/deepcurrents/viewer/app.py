@@ -1,0 +1,367 @@
+"""The browser viewer of a checkpoint, on viser (the web viewer nerfstudio is built on): a local server, the
+scene and the controls in the page, meshing on a background worker (`deepcurrents.viewer.worker`).
+
+Every change of a control submits a job: the surface at the coarse resolution (dense, fast), then at the fine
+one (adaptive: fine only near the level set), each shown when it is ready unless a newer change replaced it.
+Each surface shown is also reported on stdout as one JSON line, ``viewer-event {...}`` (what the browser test
+and the latency benchmark read).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from deepcurrents.validation import MIN_MESH_RESOLUTION
+from deepcurrents.viewer.loop_edit import DEFAULT_CONTROL_POINTS, LoopEdit, control_indices, direction_colors
+from deepcurrents.viewer.views import CurrentView, ShapeSpaceView, ViewMesh, slice_colors
+from deepcurrents.viewer.worker import LatestWins
+
+# The first answer to a change: 48³ dense meshes the hands_fast network in ~0.5 s on 2 cores.
+DEFAULT_COARSE_RESOLUTION = 48
+# The answer that follows: 128³ adaptive, ~1.7 s for the same network (docs/results.md § viewer).
+DEFAULT_FINE_RESOLUTION = 128
+# The top of the page's resolution control: 256³ adaptive takes ~5 s for the hands_fast network on 2 cores.
+MAX_FINE_RESOLUTION = 256
+# Pixels per side of the slice image, coarse then fine (the slice costs n² evaluations of ω).
+SLICE_PIXELS = (48, 160)
+# Drawing: the loops' thickness and the arrows marking their direction, as fractions of the mesh box's width.
+LOOP_THICKNESS = 0.004
+ARROWS_PER_LOOP = 4
+SURFACE_COLOR, REMOVED_COLOR, TARGET_COLOR = (222, 170, 140), (150, 150, 160), (90, 170, 110)
+# Limits of the per-loop controls (the §5.3 augmentation draws scales in [0.85, 1.15] and rotations of ±10°:
+# the controls go beyond it, to show where the shape space stops following).
+SCALE_RANGE, ROTATION_RANGE_DEG = (0.5, 1.5), 45.0
+
+
+def emit(event: str, **fields) -> None:
+    """One machine-readable line on stdout (see the module docstring)."""
+    print("viewer-event " + json.dumps({"event": event, "time": time.time(), **fields}), flush=True)
+
+
+class Viewer:
+    """The viewer of one `CurrentView` on a viser server (started by the constructor; `serve_forever` blocks)."""
+
+    def __init__(self, view: CurrentView, host: str = "127.0.0.1", port: int = 8080,
+                 coarse: int = DEFAULT_COARSE_RESOLUTION, fine: int = DEFAULT_FINE_RESOLUTION,
+                 out_dir: Path | None = None):
+        import viser
+
+        self.view, self.coarse = view, coarse
+        self.state = view.default_state()
+        self.out_dir = Path(out_dir) if out_dir else view.ckpt.resolve().parent.parent / "view"
+        self.requested_port = port
+        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        try:
+            self._start(fine)
+        except BaseException:
+            if hasattr(self, "worker"):
+                self.worker.close()
+            self.server.stop()  # no server left running behind an error
+            raise
+
+    def _start(self, fine: int) -> None:
+        view = self.view
+        self.worker = LatestWins(on_error=self._job_failed)
+        self.shown: ViewMesh | None = None
+        self.mesh_count = 0
+        self.saved = 0
+        self._lock = threading.Lock()
+        lo, hi = view.bounds
+        self.width = hi - lo
+        self.server.scene.set_up_direction("+z")
+        self.server.initial_camera.position = (0.45 * self.width, -0.75 * self.width, 0.35 * self.width)
+        self.server.initial_camera.look_at = (0.0, 0.0, 0.0)
+        self._build_gui(fine)
+        self._draw_target()
+        self.request_surface()
+
+    # --- the page -------------------------------------------------------------------------------------------
+    def _build_gui(self, fine: int) -> None:
+        gui, v = self.server.gui, self.view
+        gui.configure_theme(control_width="large")
+        gui.add_markdown(f"**{v.name}** · {v.kind}  \n`{v.ckpt}`")
+        self.status = gui.add_markdown("meshing …")
+        with gui.add_folder("Surface"):
+            self.show_removed = gui.add_checkbox("Pruned / trimmed parts", False,
+                                                 hint="the rest of the level set: |ω| < δ, and the rim outside Γ")
+            self.show_target = gui.add_checkbox("Target mesh", False, disabled=v.target(self.state) is None)
+            self.show_loops = gui.add_checkbox("Boundary loops", True, hint="coloured blue → red along their direction")
+            self.fine = gui.add_slider("Fine resolution", MIN_MESH_RESOLUTION, max(fine, MAX_FINE_RESOLUTION), 1, fine)
+            self.adaptive = gui.add_checkbox("Adaptive fine pass", True, hint="fine grid only near the level set")
+            self.save = gui.add_button("Save mesh (.ply) + screenshot")
+        with gui.add_folder("Slice"):
+            self.show_slice = gui.add_checkbox("Show slice", False)
+            self.slice_axis = gui.add_dropdown("Normal axis", ("x", "y", "z"), initial_value="y")
+            lo, hi = v.bounds
+            self.slice_offset = gui.add_slider("Offset", lo, hi, self.width / 200, 0.0)
+            self.slice_quantity = gui.add_dropdown("Quantity", ("|ω| (log)", "f − s"), initial_value="|ω| (log)")
+        for h in (self.show_removed, self.show_target, self.show_loops):
+            h.on_update(lambda _: self._apply_visibility())
+        self.fine.on_update(lambda _: self.request_surface())
+        self.adaptive.on_update(lambda _: self.request_surface())
+        for h in (self.show_slice, self.slice_axis, self.slice_offset, self.slice_quantity):
+            h.on_update(lambda _: self.request_slice())
+        self.save.on_click(self._save)
+        if isinstance(v, ShapeSpaceView):
+            self._build_shape_space_gui()
+        if v.run_metrics:
+            with gui.add_folder("Run metrics", expand_by_default=False):
+                rows = "\n".join(f"| {k} | {x:.5g} |" for k, x in list(v.run_metrics.items())[:16])
+                gui.add_markdown(f"| metric | value |\n|---|---:|\n{rows}")
+
+    def _build_shape_space_gui(self) -> None:
+        gui, v, s = self.server.gui, self.view, self.state
+        with gui.add_folder("Shape space"):
+            self.shape_a = gui.add_dropdown("Shape A", tuple(v.shapes), initial_value=s.shape_a)
+            self.shape_b = gui.add_dropdown("Shape B", tuple(v.shapes), initial_value=s.shape_b)
+            self.code_t = gui.add_slider("Code blend A → B", 0.0, 1.0, 0.05, 0.0)
+            self.boundary_t = gui.add_slider("Boundary blend A → B", 0.0, 1.0, 0.05, 0.0)
+        with gui.add_folder("Loop edits"):
+            self.loop = gui.add_dropdown("Loop", tuple(f"loop {i}" for i in range(v.num_loops)), initial_value="loop 0")
+            self.scale = gui.add_slider("Scale", *SCALE_RANGE, 0.01, 1.0)
+            r = ROTATION_RANGE_DEG
+            self.rotate = gui.add_vector3("Rotate (deg)", (0.0, 0.0, 0.0), min=(-r, -r, -r), max=(r, r, r), step=1.0)
+            d = 0.25 * self.width
+            self.translate = gui.add_vector3("Translate", (0.0, 0.0, 0.0), min=(-d, -d, -d), max=(d, d, d),
+                                             step=self.width / 200)
+            self.drag = gui.add_checkbox("Drag control points", False,
+                                         hint=f"{DEFAULT_CONTROL_POINTS} handles on the loop; drag one to bend it")
+            self.reset = gui.add_button("Reset this loop")
+        for h in (self.shape_a, self.shape_b, self.code_t, self.boundary_t):
+            h.on_update(lambda _: self._shape_changed())
+        for h in (self.scale, self.rotate, self.translate):
+            h.on_update(lambda _: self._edit_changed())
+        self.loop.on_update(lambda _: self._loop_selected())
+        self.drag.on_update(lambda _: self._draw_controls())
+        self.reset.on_click(lambda _: self._reset_loop())
+        self._handles: list = []
+
+    # --- controls → state -------------------------------------------------------------------------------------
+    def _loop_index(self) -> int:
+        return int(self.loop.value.split()[-1])
+
+    def _shape_changed(self) -> None:
+        s = self.state
+        s.shape_a, s.shape_b = self.shape_a.value, self.shape_b.value
+        s.code_t, s.boundary_t = float(self.code_t.value), float(self.boundary_t.value)
+        self._draw_target()
+        self._draw_controls()
+        self.request_surface()
+
+    def _edit_changed(self) -> None:
+        e = self.state.edits[self._loop_index()]
+        e.scale, e.rotate_deg, e.translate = float(self.scale.value), tuple(self.rotate.value), tuple(self.translate.value)
+        self._draw_controls()
+        self.request_surface()
+
+    def _loop_selected(self) -> None:
+        e = self.state.edits[self._loop_index()]
+        self.scale.value, self.rotate.value, self.translate.value = e.scale, e.rotate_deg, e.translate
+        self._draw_controls()
+
+    def _reset_loop(self) -> None:
+        self.state.edits[self._loop_index()] = LoopEdit()
+        self._loop_selected()
+        self.request_surface()
+
+    def _draw_controls(self) -> None:
+        """The control-point gizmos of the selected loop (when dragging is on), at the edited loop's controls."""
+        for h in self._handles:
+            h.remove()
+        self._handles = []
+        if not self.drag.value:
+            return
+        i = self._loop_index()
+        edit = self.state.edits[i]
+        unedited = self.view.blended_loops(self._state_without_edit(i))[i]
+        controls = control_indices(len(unedited), DEFAULT_CONTROL_POINTS, unedited)
+        at = self.view.blended_loops(self.state)[i][controls]
+        for k, p in enumerate(at):
+            h = self.server.scene.add_transform_controls(f"/controls/{k}", scale=0.06 * self.width,
+                                                         disable_rotations=True, position=tuple(p))
+            start = p - edit.control_offsets[k]
+
+            def moved(_, k=k, h=h, start=start, loop=i):
+                # the drag's displacement relative to where the handle sat without this control's offset
+                self.state.edits[loop].control_offsets[k] = np.asarray(h.position) - start
+                self.request_surface()
+
+            h.on_update(moved)
+            self._handles.append(h)
+
+    def _state_without_edit(self, i: int):
+        import copy
+
+        s = copy.deepcopy(self.state)
+        s.edits[i] = LoopEdit()
+        return s
+
+    # --- jobs -------------------------------------------------------------------------------------------------
+    def request_surface(self) -> int:
+        """Submit the coarse-then-fine meshing of the current state; the slice follows if shown."""
+        import copy
+
+        state, fine, adaptive = copy.deepcopy(self.state), int(self.fine.value), bool(self.adaptive.value)
+        v = self.view
+        if isinstance(v, ShapeSpaceView):
+            waiting = [lb for lb in (state.shape_a, state.shape_b) if not v.is_fitted(lb)]
+            if waiting:
+                self.status.content = (f"fitting the code of {' and '.join(waiting)} ({v.dm.fit_steps} steps, network "
+                                       "frozen) …")
+        stages = [(lambda r=self.coarse: v.mesh(state, r), lambda m: self._show(m, "coarse", generation))]
+        if fine > self.coarse:
+            stages.append((lambda: v.mesh(state, fine, adaptive), lambda m: self._show(m, "fine", generation)))
+        generation = self.worker.submit("surface", stages)
+        emit("request", generation=generation, stages=len(stages))
+        self._draw_loops(v.loops(state))  # the edited Γ at once; the surface follows
+        self.request_slice()
+        return generation
+
+    def request_slice(self) -> None:
+        import copy
+
+        if not self.show_slice.value:
+            if getattr(self, "_slice", None) is not None:
+                self._slice.remove()
+                self._slice = None
+            return
+        state = copy.deepcopy(self.state)
+        axis = "xyz".index(self.slice_axis.value)
+        offset, quantity = float(self.slice_offset.value), "omega" if self.slice_quantity.value.startswith("|") else "f"
+        stages = [(lambda n=n: self.view.slice(state, axis, offset, n), lambda img: self._show_slice(img, quantity))
+                  for n in SLICE_PIXELS]
+        self.worker.submit("slice", stages)
+
+    def _job_failed(self, key: str, e: BaseException) -> None:
+        from deepcurrents.cli import user_error_in
+
+        err = user_error_in(e)
+        line = f"{key} failed: {err or f'{type(e).__name__}: {e}'}"
+        self.status.content = f"**error** — {line}"
+        emit("error", key=key, message=line)
+        if err is None:
+            import traceback
+
+            traceback.print_exception(e, file=sys.stderr)
+
+    # --- drawing ----------------------------------------------------------------------------------------------
+    def _show(self, m: ViewMesh, stage: str, generation: int) -> None:
+        scene = self.server.scene
+        with self._lock:
+            self.shown = m
+            self.mesh_count += 1
+            if len(m.faces):
+                self._surface = scene.add_mesh_simple("/surface", m.vertices.astype(np.float32),
+                                                      m.faces.astype(np.uint32), color=SURFACE_COLOR, side="double")
+            else:
+                scene.add_mesh_simple("/surface", np.zeros((3, 3), np.float32), np.array([[0, 1, 2]], np.uint32),
+                                      visible=False)
+            if len(m.removed_faces):
+                scene.add_mesh_simple("/removed", m.removed_vertices.astype(np.float32),
+                                      m.removed_faces.astype(np.uint32), color=REMOVED_COLOR, opacity=0.35,
+                                      side="double", visible=bool(self.show_removed.value))
+            self._draw_loops(m.loops)
+            err = "" if math.isnan(m.boundary_error) else f" · boundary error {m.boundary_error:.4f}"
+            self.status.content = (f"mesh #{self.mesh_count} ({stage}, {m.resolution}³): {len(m.faces)} faces in "
+                                   f"{m.seconds:.2f} s{err}" + (f"  \n{m.note}" if m.note else ""))
+        emit("mesh", generation=generation, stage=stage, resolution=m.resolution, count=self.mesh_count,
+             vertices=len(m.vertices), faces=len(m.faces), digest=m.digest(), seconds=round(m.seconds, 4),
+             boundary_error=None if math.isnan(m.boundary_error) else m.boundary_error)
+
+    def _draw_loops(self, loops: list[np.ndarray]) -> None:
+        for i, lp in enumerate(loops):
+            seg = np.stack([lp, np.roll(lp, -1, axis=0)], 1).astype(np.float32)
+            colors = np.repeat(direction_colors(len(seg))[:, None], 2, axis=1)  # (N, 2, 3): per segment end
+            self.server.scene.add_line_segments(f"/loops/{i}", seg, colors,
+                                                thickness=LOOP_THICKNESS * self.width,
+                                                visible=bool(self.show_loops.value))
+            k = np.linspace(0, len(lp), ARROWS_PER_LOOP, endpoint=False).astype(int)
+            tangent = seg[k, 1] - seg[k, 0]
+            tangent *= 0.04 * self.width / np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-12)
+            arrows = np.stack([seg[k, 0], seg[k, 0] + tangent], 1)
+            self.server.scene.add_arrows(f"/loops/{i}/direction", arrows, direction_colors(len(seg))[k],
+                                         shaft_radius=0.003 * self.width, head_radius=0.008 * self.width,
+                                         head_length=0.015 * self.width, visible=bool(self.show_loops.value))
+
+    def _draw_target(self) -> None:
+        t = self.view.target(self.state)
+        if t is None:
+            return
+        v, f, _ = t
+        self.server.scene.add_mesh_simple("/target", v.astype(np.float32), f.astype(np.uint32), color=TARGET_COLOR,
+                                          opacity=0.4, side="double", visible=bool(self.show_target.value))
+
+    def _apply_visibility(self) -> None:
+        scene = self.server.scene
+        with self._lock:
+            if self.shown is not None and len(self.shown.removed_faces):
+                scene.add_mesh_simple("/removed", self.shown.removed_vertices.astype(np.float32),
+                                      self.shown.removed_faces.astype(np.uint32), color=REMOVED_COLOR, opacity=0.35,
+                                      side="double", visible=bool(self.show_removed.value))
+            self._draw_target()
+            if self.shown is not None:
+                self._draw_loops(self.shown.loops)
+
+    def _show_slice(self, img, quantity: str) -> None:
+        rgb = slice_colors(img, quantity, self.view.prune_delta)
+        lo, hi = img.bounds
+        centre = np.full(3, 0.5 * (lo + hi))
+        centre[img.axis] = img.offset
+        # the image lies in its frame's xy plane, +x its columns and +y its rows' upward direction: map them to
+        # the plane's (u, v) axes
+        rot = np.zeros((3, 3))
+        rot[img.axes[0], 0], rot[img.axes[1], 1], rot[img.axis, 2] = 1.0, 1.0, 1.0  # (u, v, axis): right-handed
+        self._slice = self.server.scene.add_image("/slice", rgb, hi - lo, hi - lo, wxyz=_quaternion(rot),
+                                                  position=tuple(centre))
+
+    def _save(self, event) -> None:
+        """Write the shown mesh as .ply and the page's view as .png into the run's view/ folder (atomic)."""
+        import trimesh
+
+        from deepcurrents.utils.atomic import atomic_path, export_mesh_atomic
+
+        with self._lock:
+            m = self.shown
+        if m is None or not len(m.faces):
+            msg = "nothing to save yet: no surface is shown"
+        else:
+            self.saved += 1
+            stem = self.out_dir / f"view_{time.strftime('%Y%m%d-%H%M%S')}_{self.saved:03d}"
+            self.out_dir.mkdir(parents=True, exist_ok=True)
+            export_mesh_atomic(trimesh.Trimesh(m.vertices, m.faces, process=False), stem.with_suffix(".ply"))
+            msg = f"wrote {stem.with_suffix('.ply')}"
+            client = getattr(event, "client", None)
+            if client is not None:
+                from PIL import Image
+
+                image = client.get_render(height=720, width=1280, transport_format="png", timeout=20)
+                with atomic_path(stem.with_suffix(".png")) as tmp:
+                    Image.fromarray(image).save(tmp, format="PNG")
+                msg += f" and {stem.with_suffix('.png').name}"
+            emit("saved", mesh=str(stem.with_suffix(".ply")))
+        self.status.content = msg
+        print(f"viewer: {msg}", flush=True)
+
+    # --- running ----------------------------------------------------------------------------------------------
+    @property
+    def port(self) -> int:
+        return self.server.get_port()
+
+    def close(self) -> None:
+        self.worker.close()
+        self.server.stop()
+
+
+def _quaternion(r: np.ndarray) -> tuple[float, float, float, float]:
+    """(w, x, y, z) of a rotation matrix (3, 3)."""
+    from scipy.spatial.transform import Rotation
+
+    x, y, z, w = Rotation.from_matrix(r).as_quat()
+    return float(w), float(x), float(y), float(z)
