@@ -61,6 +61,19 @@ def test_control_point_moves_exactly_its_vertex_and_leaves_the_far_side_still():
     np.testing.assert_array_equal(moved, w[:, 2] > 0)
 
 
+def test_a_dragged_handle_is_where_the_edited_loop_goes():
+    """The viewer puts handle k at the scaled / rotated / moved loop's control point plus its offset: the edited
+    loop passes exactly through the handle."""
+    lp = wobbly_loop()
+    ctrl = control_indices(len(lp), 8, lp)
+    offsets = np.zeros((8, 3))
+    offsets[5] = [0.03, -0.02, 0.01]
+    rigid = LoopEdit(scale=1.3, rotate_deg=(5.0, 10.0, -15.0), translate=(0.1, 0.0, 0.05))
+    full = LoopEdit(rigid.scale, rigid.rotate_deg, rigid.translate, offsets)
+    handle = edit_loop(lp, rigid)[ctrl[5]] + offsets[5]
+    np.testing.assert_allclose(edit_loop(lp, full, ctrl)[ctrl[5]], handle, atol=1e-12)
+
+
 def test_moving_every_control_point_alike_translates_the_loop():
     lp = wobbly_loop()
     d = np.array([0.02, -0.01, 0.03])

@@ -19,7 +19,13 @@ from pathlib import Path
 import numpy as np
 
 from deepcurrents.validation import MIN_MESH_RESOLUTION
-from deepcurrents.viewer.loop_edit import DEFAULT_CONTROL_POINTS, LoopEdit, control_indices, direction_colors
+from deepcurrents.viewer.loop_edit import (
+    DEFAULT_CONTROL_POINTS,
+    LoopEdit,
+    control_indices,
+    direction_colors,
+    edit_loop,
+)
 from deepcurrents.viewer.views import CurrentView, ShapeSpaceView, ViewMesh, slice_colors
 from deepcurrents.viewer.worker import LatestWins
 
@@ -180,16 +186,17 @@ class Viewer:
             return
         i = self._loop_index()
         edit = self.state.edits[i]
-        unedited = self.view.blended_loops(self._state_without_edit(i))[i]
-        controls = control_indices(len(unedited), DEFAULT_CONTROL_POINTS, unedited)
-        at = self.view.blended_loops(self.state)[i][controls]
-        for k, p in enumerate(at):
+        blended = self.view.blended_loops(self._state_without_edit(i))[i]
+        controls = control_indices(len(blended), DEFAULT_CONTROL_POINTS, blended)
+        rigid = LoopEdit(edit.scale, edit.rotate_deg, edit.translate)  # the edit without its control offsets
+        starts = edit_loop(blended, rigid)[controls]
+        for k, start in enumerate(starts):
             h = self.server.scene.add_transform_controls(f"/controls/{k}", scale=0.06 * self.width,
-                                                         disable_rotations=True, position=tuple(p))
-            start = p - edit.control_offsets[k]
+                                                         disable_rotations=True,
+                                                         position=tuple(start + edit.control_offsets[k]))
 
             def moved(_, k=k, h=h, start=start, loop=i):
-                # the drag's displacement relative to where the handle sat without this control's offset
+                # the offsets come last in the edit: the handle's displacement is the control point's offset
                 self.state.edits[loop].control_offsets[k] = np.asarray(h.position) - start
                 self.request_surface()
 

@@ -24,8 +24,9 @@ DEFAULT_CONTROL_POINTS = 8
 
 @dataclass
 class LoopEdit:
-    """One loop's edit: control-point displacements (n_control, 3), then a scale about the centroid in the loop's
-    plane, a rotation (degrees about x, y, z, R = R_z R_y R_x) about the centroid, then a translation."""
+    """One loop's edit: a scale about the centroid in the loop's plane, a rotation (degrees about x, y, z,
+    R = R_z R_y R_x) about the centroid, a translation, then the control-point displacements (n_control, 3)
+    (last, so that a dragged handle sits exactly where the edited loop's control point goes)."""
 
     scale: float = 1.0
     rotate_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -74,17 +75,18 @@ def hat_weights(loop: np.ndarray, controls: np.ndarray) -> np.ndarray:
 def edit_loop(loop: np.ndarray, edit: LoopEdit, controls: np.ndarray | None = None) -> np.ndarray:
     """The edited loop (b, 3) float64; the identity edit returns the loop unchanged (a copy)."""
     p = np.asarray(loop, np.float64).copy()
-    offsets = np.asarray(edit.control_offsets, np.float64)
-    if np.any(offsets):
-        controls = control_indices(len(p), len(offsets), p) if controls is None else controls
-        p = p + hat_weights(p, controls) @ offsets[: len(controls)]
     c = p.mean(0)
     if edit.scale != 1.0:
         p = scale_loop(torch.from_numpy(p), torch.tensor([edit.scale, edit.scale], dtype=torch.float64)).numpy()
     if any(edit.rotate_deg):
         r = euler_rotation(torch.tensor([math.radians(a) for a in edit.rotate_deg], dtype=torch.float64)).numpy()
         p = (p - c) @ r.T + c
-    return p + np.asarray(edit.translate, np.float64)
+    p = p + np.asarray(edit.translate, np.float64)
+    offsets = np.asarray(edit.control_offsets, np.float64)
+    if np.any(offsets):
+        controls = control_indices(len(loop), len(offsets), np.asarray(loop)) if controls is None else controls
+        p = p + hat_weights(np.asarray(loop, np.float64), controls) @ offsets[: len(controls)]
+    return p
 
 
 def direction_colors(n_segments: int) -> np.ndarray:
