@@ -31,16 +31,21 @@ from deepcurrents.viewer.worker import LatestWins
 
 # The first answer to a change: 48³ dense meshes the hands_fast network in ~0.5 s on 2 cores.
 DEFAULT_COARSE_RESOLUTION = 48
-# The answer that follows: 128³ adaptive, ~1.7 s for the same network (docs/results.md § viewer).
+# The answer that follows: 128³ adaptive, ~2 s for the same network (docs/results.md § The browser viewer).
 DEFAULT_FINE_RESOLUTION = 128
-# The top of the page's resolution control: 256³ adaptive takes ~5 s for the hands_fast network on 2 cores.
+# The top of the page's resolution control: 256³ adaptive takes ~12 s for the hands_fast network on 2 cores.
 MAX_FINE_RESOLUTION = 256
 # Pixels per side of the slice image, coarse then fine (the slice costs n² evaluations of ω).
 SLICE_PIXELS = (48, 160)
 # Drawing: the loops' thickness and the arrows marking their direction, as fractions of the mesh box's width.
 LOOP_THICKNESS = 0.004
 ARROWS_PER_LOOP = 4
-SURFACE_COLOR, REMOVED_COLOR, TARGET_COLOR = (222, 170, 140), (150, 150, 160), (90, 170, 110)
+# The first view: at this many bounding-sphere radii from the centre (the page's 75° field of view fits the
+# sphere from 1.64 radii), and from the boundary's side when the loops sit this far (in radii) off the centre.
+CAMERA_DISTANCE, LOOP_OFFSET_FOR_SIDE_VIEW = 2.2, 0.2
+SURFACE_COLOR, REMOVED_COLOR, TARGET_COLOR = (222, 170, 140), (150, 150, 160), (40, 150, 70)
+TARGET_POINT_SIZE = 0.0025  # the target's vertices, as a fraction of the box width
+HANDLE_SIZE = 0.035  # the control points' drag gizmos, as a fraction of the box width
 # Limits of the per-loop controls (the §5.3 augmentation draws scales in [0.85, 1.15] and rotations of ±10°:
 # the controls go beyond it, to show where the shape space stops following).
 SCALE_RANGE, ROTATION_RANGE_DEG = (0.5, 1.5), 45.0
@@ -82,8 +87,11 @@ class Viewer:
         lo, hi = view.bounds
         self.width = hi - lo
         self.server.scene.set_up_direction("+z")
-        self.server.initial_camera.position = (0.45 * self.width, -0.75 * self.width, 0.35 * self.width)
-        self.server.initial_camera.look_at = (0.0, 0.0, 0.0)
+        target = view.target(self.state)
+        loops = view.loops(self.state)
+        position, look_at = framing(target[0] if target is not None else np.concatenate(loops), loops)
+        self.server.initial_camera.position, self.server.initial_camera.look_at = position, look_at
+        self.centre = np.asarray(look_at)  # the slice starts through it
         self._build_gui(fine)
         self._draw_target()
         self.request_surface()
@@ -106,7 +114,7 @@ class Viewer:
             self.show_slice = gui.add_checkbox("Show slice", False)
             self.slice_axis = gui.add_dropdown("Normal axis", ("x", "y", "z"), initial_value="y")
             lo, hi = v.bounds
-            self.slice_offset = gui.add_slider("Offset", lo, hi, self.width / 200, 0.0)
+            self.slice_offset = gui.add_slider("Offset", lo, hi, self.width / 200, round(float(self.centre[1]), 3))
             self.slice_quantity = gui.add_dropdown("Quantity", ("|ω| (log)", "f − s"), initial_value="|ω| (log)")
         for h in (self.show_removed, self.show_target, self.show_loops):
             h.on_update(lambda _: self._apply_visibility())
@@ -191,7 +199,7 @@ class Viewer:
         rigid = LoopEdit(edit.scale, edit.rotate_deg, edit.translate)  # the edit without its control offsets
         starts = edit_loop(blended, rigid)[controls]
         for k, start in enumerate(starts):
-            h = self.server.scene.add_transform_controls(f"/controls/{k}", scale=0.06 * self.width,
+            h = self.server.scene.add_transform_controls(f"/controls/{k}", scale=HANDLE_SIZE * self.width,
                                                          disable_rotations=True,
                                                          position=tuple(start + edit.control_offsets[k]))
 
@@ -301,9 +309,9 @@ class Viewer:
         t = self.view.target(self.state)
         if t is None:
             return
-        v, f, _ = t
-        self.server.scene.add_mesh_simple("/target", v.astype(np.float32), f.astype(np.uint32), color=TARGET_COLOR,
-                                          opacity=0.4, side="double", visible=bool(self.show_target.value))
+        v, _, _ = t  # drawn as points: a translucent mesh z-fights with a close reconstruction
+        self.server.scene.add_point_cloud("/target", v.astype(np.float32), TARGET_COLOR, point_size=TARGET_POINT_SIZE
+                                          * self.width, point_shape="circle", visible=bool(self.show_target.value))
 
     def _apply_visibility(self) -> None:
         scene = self.server.scene
@@ -364,6 +372,24 @@ class Viewer:
     def close(self) -> None:
         self.worker.close()
         self.server.stop()
+
+
+def framing(points: np.ndarray, loops: list[np.ndarray]) -> tuple[tuple, tuple]:
+    """(camera position, look-at point) that frame `points` (n, 3) from the side of its boundary: looking at the
+    box centre from between the loops' side and across, a little from above, so that the surface and where it
+    ends are both in view (loops around the centre, as on minimal surfaces: a fixed oblique view)."""
+    lo, hi = points.min(0), points.max(0)
+    centre, radius = 0.5 * (lo + hi), max(0.5 * float(np.linalg.norm(hi - lo)), 1e-6)
+    out = np.mean([lp.mean(0) for lp in loops], axis=0) - centre if loops else np.zeros(3)
+    up = np.array([0.0, 0.0, 1.0])
+    if np.linalg.norm(out) < LOOP_OFFSET_FOR_SIDE_VIEW * radius:
+        d = np.array([0.6, -1.0, 0.5])
+    else:
+        o = out / np.linalg.norm(out)
+        side = np.cross(o, up) if abs(o @ up) < 0.9 else np.cross(o, [1.0, 0.0, 0.0])
+        d = 0.8 * side / np.linalg.norm(side) + 0.6 * o + 0.35 * up
+    d /= np.linalg.norm(d)
+    return tuple(centre + CAMERA_DISTANCE * radius * d), tuple(centre)
 
 
 def _quaternion(r: np.ndarray) -> tuple[float, float, float, float]:
