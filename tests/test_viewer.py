@@ -323,6 +323,15 @@ def test_view_script_prints_one_line_for_a_bad_checkpoint(tmp_path):
     assert not (tmp_path / "view").exists()  # nothing written
 
 
+@pytest.mark.parametrize("host", ["256.1.1.1", "no-such-host.invalid", "8.8.8.8"])
+def test_a_host_this_machine_cannot_serve_on_is_one_error(host):
+    from deepcurrents.viewer.app import check_host
+
+    with pytest.raises(ConfigError, match=f"host={host}: cannot serve on it"):
+        check_host(host)
+    check_host("127.0.0.1")
+
+
 def test_viewer_serves_on_the_next_port_when_one_is_taken(tiny_shape_space_ckpt):
     import socket
 

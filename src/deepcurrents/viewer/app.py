@@ -68,6 +68,7 @@ class Viewer:
         self.state = view.default_state()
         self.out_dir = Path(out_dir) if out_dir else view.ckpt.resolve().parent.parent / "view"
         self.requested_port = port
+        check_host(host)  # viser retries an address it cannot bind on 1000 ports, then waits forever
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         try:
             self._start(fine)
@@ -372,6 +373,21 @@ class Viewer:
     def close(self) -> None:
         self.worker.close()
         self.server.stop()
+
+
+def check_host(host: str) -> None:
+    """`ConfigError` naming the host when this machine cannot listen on it (unknown name, not its address)."""
+    import socket
+
+    from deepcurrents.errors import ConfigError
+
+    try:
+        family = socket.getaddrinfo(host, 0, type=socket.SOCK_STREAM)[0][0]
+        with socket.socket(family, socket.SOCK_STREAM) as s:
+            s.bind((host, 0))
+    except (OSError, UnicodeError) as e:
+        raise ConfigError(f"host={host}: cannot serve on it ({getattr(e, 'strerror', None) or e}); use 127.0.0.1 "
+                          "(this machine) or 0.0.0.0 (every interface)") from None
 
 
 def framing(points: np.ndarray, loops: list[np.ndarray]) -> tuple[tuple, tuple]:
