@@ -53,7 +53,7 @@ def test_viewer_in_headless_chromium(tiny_shape_space_ckpt, tmp_path):
         first = viewer.wait_for(lambda e: e["event"] == "mesh" and e["stage"] == "fine")
         browser, page, errors = open_page(pw, viewer.url)
         try:
-            page.get_by_text(f"mesh #{first['count']}").first.wait_for(timeout=60_000)
+            page.get_by_text(f"mesh #{first['count']} ").first.wait_for(timeout=60_000)
             page.wait_for_timeout(1500)  # a few frames
             share, std = drawn_share(page.locator("canvas").first.screenshot())
             page.screenshot(path=str(tmp_path / "viewer.png"))
@@ -63,10 +63,12 @@ def test_viewer_in_headless_chromium(tiny_shape_space_ckpt, tmp_path):
             assert thumb.get_attribute("aria-valuenow") == "0"
             thumb.focus()
             page.keyboard.press("End")  # the slider to 1: shape B's loops
-            moved = viewer.wait_for(lambda e: e["event"] == "mesh" and e["generation"] > first["generation"])
+            # the fine surface of the new boundary (its coarse one may already be replaced on the page)
+            moved = viewer.wait_for(lambda e: e["event"] == "mesh" and e["generation"] > first["generation"]
+                                    and e["stage"] == "fine")
             assert thumb.get_attribute("aria-valuenow") == "1"
             assert moved["digest"] != first["digest"], "the surface did not change with the boundary"
-            page.get_by_text(f"mesh #{moved['count']}").first.wait_for(timeout=60_000)
+            page.get_by_text(f"mesh #{moved['count']} ").first.wait_for(timeout=60_000)
 
             page.get_by_role("button", name="Save mesh (.ply) + screenshot").click()
             saved = viewer.wait_for(lambda e: e["event"] == "saved")

@@ -27,9 +27,10 @@ KEYS = {"ckpt": "text", "presses": "count", "coarse": "resolution", "fine": "res
 USAGE = "python src/bench.py --viewer-latency ckpt=path/to/last.ckpt [presses=6] [coarse=48] [fine=128]"
 
 
-def _wait_status(page, text: str, timeout_ms: float = 120_000) -> float:
-    page.wait_for_function("t => document.body.innerText.includes(t)", arg=text, timeout=timeout_ms,
-                           polling="raf")
+def _wait_status(page, *texts: str, timeout_ms: float = 120_000) -> float:
+    """The time at which the page first shows one of `texts` (checked every animation frame)."""
+    page.wait_for_function("ts => ts.some(t => document.body.innerText.includes(t))", arg=list(texts),
+                           timeout=timeout_ms, polling="raf")
     return time.time()
 
 
@@ -56,7 +57,8 @@ def measure(argv: list[str]) -> dict:
                 thumb.focus()
                 t0 = time.time()
                 page.keyboard.press("ArrowRight")
-                t_coarse = _wait_status(page, f"mesh #{count + 1} (coarse")
+                # (a coarse status replaced by the fine one within a frame counts at the fine one's time)
+                t_coarse = _wait_status(page, f"mesh #{count + 1} (coarse", f"mesh #{count + 2} (fine")
                 t_fine = _wait_status(page, f"mesh #{count + 2} (fine")
                 count += 2
                 req = viewer.wait_for(lambda e: e["event"] == "request", timeout=10)
