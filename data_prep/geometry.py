@@ -10,6 +10,7 @@ import igl
 import numpy as np
 
 from data_prep.errors import DataPrepError
+from deepcurrents.geometry.mesh_ops import face_normals  # noqa: F401 (re-exported: one home for mesh ops)
 from deepcurrents.geometry.rigid import kabsch_rotation  # noqa: F401 (re-exported: one home for the fit)
 
 # Coordinates are rounded to this many decimals before they decide an order (loop order, loop start,
@@ -129,9 +130,3 @@ def boundary_loops(V: np.ndarray, F: np.ndarray, where: str) -> list[np.ndarray]
         loops.append(loop)
         keys.append((-len(loop), *np.round(V[loop].mean(axis=0), ORDER_DECIMALS).tolist()))
     return [loops[i] for i in sorted(range(len(loops)), key=lambda i: keys[i])]
-
-
-def face_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """Unit face normals (m, 3), right-handed with the face's vertex order."""
-    n = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
-    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)

@@ -171,7 +171,7 @@ def write_npz(path: Path, cat: PreparedCategory, mesh: PreparedMesh) -> None:
         path,
         vertices=mesh.vertices.astype(np.float32),
         faces=cat.faces.astype(np.int64),
-        face_normals=face_normals(mesh.vertices, cat.faces).astype(np.float32),
+        face_normals=face_normals(mesh.vertices, cat.faces, dtype=None).astype(np.float32),
         loop_vertices=np.concatenate(cat.loops).astype(np.int64),
         loop_offsets=offsets,
         vertex_loop=vertex_loop,

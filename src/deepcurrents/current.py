@@ -54,6 +54,12 @@ class EuclideanMetric:
         return omega.norm(dim=-1)
 
 
+def project_out(omega: torch.Tensor, n: torch.Tensor) -> torch.Tensor:
+    """(I − n nᵀ) ω: ω without its component along the unit normals n (both (..., N, d)); the projection of
+    eq. 22 that every data-dependent metric applies."""
+    return omega - (omega * n).sum(-1, keepdim=True) * n
+
+
 def mass_density(omega: torch.Tensor, metric=None, batch: dict | None = None) -> torch.Tensor:
     """|B_x ω(x)| per point, (..., N)."""
     return (metric or EuclideanMetric())(omega, batch)

@@ -14,6 +14,7 @@ from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE, biot_savart
 from deepcurrents.meshing import PAPER_PRUNE_DELTA, extract_surface
 from deepcurrents.render import render_surface
 from deepcurrents.utils.atomic import export_mesh_atomic, write_metrics_json
+from deepcurrents.utils.modes import evaluates
 
 # Quasi-random samples for E|ω| in the mass-derived area: 2**18 Sobol points give a relative quadrature
 # error far below the 0.5% quality margins (4096, a training batch, gives about 2-5%).
@@ -81,6 +82,7 @@ def _sample_mesh(mesh, n: int, seed: int = 0) -> np.ndarray:
     return np.asarray(pts)
 
 
+@evaluates("field")
 def evaluate_surface(field, boundary, domain=(-1.0, 1.0), exact=None, out_dir: str | Path | None = None,
                      resolution: int = 128, prune_delta: float = PAPER_PRUNE_DELTA,
                      trim_outside_boundary: bool = True, mass_samples: int = DEFAULT_MASS_SAMPLES,
@@ -90,8 +92,6 @@ def evaluate_surface(field, boundary, domain=(-1.0, 1.0), exact=None, out_dir: s
     Returns a dict: mass_area (vol(U)·E|ω|/(4π·scale)), mesh_area, level_set_faces, mesh_faces, and with an
     exact surface: exact_area, mesh_area_rel_error, mass_area_rel_error, mean/max distance to it.
     """
-    was_training = field.training
-    field.eval()
     seg = boundary.segments()
     lo, hi = domain
     metrics: dict = {}
@@ -135,5 +135,4 @@ def evaluate_surface(field, boundary, domain=(-1.0, 1.0), exact=None, out_dir: s
             caption += f", exact {exact.area:.4f})" if exact is not None else ")"
         render_surface(out / "surface.png", mesh.vertices, mesh.faces, loops, caption)
         write_metrics_json(out / "metrics.json", metrics)
-    field.train(was_training)
     return metrics

@@ -19,6 +19,7 @@ import numpy as np
 import torch
 import trimesh
 
+from deepcurrents.geometry.mesh_ops import face_normals, mesh_area, sample_surface  # noqa: F401 (re-exported)
 from deepcurrents.geometry.polyline_distance import closest_point_on_segments
 from deepcurrents.riemannian_metric import closest_points_on_mesh
 
@@ -28,33 +29,6 @@ DEFAULT_SAMPLES = 100_000
 DEFAULT_FSCORE_TAU = 0.01
 # Points per unit length sampled along the borders for the boundary error (spacing 1e-3).
 BORDER_SAMPLES_PER_UNIT = 1000
-
-
-def sample_surface(vertices: np.ndarray, faces: np.ndarray, n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """n points uniform by area and the index of the face each lies on. → (n, 3), (n,)."""
-    rng = np.random.default_rng(seed)
-    tri = np.asarray(vertices, dtype=np.float64)[np.asarray(faces)]
-    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
-    face = rng.choice(len(faces), size=n, p=area / area.sum())
-    u, v = rng.random(n), rng.random(n)
-    flip = u + v > 1
-    u[flip], v[flip] = 1 - u[flip], 1 - v[flip]
-    t = tri[face]
-    return t[:, 0] + u[:, None] * (t[:, 1] - t[:, 0]) + v[:, None] * (t[:, 2] - t[:, 0]), face
-
-
-def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    tri = np.asarray(vertices, dtype=np.float64)[np.asarray(faces)]
-    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    return n / np.linalg.norm(n, axis=1, keepdims=True).clip(1e-300)
-
-
-def mesh_area(vertices: np.ndarray, faces: np.ndarray) -> float:
-    """Total area of a triangle mesh (V, 3), (F, 3); 0 for no faces."""
-    if len(faces) == 0:
-        return 0.0
-    tri = np.asarray(vertices, np.float64)[np.asarray(faces, np.int64)]
-    return 0.5 * float(np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum())
 
 
 def border_segments(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:

@@ -28,12 +28,13 @@ import pytorch_lightning as pl
 import torch
 from torch.utils.data import DataLoader, IterableDataset
 
-from deepcurrents.current import evaluate_current
+from deepcurrents.current import evaluate_current, project_out
 from deepcurrents.data.minimal import step_generator
 from deepcurrents.errors import ConfigError
 from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE
 from deepcurrents.objectives import CurrentObjective
 from deepcurrents.utils.atomic import atomic_path, write_metrics_json
+from deepcurrents.utils.modes import eval_mode
 
 # |x − p|² is clamped to this many squared units: α stays finite at the end points (it is ~scale/(2π r)
 # there, so at r = 1e-4 it is already ~2 and no sample of U lands closer with any real probability).
@@ -88,7 +89,7 @@ class SemicircleMetric:
 
     def __call__(self, omega: torch.Tensor, batch: dict | None = None) -> torch.Tensor:
         n = self.normals(batch["points"]).to(omega)
-        return (omega - (omega * n).sum(-1, keepdim=True) * n).norm(dim=-1)
+        return project_out(omega, n).norm(dim=-1)
 
 
 class PlanarCurrentObjective(CurrentObjective):
@@ -181,10 +182,8 @@ class PlanarPairData(pl.LightningDataModule):
         field.npz, planar.png and metrics.json to out_dir."""
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        was_training = field.training
-        field.eval()
-        s = self.sample_current(field)
-        field.train(was_training)
+        with eval_mode(field):
+            s = self.sample_current(field)
         density = np.linalg.norm(s["omega"], axis=-1)
         lo, hi = self.domain
         cell = ((hi - lo) / density.shape[0]) ** 2

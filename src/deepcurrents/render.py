@@ -15,6 +15,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
+from deepcurrents.geometry.mesh_ops import face_normals
 from deepcurrents.utils.atomic import save_figure_atomic
 
 # Views (elevation, azimuth) in degrees: an oblique view, a side view and a top view.
@@ -24,9 +25,7 @@ MAX_RENDER_FACES = 60000
 
 
 def _face_colors(vertices: np.ndarray, faces: np.ndarray, view_dir: np.ndarray) -> np.ndarray:
-    tri = vertices[faces]
-    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    n /= np.linalg.norm(n, axis=1, keepdims=True).clip(1e-12)
+    n = face_normals(vertices, faces)
     base = 0.5 * (1 + n)
     shade = 0.35 + 0.65 * np.abs(n @ view_dir)[:, None]
     return np.concatenate([np.clip(base * shade, 0, 1), np.ones((len(n), 1))], 1)

@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from deepcurrents.current import project_out
 from deepcurrents.geometry.polyline_distance import closest_point_on_segments
 
 # σ of the boundary weighting (eq. 23), in the units of meshes scaled into [-0.5, 0.5]³ (paper: 0.1).
@@ -102,7 +103,7 @@ class AnisotropicMetric:
         n = batch.get("metric_normals")
         if n is not None:
             n = n.to(omega)
-            omega = omega - (omega * n).sum(-1, keepdim=True) * n
+            omega = project_out(omega, n)
         density = omega.norm(dim=-1)
         w = batch.get("metric_weights")
         return density if w is None else w.to(density) * density

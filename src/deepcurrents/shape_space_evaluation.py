@@ -28,6 +28,7 @@ import torch
 
 from deepcurrents.meshing import PAPER_PRUNE_DELTA
 from deepcurrents.utils.atomic import write_metrics_json
+from deepcurrents.utils.modes import evaluates
 
 log = logging.getLogger(__name__)
 
@@ -99,6 +100,7 @@ def _mean(vals: list[float]) -> float:
     return float(np.mean(vals)) if vals else math.nan
 
 
+@evaluates("field")
 def evaluate_shape_space(dm, field, out_dir=None, title: str = "", resolution: int = DEFAULT_CELL_RESOLUTION,
                          prune_delta: float = PAPER_PRUNE_DELTA, trim_outside_boundary: bool = True, mass_samples: int = 0,
                          adaptive: bool = False) -> dict:
@@ -114,54 +116,49 @@ def evaluate_shape_space(dm, field, out_dir=None, title: str = "", resolution: i
                "adaptive": adaptive}
     sharp_n, radius = dm.sharpness_samples, dm.sharpness_radius
     domain = dm.sample_kw["domain"]
-    was_training = field.training
-    field.eval()
-    try:
-        metrics: dict = {}
-        train, heldout, decoded = [], [], {}  # decoded: training shape i → its mesh (vertices, faces)
-        for i in dm.eval_shapes:
-            sub = None if out_dir is None else Path(out_dir) / f"shape{i}"
-            cond = dm.shape_condition(field, i)
-            m, mesh = dm.compare_with_mesh(field, dm.items[i], cond, f"code {i}", sub, title, **mesh_kw)
-            decoded[i] = mesh
-            train.append(m)
-            metrics.update({f"shape{i}/{k}": v for k, v in m.items()})
-        for i in dm.heldout_shapes:
-            cond, history = dm.fit_heldout(field, i)
-            sub = None if out_dir is None else Path(out_dir) / f"heldout{i}"
-            m = dm.compare(field, dm.category[i], cond, f"held out, code fitted in {len(history)} steps", sub,
-                           title, **mesh_kw)
-            m["fit_loss_first"], m["fit_loss_last"] = history[0], history[-1]
-            heldout.append(m)
-            metrics.update({f"heldout{i}/{k}": v for k, v in m.items()})
-        _summarise(metrics, train, "", "worst/")
-        _summarise(metrics, heldout, "heldout/", "heldout_worst/")
-        usages, sharp = [], {(group, k): [] for group in ("train", "interp") for k in SHARPNESS_KEYS}
-        for a, b in dm.code_usage_pairs:
-            pm = _pair_measures(field, dm, a, b, decoded, mesh_kw, sharp_n, radius, domain, code_usage)
-            metrics.update({f"pair{a}-{b}/{k}": v for k, v in pm.items()})
-            usages.append(pm["code_usage"])
-            for k in SHARPNESS_KEYS:
-                sharp["train", k] += [pm[f"train{j}/{k}"] for j in (a, b) if f"train{j}/{k}" in pm]
-                sharp["interp", k] += [pm[f"{c}/{k}"] for c in INTERPOLANT_CELLS if f"{c}/{k}" in pm]
-        if dm.code_usage_pairs:
-            metrics["code_usage"] = _mean(usages)
-        for (group, k), vals in sharp.items():
-            if vals:
-                metrics[f"sharpness/{group}/{k}"] = _mean(vals)
-        if "sharpness/train/mass_to_mesh_area" in metrics and "sharpness/interp/mass_to_mesh_area" in metrics:
-            metrics["sharpness/interp_to_train"] = (metrics["sharpness/interp/mass_to_mesh_area"]
-                                                    / metrics["sharpness/train/mass_to_mesh_area"])
-        near = metrics.get("sharpness/interp/mass_near_mesh_share", 0)
-        if near > 0 and "sharpness/train/mass_near_mesh_share" in metrics:
-            metrics["sharpness/train_to_interp_near_share"] = (metrics["sharpness/train/mass_near_mesh_share"]
-                                                               / near)
-        if out_dir is not None:
-            Path(out_dir).mkdir(parents=True, exist_ok=True)
-            write_metrics_json(Path(out_dir) / "summary.json", metrics)
-        return metrics
-    finally:
-        field.train(was_training)
+    metrics: dict = {}
+    train, heldout, decoded = [], [], {}  # decoded: training shape i → its mesh (vertices, faces)
+    for i in dm.eval_shapes:
+        sub = None if out_dir is None else Path(out_dir) / f"shape{i}"
+        cond = dm.shape_condition(field, i)
+        m, mesh = dm.compare_with_mesh(field, dm.items[i], cond, f"code {i}", sub, title, **mesh_kw)
+        decoded[i] = mesh
+        train.append(m)
+        metrics.update({f"shape{i}/{k}": v for k, v in m.items()})
+    for i in dm.heldout_shapes:
+        cond, history = dm.fit_heldout(field, i)
+        sub = None if out_dir is None else Path(out_dir) / f"heldout{i}"
+        m = dm.compare(field, dm.category[i], cond, f"held out, code fitted in {len(history)} steps", sub,
+                       title, **mesh_kw)
+        m["fit_loss_first"], m["fit_loss_last"] = history[0], history[-1]
+        heldout.append(m)
+        metrics.update({f"heldout{i}/{k}": v for k, v in m.items()})
+    _summarise(metrics, train, "", "worst/")
+    _summarise(metrics, heldout, "heldout/", "heldout_worst/")
+    usages, sharp = [], {(group, k): [] for group in ("train", "interp") for k in SHARPNESS_KEYS}
+    for a, b in dm.code_usage_pairs:
+        pm = _pair_measures(field, dm, a, b, decoded, mesh_kw, sharp_n, radius, domain, code_usage)
+        metrics.update({f"pair{a}-{b}/{k}": v for k, v in pm.items()})
+        usages.append(pm["code_usage"])
+        for k in SHARPNESS_KEYS:
+            sharp["train", k] += [pm[f"train{j}/{k}"] for j in (a, b) if f"train{j}/{k}" in pm]
+            sharp["interp", k] += [pm[f"{c}/{k}"] for c in INTERPOLANT_CELLS if f"{c}/{k}" in pm]
+    if dm.code_usage_pairs:
+        metrics["code_usage"] = _mean(usages)
+    for (group, k), vals in sharp.items():
+        if vals:
+            metrics[f"sharpness/{group}/{k}"] = _mean(vals)
+    if "sharpness/train/mass_to_mesh_area" in metrics and "sharpness/interp/mass_to_mesh_area" in metrics:
+        metrics["sharpness/interp_to_train"] = (metrics["sharpness/interp/mass_to_mesh_area"]
+                                                / metrics["sharpness/train/mass_to_mesh_area"])
+    near = metrics.get("sharpness/interp/mass_near_mesh_share", 0)
+    if near > 0 and "sharpness/train/mass_near_mesh_share" in metrics:
+        metrics["sharpness/train_to_interp_near_share"] = (metrics["sharpness/train/mass_near_mesh_share"]
+                                                           / near)
+    if out_dir is not None:
+        Path(out_dir).mkdir(parents=True, exist_ok=True)
+        write_metrics_json(Path(out_dir) / "summary.json", metrics)
+    return metrics
 
 
 def _one_shape(field, dm, i: int):

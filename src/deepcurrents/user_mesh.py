@@ -78,9 +78,10 @@ def check_manifold_open(v: np.ndarray, f: np.ndarray, name: str, n_loops: int, c
 
 
 def _area_centroid_and_area(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, float]:
-    tri = v[f]
-    a = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
-    return (a[:, None] * tri.mean(1)).sum(0) / a.sum(), float(a.sum())
+    from deepcurrents.geometry.mesh_ops import face_areas
+
+    a = face_areas(v, f, dtype=None)
+    return (a[:, None] * v[f].mean(1)).sum(0) / a.sum(), float(a.sum())
 
 
 def _principal_axes(x: np.ndarray) -> np.ndarray:

@@ -23,8 +23,8 @@ from deepcurrents.checkpoint import load_field
 from deepcurrents.evaluation import evaluate_surface
 from deepcurrents.geometry.curves import Boundary
 from deepcurrents.geometry.exact import exact_surface_for
+from deepcurrents.paths import REPO_ROOT as REPO
 
-REPO = Path(__file__).resolve().parents[3]
 # Issue 2 targets: mesh area within 2% of the exact area and mean distance to the exact surface ≤ 0.01.
 AREA_TOLERANCE, DISTANCE_TOLERANCE = 0.02, 0.01
 

@@ -24,9 +24,8 @@ from hydra import compose, initialize_config_dir
 from torch.utils.data import DataLoader
 
 from deepcurrents.data.minimal import step_generator
+from deepcurrents.paths import REPO_ROOT as REPO
 from deepcurrents.systems.current_module import CurrentModule
-
-REPO = Path(__file__).resolve().parents[3]
 
 
 def build(exp: str, overrides: list[str]):

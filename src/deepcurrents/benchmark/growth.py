@@ -25,9 +25,9 @@ from deepcurrents.geometry.biot_savart import biot_savart, loops_to_segments, pa
 from deepcurrents.models.field import build_field
 from deepcurrents.models.fourier import RandomFourierFeatures
 from deepcurrents.objectives import CurrentObjective
+from deepcurrents.paths import REPO_ROOT as REPO
 from deepcurrents.systems.current_module import CurrentModule
 
-REPO = Path(__file__).resolve().parents[3]
 # The sizes of each sweep; the others stay at the base point.
 BASE = {"points": 4096, "segments": 100, "loops": 1, "meshes": 1}
 SWEEPS = {"points": [1024, 2048, 4096, 8192, 16384], "segments": [25, 50, 100, 200, 400],

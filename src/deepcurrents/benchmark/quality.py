@@ -14,7 +14,8 @@ import sys
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[3]
+from deepcurrents.paths import REPO_ROOT as REPO
+
 # A precision whose mass-derived area differs from fp32's by more than this is not the default (issue 7).
 QUALITY_TOLERANCE = 0.005
 

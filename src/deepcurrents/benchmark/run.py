@@ -23,8 +23,8 @@ from pathlib import Path
 import torch
 
 from deepcurrents.benchmark.steps import IMPLEMENTATIONS, SCENARIOS, Step, check_same_current
+from deepcurrents.paths import REPO_ROOT as REPO
 
-REPO = Path(__file__).resolve().parents[3]
 MATMUL_SHAPE = (4096, 2048, 256)  # the first decoder layer of §5.1: points × features × width
 
 

@@ -25,6 +25,7 @@ import torch
 from torch import nn
 
 from deepcurrents.benchmark import literal
+from deepcurrents.current import project_out
 from deepcurrents.geometry.curves import Boundary
 from deepcurrents.models.field import NeuralField, build_field
 from deepcurrents.models.fourier import RandomFourierFeatures
@@ -67,7 +68,7 @@ class ProjectedMetric:
 
     def __call__(self, omega, batch=None):
         n = batch["normals"]
-        return (omega - (omega * n).sum(-1, keepdim=True) * n).norm(dim=-1)
+        return project_out(omega, n).norm(dim=-1)
 
 
 class SurfaceObjective:

@@ -31,7 +31,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[3]
+from deepcurrents.paths import REPO_ROOT as REPO
 
 # Each case: the experiment's overrides and the metrics of its curve (first = the headline metric).
 CASES = {

@@ -32,6 +32,7 @@ from deepcurrents.data.minimal import step_generator
 from deepcurrents.data.sampling import uniform_box
 from deepcurrents.errors import DeepCurrentsError
 from deepcurrents.geometry.biot_savart import biot_savart, loops_to_segments
+from deepcurrents.geometry.mesh_ops import face_areas_torch, face_cross, face_normals
 from deepcurrents.mesh_comparison import (
     DEFAULT_FSCORE_TAU,
     DEFAULT_SAMPLES,
@@ -50,6 +51,7 @@ from deepcurrents.riemannian_metric import (
     sample_weights,
 )
 from deepcurrents.utils.atomic import atomic_path, export_mesh_atomic, write_metrics_json
+from deepcurrents.utils.modes import evaluates
 
 log = logging.getLogger(__name__)
 
@@ -91,14 +93,8 @@ class TargetSurface:
 
     @property
     def face_areas(self) -> torch.Tensor:
-        tri = self.vertices.double()[self.faces]
-        return 0.5 * torch.linalg.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0], dim=-1).norm(dim=-1)
-
-
-def _face_normals(v: np.ndarray, f: np.ndarray) -> np.ndarray:
-    tri = v[f]
-    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    return n / np.linalg.norm(n, axis=1, keepdims=True).clip(1e-300)
+        """(F,) float64."""
+        return face_areas_torch(self.vertices.double(), self.faces)
 
 
 def oriented_loops(faces: np.ndarray) -> list[np.ndarray]:
@@ -169,7 +165,7 @@ def load_target(root: str | Path = "data/prepared", category: str | None = "hand
             v = (v - 0.5 * (lo + hi)) * (2 * FIT_HALF_EXTENT / float((hi - lo).max()))
         name = path.stem
         loops = oriented_loops(f)
-        fn = _face_normals(v, f)
+        fn = face_normals(v, f, dtype=None)
     else:
         from deepcurrents.data.prepared import PreparedCategory
 
@@ -271,9 +267,8 @@ def orient_like_current(field, segments: torch.Tensor, vertices: np.ndarray, fac
     if len(faces) == 0:
         return faces
     pick = np.random.default_rng(0).choice(len(faces), size=min(n, len(faces)), replace=False)
-    tri = vertices[faces[pick]]
-    nf = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    w = _omega_at(field, tri.mean(1), segments).numpy()
+    nf = face_cross(vertices, faces[pick], dtype=None)
+    w = _omega_at(field, vertices[faces[pick]].mean(1), segments).numpy()
     return faces if float((-(w * nf).sum(1)).sum()) >= 0 else faces[:, ::-1].copy()
 
 
@@ -350,14 +345,13 @@ class ReconstructionData(pl.LightningDataModule):
         return self.evaluate_with_mesh(field, out_dir, title, resolution, prune_delta, trim_outside_boundary,
                                        mass_samples, adaptive)[0]
 
+    @evaluates("field")
     def evaluate_with_mesh(self, field, out_dir=None, title: str = "", resolution: int = 128,
                            prune_delta: float = PAPER_PRUNE_DELTA, trim_outside_boundary: bool = True,
                            mass_samples: int = 0, adaptive: bool = False) -> tuple[dict, tuple[np.ndarray, np.ndarray]]:
         """`evaluate`, also returning the oriented reconstruction (vertices (V, 3), faces (F, 3))."""
         from deepcurrents.render import render_comparison
 
-        was_training = field.training
-        field.eval()
         t = self.target
         seg = t.segments()
         metrics: dict = {}  # numbers only: SurfaceExport logs every value
@@ -394,5 +388,4 @@ class ReconstructionData(pl.LightningDataModule):
                 writer = csv.DictWriter(fh, fieldnames=["target", *metrics])
                 writer.writeheader()
                 writer.writerow({"target": t.name, **metrics})
-        field.train(was_training)
         return metrics, (rv, rf)

@@ -49,11 +49,11 @@ from deepcurrents.data.reconstruction import (
     ReconstructionData,
     ReconstructionStream,
     TargetSurface,
-    _face_normals,
 )
 from deepcurrents.data.sampling import uniform_box
 from deepcurrents.errors import ConfigError
 from deepcurrents.geometry.biot_savart import pad_segments
+from deepcurrents.geometry.mesh_ops import face_normals
 from deepcurrents.mesh_comparison import DEFAULT_FSCORE_TAU
 from deepcurrents.models.shape_space import FixedCondition
 from deepcurrents.objectives import PAPER_SURFACE_EPS_RANGE
@@ -75,7 +75,7 @@ def target_of(item: dict, vertices: torch.Tensor | None = None, name: str | None
     """A prepared item (or its augmented vertices) as a `TargetSurface` with face normals recomputed."""
     v = (item["vertices"] if vertices is None else vertices).to(torch.float64)
     f = item["faces"]
-    fn = torch.from_numpy(_face_normals(v.numpy(), f.numpy())).float()
+    fn = torch.from_numpy(face_normals(v.numpy(), f.numpy())).float()
     return TargetSurface(name or str(item["name"]), v.float(), f.long(), fn, [lp.long() for lp in item["loops"]])
 
 

@@ -17,7 +17,8 @@ import threading
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[3]
+from deepcurrents.paths import REPO_ROOT as REPO
+
 # Where Debian's chromium package puts the browser; DEEPCURRENTS_CHROMIUM overrides it.
 SYSTEM_CHROMIUM = ("/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/bin/google-chrome")
 # Headless Chromium on a machine without a GPU or internet: software WebGL, and no background connections

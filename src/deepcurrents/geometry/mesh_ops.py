@@ -1,0 +1,60 @@
+"""Per-face quantities of triangle meshes and area-uniform sampling: the one home of these formulas (issue 16).
+
+A mesh is vertices (V, 3) and faces (F, 3) of vertex indices; face i's normal is right-handed with its vertex
+order. The per-face functions compute in float64 unless given `dtype=None` (then in the vertices' own dtype, as
+data_prep does for its float32 meshes).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# Normals of faces whose cross product is shorter than this stay (near) zero instead of dividing by ~0.
+NORMAL_EPS = 1e-300
+
+
+def face_cross(vertices: np.ndarray, faces: np.ndarray, dtype=np.float64) -> np.ndarray:
+    """(b − a) × (c − a) per face (F, 3): the normal scaled by twice the face's area."""
+    tri = np.asarray(vertices, dtype=dtype)[np.asarray(faces)]
+    return np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+
+
+def face_normals(vertices: np.ndarray, faces: np.ndarray, dtype=np.float64, eps: float = NORMAL_EPS) -> np.ndarray:
+    """Unit face normals (F, 3), right-handed with each face's vertex order (degenerate faces: 0)."""
+    n = face_cross(vertices, faces, dtype)
+    eps = max(eps, float(np.finfo(n.dtype).tiny))  # 1e-300 would round to 0 in float32
+    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), np.asarray(eps, n.dtype))
+
+
+def face_areas(vertices: np.ndarray, faces: np.ndarray, dtype=np.float64) -> np.ndarray:
+    """Area of each face (F,)."""
+    return 0.5 * np.linalg.norm(face_cross(vertices, faces, dtype), axis=1)
+
+
+def face_areas_torch(vertices, faces):
+    """Area of each face (F,) of torch tensors, in the vertices' dtype (torch's norm rounds differently from
+    numpy's in the last bit: the training streams draw faces with these weights, so they keep this one)."""
+    import torch
+
+    tri = vertices[faces]
+    return 0.5 * torch.linalg.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0], dim=-1).norm(dim=-1)
+
+
+def mesh_area(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """Total area of a triangle mesh (float64); 0 for no faces."""
+    if len(faces) == 0:
+        return 0.0
+    return float(face_areas(vertices, np.asarray(faces, np.int64)).sum())
+
+
+def sample_surface(vertices: np.ndarray, faces: np.ndarray, n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """n points uniform by area (float64) and the index of the face each lies on. → (n, 3), (n,)."""
+    rng = np.random.default_rng(seed)
+    tri = np.asarray(vertices, dtype=np.float64)[np.asarray(faces)]
+    area = face_areas(vertices, faces)
+    face = rng.choice(len(faces), size=n, p=area / area.sum())
+    u, v = rng.random(n), rng.random(n)
+    flip = u + v > 1
+    u[flip], v[flip] = 1 - u[flip], 1 - v[flip]
+    t = tri[face]
+    return t[:, 0] + u[:, None] * (t[:, 1] - t[:, 0]) + v[:, None] * (t[:, 2] - t[:, 0]), face
