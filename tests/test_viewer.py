@@ -349,5 +349,13 @@ def test_viewer_serves_on_the_next_port_when_one_is_taken(tiny_shape_space_ckpt)
             assert viewer.worker.wait_idle(60)
             assert viewer.shown is not None and viewer.mesh_count == 1  # fine ≤ coarse: one stage
             assert math.isfinite(viewer.shown.seconds)
+            # the removed parts are sent only while their toggle is on
+            assert viewer._removed is None and len(viewer.shown.removed_faces) > 0
+            viewer.show_removed.value = True
+            viewer._apply_visibility()
+            assert viewer._removed is not None
+            viewer.show_removed.value = False
+            viewer._apply_visibility()
+            assert viewer._removed is None
         finally:
             viewer.close()

@@ -82,6 +82,7 @@ class Viewer:
         view = self.view
         self.worker = LatestWins(on_error=self._job_failed)
         self.shown: ViewMesh | None = None
+        self._removed = None  # the scene handle of the removed parts, while shown
         self.mesh_count = 0
         self.saved = 0
         self._lock = threading.Lock()
@@ -279,10 +280,7 @@ class Viewer:
             else:
                 scene.add_mesh_simple("/surface", np.zeros((3, 3), np.float32), np.array([[0, 1, 2]], np.uint32),
                                       visible=False)
-            if len(m.removed_faces):
-                scene.add_mesh_simple("/removed", m.removed_vertices.astype(np.float32),
-                                      m.removed_faces.astype(np.uint32), color=REMOVED_COLOR, opacity=0.35,
-                                      side="double", visible=bool(self.show_removed.value))
+            self._draw_removed()
             self._draw_loops(m.loops)
             err = "" if math.isnan(m.boundary_error) else f" · boundary error {m.boundary_error:.4f}"
             self.status.content = (f"mesh #{self.mesh_count} ({stage}, {m.resolution}³): {len(m.faces)} faces in "
@@ -290,6 +288,18 @@ class Viewer:
         emit("mesh", generation=generation, stage=stage, resolution=m.resolution, count=self.mesh_count,
              vertices=len(m.vertices), faces=len(m.faces), digest=m.digest(), seconds=round(m.seconds, 4),
              boundary_error=None if math.isnan(m.boundary_error) else m.boundary_error)
+
+    def _draw_removed(self) -> None:
+        """The removed parts of the shown level set, sent only while their toggle is on (at 128³ they can hold
+        hundreds of thousands of faces: not worth a transfer per change when hidden)."""
+        if self._removed is not None:
+            self._removed.remove()
+            self._removed = None
+        m = self.shown
+        if self.show_removed.value and m is not None and len(m.removed_faces):
+            self._removed = self.server.scene.add_mesh_simple(
+                "/removed", m.removed_vertices.astype(np.float32), m.removed_faces.astype(np.uint32),
+                color=REMOVED_COLOR, opacity=0.35, side="double")
 
     def _draw_loops(self, loops: list[np.ndarray]) -> None:
         for i, lp in enumerate(loops):
@@ -315,12 +325,8 @@ class Viewer:
                                           * self.width, point_shape="circle", visible=bool(self.show_target.value))
 
     def _apply_visibility(self) -> None:
-        scene = self.server.scene
         with self._lock:
-            if self.shown is not None and len(self.shown.removed_faces):
-                scene.add_mesh_simple("/removed", self.shown.removed_vertices.astype(np.float32),
-                                      self.shown.removed_faces.astype(np.uint32), color=REMOVED_COLOR, opacity=0.35,
-                                      side="double", visible=bool(self.show_removed.value))
+            self._draw_removed()
             self._draw_target()
             if self.shown is not None:
                 self._draw_loops(self.shown.loops)
