@@ -79,3 +79,35 @@ def test_evaluates_decorator_finds_the_field_by_name():
     with pytest.raises(ValueError):
         evaluate(None, net, fail=True)
     assert seen == [False, False, False] and net.training
+
+
+class LinearField(torch.nn.Module):
+    """f(x) = a·x: ∇f = a exactly."""
+
+    def __init__(self):
+        super().__init__()
+        self.a = torch.nn.Parameter(torch.tensor([0.3, -0.2, 0.5], dtype=torch.float64))
+
+    def forward(self, x, condition=None):
+        return x @ self.a
+
+
+def test_current_in_chunks_is_the_current_at_every_point():
+    from deepcurrents.current import current_in_chunks
+    from deepcurrents.geometry.biot_savart import biot_savart, loops_to_segments
+    from deepcurrents.geometry.curves import circle
+
+    seg = loops_to_segments(circle(32, radius=0.5)).double()
+    x = torch.rand(1000, 3, dtype=torch.float64, generator=torch.Generator().manual_seed(0)) * 2 - 1
+    field = LinearField()
+    cs = current_in_chunks(field, x, lambda p: biot_savart(p, seg), None, chunk=300)  # 4 chunks, the last short
+    alpha = biot_savart(x, seg)
+    torch.testing.assert_close(cs.f, x @ field.a.detach(), rtol=0, atol=1e-15)
+    torch.testing.assert_close(cs.grad_f, field.a.detach().expand(1000, 3), rtol=0, atol=1e-15)
+    torch.testing.assert_close(cs.omega, field.a.detach() + alpha, rtol=0, atol=1e-15)
+    assert not cs.omega.requires_grad
+    code = torch.tensor([[2.0, 0.0]], dtype=torch.float64)  # a conditioned field gets (1, n, 3) points: f + c₀
+    batched = current_in_chunks(lambda p, c: p @ field.a + c[:, :1], x, lambda p: alpha[: len(p)], code, chunk=1000)
+    torch.testing.assert_close(batched.f, x @ field.a.detach() + 2.0, rtol=0, atol=1e-15)
+    empty = current_in_chunks(field, x[:0], lambda p: biot_savart(p, seg), None)
+    assert empty.f.shape == (0,) and empty.omega.shape == (0, 3)

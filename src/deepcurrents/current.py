@@ -46,6 +46,27 @@ def evaluate_current(field, x: torch.Tensor, alpha: torch.Tensor, condition: tor
     return CurrentSample(f, grad_f, alpha, grad_f + alpha)
 
 
+def point_field(field, condition: torch.Tensor | None):
+    """`field` as a callable (x (n, 3), condition) → f (n,): a conditioned (shape-space) field takes a batch of
+    point sets, so its points are given as (1, n, 3)."""
+    return field if condition is None else (lambda x, c: field(x[None], c)[0])
+
+
+def current_in_chunks(field, x: torch.Tensor, alpha_fn, condition: torch.Tensor | None = None,
+                      chunk: int = 32768) -> CurrentSample:
+    """`evaluate_current` at points x (n, 3), `chunk` points per pass, without a training graph (evaluation).
+
+    alpha_fn: x (m, 3) → α♯(x) (m, 3), e.g. ``lambda x: biot_savart(x, segments)``; a conditioned field is
+    called per `point_field`. Returns f (n,), grad_f, alpha, omega (n, 3), in the field's dtype.
+    """
+    if len(x) == 0:
+        empty = x.new_zeros(0, 3)
+        return CurrentSample(x.new_zeros(0), empty, empty, empty)
+    fn = point_field(field, condition)
+    parts = [evaluate_current(fn, xc, alpha_fn(xc), condition, create_graph=False) for xc in x.split(chunk)]
+    return CurrentSample(*(torch.cat([getattr(p, k) for p in parts]) for k in ("f", "grad_f", "alpha", "omega")))
+
+
 class EuclideanMetric:
     """B_x = I: the mass density is |ω(x)| (minimal surfaces, §5.1)."""
 

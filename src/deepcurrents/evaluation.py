@@ -9,7 +9,7 @@ import numpy as np
 import torch
 import trimesh
 
-from deepcurrents.current import evaluate_current, mass_to_area
+from deepcurrents.current import current_in_chunks, mass_to_area
 from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE, biot_savart
 from deepcurrents.meshing import PAPER_PRUNE_DELTA, extract_surface
 from deepcurrents.render import render_surface
@@ -39,12 +39,10 @@ def estimate_mean_density(field, alpha_fn, domain=(-1.0, 1.0), n: int = DEFAULT_
     device, dtype = _device_dtype(field)
     lo, hi = domain
     sobol = torch.quasirandom.SobolEngine(3, scramble=True, seed=seed)
-    fn = field if condition is None else (lambda p, c: field(p[None], c)[0])
     total = 0.0
     for start in range(0, n, chunk):  # consecutive draws continue one sequence: the same points as one draw
         xc = (lo + (hi - lo) * sobol.draw(min(chunk, n - start), dtype=torch.float64)).to(device, dtype)
-        cs = evaluate_current(fn, xc, alpha_fn(xc), condition, create_graph=False)
-        total += float(cs.omega.double().norm(dim=-1).sum())
+        total += float(current_in_chunks(field, xc, alpha_fn, condition, chunk).omega.double().norm(dim=-1).sum())
     return total / n
 
 

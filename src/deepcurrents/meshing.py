@@ -18,7 +18,7 @@ import torch
 import trimesh
 from skimage.measure import marching_cubes
 
-from deepcurrents.current import evaluate_current
+from deepcurrents.current import current_in_chunks, point_field
 from deepcurrents.errors import DeepCurrentsError
 from deepcurrents.geometry.biot_savart import biot_savart
 from deepcurrents.geometry.clip import clip_mesh
@@ -134,15 +134,9 @@ def evaluate_near_level(fn, resolution: int, level: float, lo: float = -1.0, hi:
 
 
 def current_at(field, x, segments, condition, chunk):
-    """f, ∇f and ω at x (n, 3), evaluated in chunks without a training graph."""
-    fs, grads, omegas = [], [], []
-    for xc in x.split(chunk):
-        alpha = biot_savart(xc, segments)
-        cs = evaluate_current(field, xc, alpha, condition, create_graph=False)
-        fs.append(cs.f)
-        grads.append(cs.grad_f)
-        omegas.append(cs.omega)
-    return torch.cat(fs), torch.cat(grads), torch.cat(omegas)
+    """f, ∇f and ω at x (n, 3) of the current with boundary `segments`, in chunks without a training graph."""
+    cs = current_in_chunks(field, x, lambda xc: biot_savart(xc, segments), condition, chunk)
+    return cs.f, cs.grad_f, cs.omega
 
 
 def side_of_boundary(vertices: torch.Tensor, normals: torch.Tensor, segments: torch.Tensor,
@@ -187,18 +181,14 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds
     param = next(field.parameters())
     device, dtype = param.device, param.dtype
     segments = segments.to(device=device, dtype=dtype)
-    batched = condition is not None
+
+    fn = point_field(field, condition)
 
     def f_only(p):
-        p = p.to(dtype)
-        return field(p[None], condition)[0] if batched else field(p, None)
+        return fn(p.to(dtype), condition)
 
     def current(p):
-        if batched:
-            f, g, w = current_at(lambda x, c: field(x[None], c)[0], p, segments, condition, chunk)
-        else:
-            f, g, w = current_at(field, p, segments, None, chunk)
-        return f, g, w
+        return current_at(field, p, segments, condition, chunk)
 
     if adaptive:
         resolution = adaptive_resolution(resolution)

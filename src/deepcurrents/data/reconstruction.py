@@ -27,7 +27,7 @@ import pytorch_lightning as pl
 import torch
 from torch.utils.data import DataLoader, IterableDataset, get_worker_info
 
-from deepcurrents.current import evaluate_current
+from deepcurrents.current import current_in_chunks
 from deepcurrents.data.minimal import step_generator
 from deepcurrents.data.sampling import uniform_box
 from deepcurrents.errors import DeepCurrentsError
@@ -252,8 +252,7 @@ def _omega_at(field, x: np.ndarray, segments: torch.Tensor, chunk: int = 8192) -
     device, dtype = _device_dtype(field)
     seg = segments.to(device, dtype)
     xs = torch.as_tensor(np.asarray(x), device=device, dtype=dtype)
-    out = [evaluate_current(field, xc, biot_savart(xc, seg), None, create_graph=False).omega for xc in xs.split(chunk)]
-    return torch.cat(out).double().cpu() if out else torch.zeros(0, 3, dtype=torch.float64)
+    return current_in_chunks(field, xs, lambda xc: biot_savart(xc, seg), None, chunk).omega.double().cpu()
 
 
 def orient_like_current(field, segments: torch.Tensor, vertices: np.ndarray, faces: np.ndarray,

@@ -23,7 +23,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from deepcurrents.current import evaluate_current
+from deepcurrents.current import current_in_chunks
 from deepcurrents.render import DEFAULT_VIEWS, save_figure
 
 # |ω|_ref: this percentile of |ω| over the grid (the sheet occupies a few % of the cells).
@@ -45,11 +45,8 @@ def sample_current_grid(field, alpha_fn, resolution: int = 96, domain=(-1.0, 1.0
     c = lo + (hi - lo) * (torch.arange(resolution, dtype=torch.float32) + 0.5) / resolution
     zz, yy, xx = torch.meshgrid(c, c, c, indexing="ij")
     pts = torch.stack([xx, yy, zz], -1).reshape(-1, 3)
-    fn = field if condition is None else (lambda p, cond: field(p[None], cond)[0])
-    out = []
-    for xc in pts.split(chunk):
-        out.append(evaluate_current(fn, xc, alpha_fn(xc), condition, create_graph=False).omega.float())
-    return torch.cat(out).reshape(resolution, resolution, resolution, 3)
+    omega = current_in_chunks(field, pts, alpha_fn, condition, chunk).omega.float()
+    return omega.reshape(resolution, resolution, resolution, 3)
 
 
 def _camera(elev: float, azim: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
