@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import torch
 
-from deepcurrents.data.minimal import step_generator
+from deepcurrents.data.sampling import step_generator
 
 # Adam on a 256-d code: the codes live at scale 0.1 (N(0, 0.1²) at initialisation), so steps of 1e-2.
 DEFAULT_FIT_LR = 1e-2

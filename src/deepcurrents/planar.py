@@ -26,10 +26,10 @@ from pathlib import Path
 import numpy as np
 import pytorch_lightning as pl
 import torch
-from torch.utils.data import DataLoader, IterableDataset
+from torch.utils.data import DataLoader
 
 from deepcurrents.current import evaluate_current, project_out
-from deepcurrents.data.minimal import step_generator
+from deepcurrents.data.sampling import StepStream
 from deepcurrents.errors import ConfigError
 from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE
 from deepcurrents.objectives import CurrentObjective
@@ -100,19 +100,15 @@ class PlanarCurrentObjective(CurrentObjective):
         return point_pair_form(batch["points"], pair[:, 0], pair[:, 1])
 
 
-class UniformSquareStream(IterableDataset):
+class UniformSquareStream(StepStream):
     """Endless batches {points (1, N, 2) uniform in U = [lo, hi]², pair (1, 2, 2)}, one per step from `start`."""
 
     def __init__(self, pair: torch.Tensor, n: int, domain, seed: int, start: int = 0):
         self.pair, self.n, self.domain, self.seed, self.start = pair, n, tuple(domain), seed, start
 
-    def __iter__(self):
+    def draw(self, generator: torch.Generator, step: int) -> dict:
         lo, hi = self.domain
-        step = self.start
-        while True:
-            pts = lo + (hi - lo) * torch.rand((1, self.n, 2), generator=step_generator(self.seed, step))
-            yield {"points": pts, "pair": self.pair[None]}
-            step += 1
+        return {"points": lo + (hi - lo) * torch.rand((1, self.n, 2), generator=generator), "pair": self.pair[None]}
 
 
 def semicircle_points(start, end, n: int = TARGET_CURVE_POINTS) -> np.ndarray:

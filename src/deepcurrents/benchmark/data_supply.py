@@ -23,7 +23,7 @@ import torch
 from hydra import compose, initialize_config_dir
 from torch.utils.data import DataLoader
 
-from deepcurrents.data.minimal import step_generator
+from deepcurrents.data.sampling import step_generator
 from deepcurrents.paths import REPO_ROOT as REPO
 from deepcurrents.systems.current_module import CurrentModule
 

@@ -4,26 +4,15 @@ from __future__ import annotations
 
 import pytorch_lightning as pl
 import torch
-from torch.utils.data import DataLoader, IterableDataset
+from torch.utils.data import DataLoader
 
-from deepcurrents.data.sampling import uniform_box
+from deepcurrents.data.sampling import STEP_SEED_STRIDE, StepStream, step_generator, uniform_box  # noqa: F401 (step_generator re-exported)
 from deepcurrents.evaluation import evaluate_surface
 from deepcurrents.geometry.curves import Boundary, check_inside_domain
 from deepcurrents.geometry.exact import exact_surface_for
 
 
-def step_generator(seed: int, step: int) -> torch.Generator:
-    """The generator of training step `step`: samples depend on (seed, step) only, so a resumed run
-    draws exactly the samples the uninterrupted run would have (no sampler state to save or to lose to
-    the DataLoader's prefetching)."""
-    return torch.Generator().manual_seed(seed * STEP_SEED_STRIDE + step)
-
-
-# Distinct seeds give disjoint (seed, step) streams for runs of up to this many steps.
-STEP_SEED_STRIDE = 1_000_000_007
-
-
-class UniformBoxStream(IterableDataset):
+class UniformBoxStream(StepStream):
     """An endless stream of batches {points (1, N, 3), segments (1, S, 2, 3)}, one per step from `start`."""
 
     def __init__(self, segments: torch.Tensor, points_per_step: int, domain=(-1.0, 1.0), seed: int = 0,
@@ -31,12 +20,9 @@ class UniformBoxStream(IterableDataset):
         self.segments, self.n, self.domain = segments, points_per_step, tuple(domain)
         self.seed, self.start = seed, start
 
-    def __iter__(self):
-        step = self.start
-        while True:
-            pts = uniform_box(self.n, *self.domain, generator=step_generator(self.seed, step), batch=1)
-            yield {"points": pts, "segments": self.segments[None]}
-            step += 1
+    def draw(self, generator: torch.Generator, step: int) -> dict:
+        return {"points": uniform_box(self.n, *self.domain, generator=generator, batch=1),
+                "segments": self.segments[None]}
 
 
 class MinimalSurfaceData(pl.LightningDataModule):

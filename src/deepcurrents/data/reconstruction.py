@@ -25,11 +25,10 @@ from pathlib import Path
 import numpy as np
 import pytorch_lightning as pl
 import torch
-from torch.utils.data import DataLoader, IterableDataset, get_worker_info
+from torch.utils.data import DataLoader
 
 from deepcurrents.current import current_in_chunks
-from deepcurrents.data.minimal import step_generator
-from deepcurrents.data.sampling import uniform_box
+from deepcurrents.data.sampling import StepStream, uniform_box
 from deepcurrents.errors import DeepCurrentsError
 from deepcurrents.geometry.biot_savart import biot_savart, loops_to_segments
 from deepcurrents.geometry.mesh_ops import face_areas_torch, face_cross, face_normals
@@ -182,10 +181,10 @@ def load_target(root: str | Path = "data/prepared", category: str | None = "hand
     return target
 
 
-class ReconstructionStream(IterableDataset):
+class ReconstructionStream(StepStream):
     """Endless batches for one target (see the module docstring), one per training step from `start`.
 
-    The samples of step k depend on (seed, k) only (`deepcurrents.data.minimal.step_generator`), so a resumed
+    The samples of step k depend on (seed, k) only (`deepcurrents.data.sampling.step_generator`), so a resumed
     run draws what the uninterrupted run would have. With W DataLoader workers, worker i produces steps
     start + i, start + i + W, ...; the DataLoader interleaves workers in turn, which keeps the step order.
     """
@@ -234,12 +233,8 @@ class ReconstructionStream(IterableDataset):
                  "surface_points": surf.float(), "surface_normals": t.face_normals[face], "surface_eps": eps}
         return {k: v[None] for k, v in batch.items()}
 
-    def __iter__(self):
-        info = get_worker_info()
-        step, stride = (self.start, 1) if info is None else (self.start + info.id, info.num_workers)
-        while True:
-            yield self.sample(step_generator(self.seed, step))
-            step += stride
+    def draw(self, generator: torch.Generator, step: int) -> dict:
+        return self.sample(generator)
 
 
 def _device_dtype(field):

@@ -17,7 +17,7 @@ each item also names a random convex combination of itself and another item of t
     mix_weight      (Bt,) λ ~ U[0, 1]: code and loops (1 − λ)·item + λ·partner
     mix_points      (Bt, P, 3) uniform in U: where the interpolant's Euclidean mass is sampled
 
-The samples of step k depend on (seed, k) only (`deepcurrents.data.minimal.step_generator`), as in the other
+The samples of step k depend on (seed, k) only (`deepcurrents.data.sampling.step_generator`), as in the other
 applications; with W DataLoader workers, worker i produces steps start + i, start + i + W, ..., so the
 augmentation runs in the workers while the main process trains. Under DDP with R processes, process r draws
 step k from stream index k·R + r: every process gets its own meshes and points, and R = 1 is the plain stream.
@@ -30,7 +30,7 @@ import logging
 import numpy as np
 import pytorch_lightning as pl
 import torch
-from torch.utils.data import DataLoader, IterableDataset, get_worker_info
+from torch.utils.data import DataLoader
 
 from deepcurrents.code_fitting import DEFAULT_FIT_LR, DEFAULT_FIT_STEPS, fit_code
 from deepcurrents.data.augmentation import (
@@ -42,7 +42,6 @@ from deepcurrents.data.augmentation import (
     augment_vertices,
     draw_params,
 )
-from deepcurrents.data.minimal import step_generator
 from deepcurrents.data.prepared import PreparedCategory
 from deepcurrents.data.reconstruction import (
     DEFAULT_MESH_BOUNDS,
@@ -50,7 +49,7 @@ from deepcurrents.data.reconstruction import (
     ReconstructionStream,
     TargetSurface,
 )
-from deepcurrents.data.sampling import uniform_box
+from deepcurrents.data.sampling import StepStream, step_generator, uniform_box
 from deepcurrents.errors import ConfigError
 from deepcurrents.geometry.biot_savart import pad_segments
 from deepcurrents.geometry.mesh_ops import face_normals
@@ -79,7 +78,7 @@ def target_of(item: dict, vertices: torch.Tensor | None = None, name: str | None
     return TargetSurface(name or str(item["name"]), v.float(), f.long(), fn, [lp.long() for lp in item["loops"]])
 
 
-class ShapeSpaceStream(IterableDataset):
+class ShapeSpaceStream(StepStream):
     """Endless batches of augmented meshes (see the module docstring), one per training step from `start`.
 
     Args:
@@ -140,12 +139,11 @@ class ShapeSpaceStream(IterableDataset):
         points = uniform_box(self.interpolant_points, lo, hi, generator=generator, batch=bt)
         return {"mix_partner": partner, "mix_weight": torch.rand(bt, generator=generator), "mix_points": points}
 
-    def __iter__(self):
-        info = get_worker_info()
-        step, stride = (self.start, 1) if info is None else (self.start + info.id, info.num_workers)
-        while True:
-            yield self.sample(step_generator(self.seed, step * self.world_size + self.rank), step)
-            step += stride
+    def generator_of(self, step: int) -> torch.Generator:
+        return step_generator(self.seed, step * self.world_size + self.rank)  # DDP ranks: disjoint streams
+
+    def draw(self, generator: torch.Generator, step: int) -> dict:
+        return self.sample(generator, step)
 
 
 def _all_or(shapes, everything: range, key: str) -> list[int]:
