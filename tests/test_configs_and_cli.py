@@ -117,3 +117,16 @@ def test_the_progress_bar_counts_steps_and_is_dropped_when_bars_are_off(tmp_path
     cfg = compose_config(["model=tiny", "trainer.max_steps=3"], tmp_path / "nobar")  # the tests' default: off
     _, _, trainer = build(cfg)
     assert trainer.progress_bar_callback is None
+
+
+def test_a_bare_run_is_the_short_demo_and_says_how_to_run_the_papers(make_config, capsys):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("train_script", ROOT / "src" / "train.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    assert script.with_default_run(["+exp=hands"]) == ["+exp=hands"] and capsys.readouterr().err == ""
+    argv = script.with_default_run([])
+    assert "+exp=minimal_trefoil" in capsys.readouterr().err
+    cfg = make_config(argv)
+    assert cfg.task_name == "demo" and cfg.trainer.max_steps == 600  # minutes, not the 10⁵-step default
