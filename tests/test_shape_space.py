@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import pytorch_lightning as pl
 import torch
+from conftest import TINY_SHAPE_SPACE
 from omegaconf import OmegaConf
 
 from deepcurrents.data.augmentation import (
@@ -24,10 +25,7 @@ from deepcurrents.models.fourier import RandomFourierFeatures
 from deepcurrents.models.shape_space import FixedCondition, ShapeSpaceField
 
 REPO = Path(__file__).resolve().parents[1]
-TINY = ["data.num_shapes=3", "data.shapes_per_batch=2", "data.points_per_shape=128", "data.surface_points_per_shape=128",
-        "data.num_workers=0", "data.eval_samples=2000", "data.eval_shapes=[0]", "model.encoding.num_frequencies=16",
-        "model.width=16", "model.hidden_layers=2", "model.latent_dim=8", "model.boundary_channels=8",
-        "mesh.resolution=24", "trainer.max_steps=2", "data.heldout_shapes=[3]", "data.fit_steps=3"]
+TINY = TINY_SHAPE_SPACE[1:]  # without its +exp=hands
 
 
 def prepared_or_skip(category="hands"):

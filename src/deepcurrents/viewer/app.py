@@ -9,6 +9,7 @@ and the latency benchmark read).
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import sys
@@ -57,7 +58,7 @@ def emit(event: str, **fields) -> None:
 
 
 class Viewer:
-    """The viewer of one `CurrentView` on a viser server (started by the constructor; `serve_forever` blocks)."""
+    """The viewer of one `CurrentView` on a viser server, which the constructor starts; `close` stops it."""
 
     def __init__(self, view: CurrentView, host: str = "127.0.0.1", port: int = 8080,
                  coarse: int = DEFAULT_COARSE_RESOLUTION, fine: int = DEFAULT_FINE_RESOLUTION,
@@ -66,8 +67,7 @@ class Viewer:
 
         self.view, self.coarse = view, coarse
         self.state = view.default_state()
-        self.out_dir = Path(out_dir) if out_dir else view.ckpt.resolve().parent.parent / "view"
-        self.requested_port = port
+        self.out_dir = Path(out_dir) if out_dir else view.run_dir / "view"
         check_host(host)  # viser retries an address it cannot bind on 1000 ports, then waits forever
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         try:
@@ -83,6 +83,8 @@ class Viewer:
         self.worker = LatestWins(on_error=self._job_failed)
         self.shown: ViewMesh | None = None
         self._removed = None  # the scene handle of the removed parts, while shown
+        self._slice = self._target = None  # scene handles, once drawn
+        self._loop_handles: list = []  # the loops' segments and arrows
         self.mesh_count = 0
         self.saved = 0
         self._lock = threading.Lock()
@@ -214,8 +216,6 @@ class Viewer:
             self._handles.append(h)
 
     def _state_without_edit(self, i: int):
-        import copy
-
         s = copy.deepcopy(self.state)
         s.edits[i] = LoopEdit()
         return s
@@ -223,8 +223,6 @@ class Viewer:
     # --- jobs -------------------------------------------------------------------------------------------------
     def request_surface(self) -> int:
         """Submit the coarse-then-fine meshing of the current state; the slice follows if shown."""
-        import copy
-
         state, fine, adaptive = copy.deepcopy(self.state), int(self.fine.value), bool(self.adaptive.value)
         v = self.view
         if isinstance(v, ShapeSpaceView):
@@ -242,10 +240,8 @@ class Viewer:
         return generation
 
     def request_slice(self) -> None:
-        import copy
-
         if not self.show_slice.value:
-            if getattr(self, "_slice", None) is not None:
+            if self._slice is not None:
                 self._slice.remove()
                 self._slice = None
             return
@@ -275,13 +271,12 @@ class Viewer:
             self.shown = m
             self.mesh_count += 1
             if len(m.faces):
-                self._surface = scene.add_mesh_simple("/surface", m.vertices.astype(np.float32),
+                scene.add_mesh_simple("/surface", m.vertices.astype(np.float32),
                                                       m.faces.astype(np.uint32), color=SURFACE_COLOR, side="double")
             else:
                 scene.add_mesh_simple("/surface", np.zeros((3, 3), np.float32), np.array([[0, 1, 2]], np.uint32),
                                       visible=False)
-            self._draw_removed()
-            self._draw_loops(m.loops)
+            self._draw_removed()  # (the loops of this mesh were drawn when it was requested)
             err = "" if math.isnan(m.boundary_error) else f" · boundary error {m.boundary_error:.4f}"
             self.status.content = (f"mesh #{self.mesh_count} ({stage}, {m.resolution}³): {len(m.faces)} faces in "
                                    f"{m.seconds:.2f} s{err}" + (f"  \n{m.note}" if m.note else ""))
@@ -302,34 +297,38 @@ class Viewer:
                 color=REMOVED_COLOR, opacity=0.35, side="double")
 
     def _draw_loops(self, loops: list[np.ndarray]) -> None:
+        """Γ as segments coloured along its direction, with arrows; the handles are kept for the toggle."""
+        scene, visible, handles = self.server.scene, bool(self.show_loops.value), []
         for i, lp in enumerate(loops):
             seg = np.stack([lp, np.roll(lp, -1, axis=0)], 1).astype(np.float32)
-            colors = np.repeat(direction_colors(len(seg))[:, None], 2, axis=1)  # (N, 2, 3): per segment end
-            self.server.scene.add_line_segments(f"/loops/{i}", seg, colors,
-                                                thickness=LOOP_THICKNESS * self.width,
-                                                visible=bool(self.show_loops.value))
+            colors = direction_colors(len(seg))
+            handles.append(scene.add_line_segments(f"/loops/{i}", seg, np.repeat(colors[:, None], 2, axis=1),
+                                                   thickness=LOOP_THICKNESS * self.width, visible=visible))
             k = np.linspace(0, len(lp), ARROWS_PER_LOOP, endpoint=False).astype(int)
             tangent = seg[k, 1] - seg[k, 0]
             tangent *= 0.04 * self.width / np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-12)
-            arrows = np.stack([seg[k, 0], seg[k, 0] + tangent], 1)
-            self.server.scene.add_arrows(f"/loops/{i}/direction", arrows, direction_colors(len(seg))[k],
-                                         shaft_radius=0.003 * self.width, head_radius=0.008 * self.width,
-                                         head_length=0.015 * self.width, visible=bool(self.show_loops.value))
+            handles.append(scene.add_arrows(f"/loops/{i}/direction", np.stack([seg[k, 0], seg[k, 0] + tangent], 1),
+                                            colors[k], shaft_radius=0.003 * self.width, head_radius=0.008 * self.width,
+                                            head_length=0.015 * self.width, visible=visible))
+        self._loop_handles = handles
 
     def _draw_target(self) -> None:
         t = self.view.target(self.state)
         if t is None:
             return
         v, _, _ = t  # drawn as points: a translucent mesh z-fights with a close reconstruction
-        self.server.scene.add_point_cloud("/target", v.astype(np.float32), TARGET_COLOR, point_size=TARGET_POINT_SIZE
-                                          * self.width, point_shape="circle", visible=bool(self.show_target.value))
+        self._target = self.server.scene.add_point_cloud(
+            "/target", v.astype(np.float32), TARGET_COLOR, point_size=TARGET_POINT_SIZE * self.width,
+            point_shape="circle", visible=bool(self.show_target.value))
 
     def _apply_visibility(self) -> None:
+        """The toggles: the loops and the target are only shown or hidden, the removed parts sent or dropped."""
         with self._lock:
             self._draw_removed()
-            self._draw_target()
-            if self.shown is not None:
-                self._draw_loops(self.shown.loops)
+            if self._target is not None:
+                self._target.visible = bool(self.show_target.value)
+            for h in self._loop_handles:
+                h.visible = bool(self.show_loops.value)
 
     def _show_slice(self, img, quantity: str) -> None:
         rgb = slice_colors(img, quantity, self.view.prune_delta)

@@ -110,8 +110,11 @@ def open_page(playwright, url: str, width: int = 1400, height: int = 900):
     return browser, page, errors
 
 
+def control(page, label: str):
+    """The root element of the control labelled `label`: viser labels each control with a <label for=id>."""
+    return page.locator(f"[id='{page.locator('label', has_text=label).first.get_attribute('for')}']")
+
+
 def slider(page, label: str):
-    """The thumb (role=slider) of the slider labelled `label`: viser labels each control with a <label for=id>
-    that names the slider's root element."""
-    target = page.locator("label", has_text=label).first.get_attribute("for")
-    return page.locator(f"[id='{target}'] [role=slider]")
+    """The thumb (role=slider) of the slider labelled `label`."""
+    return control(page, label).locator("[role=slider]")

@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from deepcurrents.cli import parse_key_values, run_script
-from deepcurrents.viewer.browser import REPO, ViewerProcess, open_page
+from deepcurrents.viewer.browser import REPO, ViewerProcess, control, open_page
 
 KEYS = {"shape_space": "text", "reconstruction": "text", "out": "text"}
 
@@ -71,15 +71,13 @@ def shoot(name: str, ckpt: str, out: Path) -> Path:
 
 def _choose(page, label: str, option: str) -> None:
     """Pick `option` in the dropdown labelled `label` (a Mantine select: click it, then the option)."""
-    target = page.locator("label", has_text=label).first.get_attribute("for")
-    page.locator(f"[id='{target}']").click()
+    control(page, label).click()
     page.get_by_role("option", name=option, exact=True).click()
 
 
 def set_number(page, label: str, value: float) -> None:
     """Type `value` into the number box of the slider labelled `label`."""
-    target = page.locator("label", has_text=label).first.get_attribute("for")
-    box = page.locator(f"[id='{target}']").locator("xpath=..").locator("input").last
+    box = control(page, label).locator("xpath=..").locator("input").last
     box.fill(f"{value:g}")
     box.press("Enter")
 

@@ -121,10 +121,10 @@ def slice_colors(img: SliceImage, quantity: str, prune_delta: float = PAPER_PRUN
     return (255 * rgb[..., :3]).astype(np.uint8)
 
 
-def read_run_metrics(ckpt: Path) -> dict:
-    """The numbers of the run's metrics.json (<run>/metrics.json beside checkpoints/), those of `SHOWN_METRICS`
-    first; {} when the run wrote none or it is unreadable."""
-    path = Path(ckpt).resolve().parent.parent / "metrics.json"
+def read_run_metrics(run_dir: Path) -> dict:
+    """The numbers of the run's <run_dir>/metrics.json, those of `SHOWN_METRICS` first; {} when the run wrote
+    none or it is unreadable."""
+    path = Path(run_dir) / "metrics.json"
     try:
         data = json.loads(path.read_text())
     except (OSError, ValueError):
@@ -143,10 +143,11 @@ class CurrentView:
 
     def __init__(self, ckpt: Path, field, cfg):
         self.ckpt, self.field, self.cfg = Path(ckpt), field, cfg
+        self.run_dir = self.ckpt.resolve().parent.parent  # <run>/checkpoints/last.ckpt
         mesh = cfg.get("mesh") or {}
         self.prune_delta = float(mesh.get("prune_delta", PAPER_PRUNE_DELTA))
         self.trim = bool(mesh.get("trim_outside_boundary", True))
-        self.run_metrics = read_run_metrics(ckpt)
+        self.run_metrics = read_run_metrics(self.run_dir)
         self.name = str(cfg.get("task_name", self.ckpt.parent.parent.name))
         self.bounds: tuple[float, float] = (-1.0, 1.0)
 
@@ -301,8 +302,6 @@ class ShapeSpaceView(CurrentView):
     def _current(self, state):
         from deepcurrents.shape_space_evaluation import fixed_shape
 
-        if not state.shape_a:
-            state = self.default_state()
         s = state.code_t
         code = (1 - s) * self.code(state.shape_a) + s * self.code(state.shape_b)
         loops = self.blended_loops(state)
