@@ -34,13 +34,13 @@ DEMO_DIR ?= outputs/demo/$(DEMO_STAMP)
 
 demo: install-data  ## the main job: Anny hands -> a hand shape space on 2 CPU cores (13 min of training, ~25 min in all) -> its Figure 5 grid
 	$(PY) -m data_prep 'categories=[hands]'
-	$(PY) src/train.py +exp=hands_demo hydra.run.dir=$(DEMO_DIR)
+	$(PY) src/train.py exp=hands_demo hydra.run.dir=$(DEMO_DIR)
 	$(PY) src/interpolate.py ckpt=$(DEMO_DIR)/checkpoints/last.ckpt a=0 b=3
 
 demo-disk: install  ## a short minimal surface (the disk spanning a circle, a few minutes): outputs/demo/
-	$(PY) src/train.py +exp=demo
+	$(PY) src/train.py exp=demo
 
-train: install  ## python src/train.py with ARGS, e.g. make train ARGS="+exp=minimal_trefoil"
+train: install  ## python src/train.py with ARGS, e.g. make train ARGS="exp=minimal_trefoil"
 	$(PY) src/train.py $(ARGS)
 
 view: install  ## the browser viewer of a checkpoint: make view CKPT=outputs/.../checkpoints/last.ckpt [ARGS="port=8081"]

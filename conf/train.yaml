@@ -1,6 +1,7 @@
 # The one training config of every application. Pick parts by group, e.g.
 #   python src/train.py boundary=trefoil trainer.max_steps=2000
-#   python src/train.py +exp=minimal_trefoil          (a published experiment: conf/exp/*.yaml)
+#   python src/train.py exp=minimal_trefoil           (a published experiment: conf/exp/*.yaml; exp= works too)
+#   python src/train.py exp=recon_hand ablation=no_rff debug=tiny
 defaults:
   - paths: default
   - model: paper            # f_θ: random Fourier features + MLP (§4.4)
@@ -14,6 +15,13 @@ defaults:
   - callbacks: default
   - hydra: default
   - _self_
+  # Selected on the command line and applied in this order over everything above (Lightning-Hydra-Template's
+  # shape: null by default, so `exp=hands` works; `exp=hands` is rewritten to it by deepcurrents.cli).
+  - exp: null               # a published experiment or preset (conf/exp)
+  - ablation: null          # one §5.4 removal (conf/ablation)
+  - debug: null             # debug=tiny: a few steps of a tiny network, for tests and smoke runs (conf/debug)
+  # debug=tiny's sample counts for the chosen data group (conf/debug/data/tiny_<data>.yaml); absent otherwise.
+  - optional debug/data@_global_: ${debug}_${data}
 
 task_name: train            # names the output folder outputs/<task_name>/<time>
 seed: 0                     # seeds torch, numpy, python and the sample stream

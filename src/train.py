@@ -1,4 +1,4 @@
-"""Train a neural current: `python src/train.py +exp=minimal_trefoil` (see conf/ and the README)."""
+"""Train a neural current: `python src/train.py exp=minimal_trefoil` (see conf/ and the README)."""
 
 import sys
 from pathlib import Path
@@ -8,15 +8,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives be
 import hydra
 from omegaconf import DictConfig
 
-from deepcurrents.cli import precheck_overrides, run_reporting_errors
+from deepcurrents.cli import canonical_overrides, precheck_overrides, run_reporting_errors
 from deepcurrents.training import train_for_sweep, validate_run_config
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "conf"
 # What a bare `python src/train.py` runs: the few-minute disk of `make demo-disk`, not the 10⁵-step default.
-BARE_RUN = "+exp=demo"
-BARE_RUN_NOTE = ("python src/train.py with no arguments runs the short demo (+exp=demo: the disk spanning a circle, a "
-                 "few minutes on 2 cores). The published experiments: +exp=minimal_trefoil, +exp=recon_hand, "
-                 "+exp=hands, ...; python src/train.py +exp=does_not_exist lists them all.")
+BARE_RUN = "exp=demo"
+BARE_RUN_NOTE = ("python src/train.py with no arguments runs the short demo (exp=demo: the disk spanning a circle, a "
+                 "few minutes on 2 cores). The published experiments: exp=minimal_trefoil, exp=recon_hand, "
+                 "exp=hands, ...; python src/train.py exp=does_not_exist lists them all.")
 
 
 def with_default_run(argv: list[str]) -> list[str]:
@@ -34,6 +34,6 @@ def main(cfg: DictConfig):
 
 
 if __name__ == "__main__":
-    sys.argv[1:] = with_default_run(sys.argv[1:])
+    sys.argv[1:] = canonical_overrides(with_default_run(sys.argv[1:]))
     precheck_overrides(CONFIG_DIR, "train", sys.argv[1:], validate_run_config)
     main()

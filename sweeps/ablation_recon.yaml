@@ -6,11 +6,11 @@
 # Then the table and the picture grid:  python src/ablation_table.py multirun/recon_ablation/<time>
 defaults:
   - train
-  - /exp: recon_hand          # the full model; the sweep below swaps in each ablation
+  - override /exp: recon_hand   # the full model; the sweep below applies each ablation to it
   - _self_
 task_name: recon_ablation
 hydra:
   mode: MULTIRUN
   sweeper:
     params:
-      exp: recon_hand,recon_hand_no_rff,recon_hand_no_surface_loss,recon_hand_no_boundary_weighting,recon_hand_relu
+      ablation: full,no_rff,no_surface_loss,no_boundary_weighting,relu

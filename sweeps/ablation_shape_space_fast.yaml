@@ -4,11 +4,11 @@
 #   python src/collect_results.py multirun/shape_space_ablation_fast/<time>
 defaults:
   - train
-  - /exp: hands_fast
+  - override /exp: hands_fast
   - _self_
 task_name: shape_space_ablation_fast
 hydra:
   mode: MULTIRUN
   sweeper:
     params:
-      +ablation: full,no_interpolant_mass
+      ablation: full,no_interpolant_mass

@@ -9,7 +9,7 @@
 # On a cluster add hydra/launcher=slurm (conf/hydra/launcher/slurm.yaml) and raise hydra.sweeper.n_jobs.
 defaults:
   - train
-  - /exp: recon_hand
+  - override /exp: recon_hand
   - override hydra/sweeper: optuna
   - override hydra/sweeper/sampler: tpe
   - _self_

@@ -14,7 +14,7 @@
 #       --metrics chamfer_target_to_recon,chamfer_recon_to_target,chamfer_symmetric,normal_consistency,fscore@0.01,boundary_error
 defaults:
   - train
-  - /exp: recon_hand
+  - override /exp: recon_hand
   - _self_
 task_name: recon_table1
 hydra:

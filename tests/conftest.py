@@ -5,6 +5,8 @@ from pathlib import Path
 import pytest
 from hydra import compose, initialize_config_dir
 
+from deepcurrents.cli import canonical_overrides
+
 CONF_DIR = str(Path(__file__).resolve().parents[1] / "conf")
 
 # Overrides that make any run fit a CPU test: no wandb, quick meshing, few mass samples.
@@ -14,7 +16,8 @@ CPU_TEST_OVERRIDES = ["logger=none", "trainer.accelerator=cpu", "trainer.enable_
 
 def compose_config(overrides, output_dir, config_name="train"):
     with initialize_config_dir(CONF_DIR, version_base="1.3"):
-        return compose(config_name, overrides=[*CPU_TEST_OVERRIDES, f"paths.output_dir={output_dir}", *overrides])
+        return compose(config_name, overrides=[*CPU_TEST_OVERRIDES, f"paths.output_dir={output_dir}",
+                                                     *canonical_overrides(overrides)])
 
 
 @pytest.fixture
@@ -36,11 +39,9 @@ def one_thread():
 
 
 # A shape space trained for 2 steps on 3 hands with a tiny network (seconds): for the tools that read checkpoints.
-TINY_SHAPE_SPACE = ["+exp=hands", "data.num_shapes=3", "data.shapes_per_batch=2", "data.points_per_shape=128",
-                    "data.surface_points_per_shape=128", "data.num_workers=0", "data.eval_samples=2000",
-                    "data.eval_shapes=[0]", "model.encoding.num_frequencies=16", "model.width=16",
-                    "model.hidden_layers=2", "model.latent_dim=8", "model.boundary_channels=8", "mesh.resolution=24",
-                    "trainer.max_steps=2", "data.heldout_shapes=[3]", "data.fit_steps=3"]
+# debug=tiny's mesh resolution is restated: CPU_TEST_OVERRIDES (command-line overrides) would replace it.
+TINY_SHAPE_SPACE = ["exp=hands", "debug=tiny", "mesh.resolution=24", "trainer.max_steps=2", "data.heldout_shapes=[3]",
+                    "data.fit_steps=3", "data.code_usage_pairs=[[0,1]]"]
 
 
 @pytest.fixture(scope="session")

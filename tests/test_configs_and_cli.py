@@ -23,7 +23,7 @@ def test_the_published_minimal_experiments_exist():
 
 @pytest.mark.parametrize("exp", ["minimal_trefoil", "minimal_hopf", "minimal_borromean"])
 def test_minimal_experiments_follow_the_paper(make_config, exp):
-    cfg = make_config([f"+exp={exp}"])
+    cfg = make_config([f"exp={exp}"])
     assert cfg.trainer.max_steps == 100_000
     assert cfg.optimizer.lr == 5e-4 and cfg.scheduler.step_size == 10_000 and cfg.scheduler.gamma == 0.6
     assert cfg.data.points_per_step == 4096 and list(cfg.data.domain) == [-1.0, 1.0]
@@ -37,7 +37,7 @@ def test_minimal_experiments_follow_the_paper(make_config, exp):
 
 @pytest.mark.parametrize("exp", MINIMAL_EXPERIMENTS)
 def test_every_minimal_experiment_runs_a_few_steps(make_config, tmp_path, exp):
-    cfg = make_config([f"+exp={exp}", *TINY])
+    cfg = make_config([f"exp={exp}", *TINY])
     metrics = train(cfg)
     assert (tmp_path / "surface" / "surface.png").is_file() and metrics["mesh_faces"] > 0
     ckpt = torch.load(tmp_path / "checkpoints" / "last.ckpt", weights_only=True)
@@ -51,7 +51,7 @@ def _run(*args):
 
 
 def test_unknown_experiment_lists_the_available_ones():
-    r = _run("+exp=does_not_exist")
+    r = _run("exp=does_not_exist")
     assert r.returncode != 0
     assert "Could not find 'exp/does_not_exist'" in r.stderr and "minimal_trefoil" in r.stderr
     assert "Traceback" not in r.stderr
@@ -125,8 +125,54 @@ def test_a_bare_run_is_the_short_demo_and_says_how_to_run_the_papers(make_config
     spec = importlib.util.spec_from_file_location("train_script", ROOT / "src" / "train.py")
     script = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(script)
-    assert script.with_default_run(["+exp=hands"]) == ["+exp=hands"] and capsys.readouterr().err == ""
+    assert script.with_default_run(["exp=hands"]) == ["exp=hands"] and capsys.readouterr().err == ""
     argv = script.with_default_run([])
-    assert "+exp=minimal_trefoil" in capsys.readouterr().err
+    assert "exp=minimal_trefoil" in capsys.readouterr().err
     cfg = make_config(argv)
     assert cfg.task_name == "demo" and cfg.trainer.max_steps == 600  # minutes, not the 10⁵-step default
+
+
+def _cfg_job(*overrides):
+    r = subprocess.run([sys.executable, str(ROOT / "src" / "train.py"), *overrides, "--cfg", "job"], cwd=ROOT, check=False,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    return r.stdout
+
+
+def test_exp_ablation_and_debug_are_chosen_without_a_plus_and_the_plus_form_still_works(make_config):
+    from omegaconf import OmegaConf
+
+    from deepcurrents.cli import canonical_overrides
+
+    assert canonical_overrides(["+exp=hands", "+ablation=relu", "+debug=tiny", "+foo=1", "seed=2"]) == \
+        ["exp=hands", "ablation=relu", "debug=tiny", "+foo=1", "seed=2"]
+    plain = make_config(["exp=recon_hand", "ablation=relu"])
+    assert OmegaConf.to_yaml(make_config(["+exp=recon_hand", "+ablation=relu"])) == OmegaConf.to_yaml(plain)
+    assert plain.model.activation == "relu" and plain.trainer.max_steps == 10000
+    # The entry script, through Hydra itself: the same composed job either way.
+    assert _cfg_job("+exp=hands", "+ablation=no_rff") == _cfg_job("exp=hands", "ablation=no_rff")
+
+
+@pytest.mark.parametrize("exp,data_key,value", [("demo", "points_per_step", 256),
+                                                ("planar_segment", "points_per_step", 256),
+                                                ("recon_hand", "surface_points_per_step", 256),
+                                                ("hands_fast", "points_per_shape", 128)])
+def test_debug_tiny_shrinks_any_application_and_is_absent_otherwise(make_config, exp, data_key, value):
+    full, tiny = make_config([f"exp={exp}"]), make_config([f"exp={exp}", "debug=tiny"])
+    assert tiny.trainer.max_steps == 3 and tiny.model.width == 16 and tiny.model.encoding.num_frequencies == 16
+    assert tiny.data[data_key] == value != full.data[data_key]
+    assert tiny.task_name == full.task_name and tiny.data._target_ == full.data._target_
+    # Everything debug=tiny does not name is the experiment's own.
+    assert tiny.optimizer == full.optimizer and tiny.boundary == full.boundary and tiny.seed == full.seed
+
+
+def test_each_shape_space_category_is_the_shared_base_with_its_category(make_config):
+    from omegaconf import OmegaConf
+
+    base = OmegaConf.to_container(make_config(["exp=shape_space"]))
+    for category, loops in [("hands", 1), ("heads", 1), ("feet", 1), ("torsos", 5)]:
+        cfg = OmegaConf.to_container(make_config([f"exp={category}"]))
+        assert cfg["task_name"] == f"shape_space_{category}"
+        assert (cfg["data"]["category"], cfg["data"]["num_loops"]) == (category, loops)
+        cfg["task_name"], cfg["data"]["category"], cfg["data"]["num_loops"] = "shape_space", "hands", 1
+        assert cfg == base

@@ -1,7 +1,7 @@
 """A short disk run (CI size) held to the exact answer, with bounds that fail for a wrong current (issues 2, 15).
 
 The exact minimal surface spanning a circle of radius 0.5 at z = 0 is the flat disk, area π/4. The run is the
-fast preset's schedule (`+exp=minimal_fast`: the paper's network, warm-up + cosine at lr 1e-3) over 600 steps,
+fast preset's schedule (`exp=minimal_fast`: the paper's network, warm-up + cosine at lr 1e-3) over 600 steps,
 in fp32 on every machine: measured on 2 cores of an AMD EPYC it meshes the disk to +0.013 % of its area at mean
 distance 0.0048, mass-derived area 1.38·π/4, axial flux −0.82…−0.92 (units of 4π·scale). The bounds below hold
 the mesh to 2 % and 0.01 and the current to a mass area below 1.45·π/4 and a flux in (−1.05, −0.75); each is
@@ -25,7 +25,7 @@ DISK_AREA = math.pi / 4
 STEPS = 600
 # The paper's network (the tiny one reaches only +62..98 % area error in 1000 steps: measured) with the fast
 # preset's schedule; fp32 forced so that machines with AMX train the same numbers.
-CI_OVERRIDES = ["+exp=minimal_fast", "model.precision=fp32", "boundary=circle", f"trainer.max_steps={STEPS}",
+CI_OVERRIDES = ["exp=minimal_fast", "model.precision=fp32", "boundary=circle", f"trainer.max_steps={STEPS}",
                 "mesh.resolution=64"]
 
 

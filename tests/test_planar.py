@@ -81,7 +81,7 @@ def test_planar_data_rejects_a_degenerate_pair():
 def test_planar_experiments_train_through_the_shared_module(make_config, tmp_path):
     from deepcurrents.training import train
 
-    cfg = make_config(["+exp=planar_semicircle", "trainer.max_steps=5", "data.points_per_step=256"])
+    cfg = make_config(["exp=planar_semicircle", "trainer.max_steps=5", "data.points_per_step=256"])
     metrics = train(cfg)
     assert {"mass_length", "mean_distance_to_segment", "mean_distance_to_semicircle"} <= set(metrics)
     assert (tmp_path / "surface" / "planar.png").is_file()
@@ -95,6 +95,6 @@ def test_figure1_the_current_moves_onto_the_metrics_shortest_curve(make_config, 
     Measured (2-core CPU, outputs/figures/cpu): segment run 0.44 vs 0.12, semicircle run 0.50 vs 0.06."""
     from deepcurrents.training import train
 
-    metrics = train(make_config([f"+exp={exp}"]))
+    metrics = train(make_config([f"exp={exp}"]))
     assert metrics[f"mass_fraction_near_{on}"] > 0.3, metrics
     assert metrics[f"mass_fraction_near_{off}"] < 0.2, metrics

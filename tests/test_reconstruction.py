@@ -292,7 +292,7 @@ def test_stream_batch_carries_metric_data_and_oriented_surface_samples():
 # ---------------------------------------------------------------- end to end
 
 # A small prepared mesh (a foot, 2144 faces), a tiny network and a short constant-lr schedule: seconds of CPU.
-E2E_OVERRIDES = ["+exp=recon_hand_quick", "model=tiny", "data.category=feet", "trainer.max_steps=100",
+E2E_OVERRIDES = ["exp=recon_hand_quick", "model=tiny", "data.category=feet", "trainer.max_steps=100",
                  "scheduler.step_size=1000", "optimizer.lr=3e-3", "data.points_per_step=1000",
                  "data.surface_points_per_step=1000", "data.eval_samples=10000", "mesh.resolution=48",
                  "callbacks.surface.every_n_steps=0", "callbacks.checkpoint.every_n_train_steps=50",
@@ -353,26 +353,26 @@ def test_short_reconstruction_beats_the_untrained_network_and_writes_its_report(
     assert (tmp_path / "ev" / "comparison.png").is_file() and (tmp_path / "ev" / "metrics.json").is_file()
 
 
-ABLATIONS = {"recon_hand": {}, "recon_hand_no_rff": {"model.encoding._target_": "deepcurrents.models.fourier.IdentityEncoding"},
-             "recon_hand_no_surface_loss": {"objective.surface_loss": False},
-             "recon_hand_no_boundary_weighting": {"data.boundary_weighted_fraction": 0.0},
-             "recon_hand_relu": {"model.activation": "relu"}}
+ABLATIONS = {"full": {}, "no_rff": {"model.encoding._target_": "deepcurrents.models.fourier.IdentityEncoding"},
+             "no_surface_loss": {"objective.surface_loss": False},
+             "no_boundary_weighting": {"data.boundary_weighted_fraction": 0.0},
+             "relu": {"model.activation": "relu"}}
 
 
-@pytest.mark.parametrize("exp", list(ABLATIONS))
-def test_each_ablation_changes_exactly_its_setting(exp, tmp_path):
+@pytest.mark.parametrize("ablation", list(ABLATIONS))
+def test_each_ablation_changes_exactly_its_setting(ablation, tmp_path):
     from conftest import compose_config
     from omegaconf import OmegaConf
 
-    full = compose_config(["+exp=recon_hand"], tmp_path)
-    cfg = compose_config([f"+exp={exp}"], tmp_path)
+    full = compose_config(["exp=recon_hand"], tmp_path)
+    cfg = compose_config(["exp=recon_hand", f"ablation={ablation}"], tmp_path)
     assert cfg.trainer.max_steps == 10000 and cfg.scheduler.step_size == 2000 and cfg.optimizer.lr == 1e-3
     assert cfg.data.points_per_step == 4000 and cfg.data.surface_points_per_step == 4000
-    for key, value in ABLATIONS[exp].items():
+    for key, value in ABLATIONS[ablation].items():
         assert OmegaConf.select(cfg, key) == value
         assert OmegaConf.select(full, key) != value
     sweep = (REPO / "sweeps" / "ablation_recon.yaml").read_text()
-    assert exp in sweep.split("exp:")[-1]
+    assert ablation in sweep.split("ablation:")[-1]
 
 
 RECON_EXPERIMENTS = sorted(p.stem for p in (REPO / "conf" / "exp").glob("recon_*.yaml"))
@@ -384,7 +384,7 @@ def test_every_reconstruction_experiment_builds(exp, tmp_path):
 
     from deepcurrents.training import build
 
-    cfg = compose_config([f"+exp={exp}", f"paths.root_dir={REPO}"], tmp_path)
+    cfg = compose_config([f"exp={exp}", f"paths.root_dir={REPO}"], tmp_path)
     prepared_or_skip(cfg.data.category)
     datamodule, module, _ = build(cfg)
     assert datamodule.target.name.startswith(cfg.data.category + "/")
@@ -392,7 +392,7 @@ def test_every_reconstruction_experiment_builds(exp, tmp_path):
     n, m = (4000, 4000) if not exp.endswith("_fast") else (cfg.data.points_per_step, cfg.data.surface_points_per_step)
     assert batch["points"].shape == (1, n, 3) and batch["surface_points"].shape == (1, m, 3)
     assert isinstance(module.objective, ReconstructionObjective)
-    assert module.objective.surface_loss == (exp != "recon_hand_no_surface_loss")
+    assert module.objective.surface_loss
 
 
 def test_evaluate_names_the_application_of_a_checkpoint(tmp_path, capsys, one_thread):

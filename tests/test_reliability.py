@@ -147,10 +147,10 @@ def test_repeated_nonfinite_steps_stop_the_run_naming_the_checkpoint(make_config
 REPO_DATA = ROOT / "data" / "prepared"
 # Tiny reconstruction and shape-space runs (the other applications' datamodules, same resume contract).
 RESUME_APPS = {
-    "reconstruction": ["+exp=recon_hand_quick", "model=tiny", "data.category=feet", "data.points_per_step=256",
+    "reconstruction": ["exp=recon_hand_quick", "model=tiny", "data.category=feet", "data.points_per_step=256",
                        "data.surface_points_per_step=256", "callbacks.surface=null", "scheduler.step_size=5",
                        f"paths.root_dir={ROOT}"],
-    "shape_space": ["+exp=hands", "data.num_shapes=3", "data.shapes_per_batch=2", "data.points_per_shape=128",
+    "shape_space": ["exp=hands", "data.num_shapes=3", "data.shapes_per_batch=2", "data.points_per_shape=128",
                     "data.surface_points_per_shape=128", "data.num_workers=0", "model.encoding.num_frequencies=16",
                     "model.width=16", "model.hidden_layers=2", "model.latent_dim=8", "model.boundary_channels=8",
                     "data.heldout_shapes=[]", "callbacks.surface=null", "scheduler.step_size=5",

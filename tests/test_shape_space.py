@@ -1,5 +1,5 @@
 """Shape spaces (issue 5): the boundary encoder, the conditioned field, the §5.3 augmentation, the batches,
-the experiment configs, a short `+exp=hands` run, its checkpoint, and `src/interpolate.py`."""
+the experiment configs, a short `exp=hands` run, its checkpoint, and `src/interpolate.py`."""
 
 import importlib.util
 from pathlib import Path
@@ -25,7 +25,7 @@ from deepcurrents.models.fourier import RandomFourierFeatures
 from deepcurrents.models.shape_space import FixedCondition, ShapeSpaceField
 
 REPO = Path(__file__).resolve().parents[1]
-TINY = TINY_SHAPE_SPACE[1:]  # without its +exp=hands
+TINY = TINY_SHAPE_SPACE[1:]  # without its exp=hands
 
 
 def prepared_or_skip(category="hands"):
@@ -174,7 +174,7 @@ def test_a_category_with_other_loops_is_a_clear_error():
 def test_paper_experiments_have_the_paper_settings(exp, loops, tmp_path):
     from conftest import compose_config
 
-    cfg = compose_config([f"+exp={exp}"], tmp_path)
+    cfg = compose_config([f"exp={exp}"], tmp_path)
     assert cfg.data.category == exp and cfg.data.num_loops == loops
     assert cfg.data.shapes_per_batch == 8 and cfg.data.points_per_shape == 4000
     assert cfg.trainer.max_steps == 300_000 and cfg.optimizer.lr == 4e-4
@@ -187,8 +187,8 @@ def test_paper_experiments_have_the_paper_settings(exp, loops, tmp_path):
 def test_cpu_presets_of_other_categories_keep_the_hands_cpu_budget(exp, loops, tmp_path):
     from conftest import compose_config
 
-    ref = compose_config(["+exp=hands_cpu"], tmp_path / "hands")
-    cfg = compose_config([f"+exp={exp}"], tmp_path / exp)
+    ref = compose_config(["exp=hands_cpu"], tmp_path / "hands")
+    cfg = compose_config([f"exp={exp}"], tmp_path / exp)
     category = exp.removesuffix("_cpu")
     assert cfg.data.category == category and cfg.data.num_loops == cfg.model.num_loops == loops
     assert cfg.task_name == f"shape_space_{category}_cpu"
@@ -201,7 +201,7 @@ def test_cpu_presets_of_other_categories_keep_the_hands_cpu_budget(exp, loops, t
 def test_fast_presets_are_the_paper_objective_plus_the_documented_departures(exp, loops, tmp_path):
     from conftest import compose_config
 
-    cfg = compose_config([f"+exp={exp}"], tmp_path / exp)
+    cfg = compose_config([f"exp={exp}"], tmp_path / exp)
     category = exp.removesuffix("_fast")
     assert cfg.data.category == category and cfg.data.num_loops == cfg.model.num_loops == loops
     assert cfg.task_name == f"shape_space_{category}_fast" and cfg.budget.train_seconds == 7200
@@ -210,9 +210,9 @@ def test_fast_presets_are_the_paper_objective_plus_the_documented_departures(exp
     assert cfg.objective._target_ == "deepcurrents.objectives.ShapeSpaceObjective" and cfg.objective.surface_loss
     assert cfg.data.interpolant_points > 0 and cfg.loss_weights.interpolant_mass > 0
     assert cfg.data.augment and cfg.data.rotation_deg == 10.0 and list(cfg.data.loop_scale) == [0.85, 1.15]
-    off = compose_config([f"+exp={exp}", "+ablation=no_interpolant_mass"], tmp_path / f"{exp}_off")
+    off = compose_config([f"exp={exp}", "ablation=no_interpolant_mass"], tmp_path / f"{exp}_off")
     assert off.data.interpolant_points == 0
-    paper = compose_config([f"+exp={category}"], tmp_path / f"{exp}_paper")  # the published one is untouched
+    paper = compose_config([f"exp={category}"], tmp_path / f"{exp}_paper")  # the published one is untouched
     assert paper.objective._target_ == "deepcurrents.objectives.ReconstructionObjective"
     assert paper.data.interpolant_points == 0 and paper.data.near_surface_fraction == 0 and paper.model.code_lr_scale == 1
 
@@ -224,7 +224,7 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread):
     from deepcurrents.checkpoint import load_field
     from deepcurrents.training import train
 
-    cfg = compose_config(["+exp=hands", f"paths.root_dir={REPO}", *TINY], tmp_path / "run")
+    cfg = compose_config(["exp=hands", f"paths.root_dir={REPO}", *TINY], tmp_path / "run")
     metrics = train(cfg)
     assert "chamfer_target_to_recon" in metrics and "heldout/chamfer_target_to_recon" in metrics
     assert metrics["heldout3/fit_loss_last"] < metrics["heldout3/fit_loss_first"]
@@ -313,7 +313,7 @@ def test_ddp_two_cpu_processes_keep_codes_and_weights_in_sync(tmp_path):
 
     from deepcurrents.training import build
 
-    cfg = compose_config(["+exp=hands", f"paths.root_dir={REPO}", *TINY, "data.num_shapes=6", "data.heldout_shapes=[]",
+    cfg = compose_config(["exp=hands", f"paths.root_dir={REPO}", *TINY, "data.num_shapes=6", "data.heldout_shapes=[]",
                           "trainer.max_steps=3", "trainer=ddp_cpu",
                           "trainer.enable_checkpointing=false", "~callbacks.checkpoint", "~callbacks.surface"],
                          tmp_path)

@@ -13,14 +13,9 @@ ROOT = Path(__file__).resolve().parents[1]
 # Every run of these tests: no wandb, CPU, tiny meshing and evaluation, one thread per job.
 QUIET = ["logger=none", "trainer.accelerator=cpu", "trainer.enable_progress_bar=false", "mesh.resolution=24",
          "mesh.mass_samples=1024", "num_threads=1"]
-RECON_TINY = ["model=tiny", "trainer.max_steps=3", "data.points_per_step=256", "data.surface_points_per_step=256",
-              "data.eval_samples=2000", "callbacks.surface.every_n_steps=0", f"paths.root_dir={ROOT}"]
-SHAPE_TINY = ["data.num_shapes=3", "data.shapes_per_batch=2", "data.points_per_shape=128",
-              "data.surface_points_per_shape=128", "data.num_workers=0", "data.eval_samples=2000",
-              "data.eval_shapes=[0]", "model.encoding.num_frequencies=16", "model.width=16", "model.hidden_layers=2",
-              "model.latent_dim=8", "model.boundary_channels=8", "trainer.max_steps=2", "data.heldout_shapes=[]",
-              f"paths.root_dir={ROOT}"]
-MINIMAL_TINY = ["model=tiny", "trainer.max_steps=3", "data.points_per_step=256"]
+RECON_TINY = ["debug=tiny", f"paths.root_dir={ROOT}"]
+SHAPE_TINY = ["debug=tiny", "trainer.max_steps=2", f"paths.root_dir={ROOT}"]
+MINIMAL_TINY = ["debug=tiny"]
 
 
 def _prepared_or_skip(category):
@@ -69,17 +64,17 @@ def test_optuna_search_runs_two_trials_and_reports_the_best(tmp_path):
 
 def test_recon_ablation_sweep_runs_and_tabulates(tmp_path):
     _prepared_or_skip("hands")
-    r = _sweep("ablation_recon", *RECON_TINY, "exp=recon_hand,recon_hand_relu", f"hydra.sweep.dir={tmp_path}")
+    r = _sweep("ablation_recon", *RECON_TINY, "ablation=full,relu", f"hydra.sweep.dir={tmp_path}")
     assert r.returncode == 0, r.stderr[-4000:]
     t = _script("ablation_table.py", str(tmp_path))
     assert t.returncode == 0, t.stderr
     table = (tmp_path / "ablation.md").read_text()
-    assert "recon_hand_relu" in table and table.count("| ok |") == 2
+    assert "| ablation=relu |" in table and table.count("| ok |") == 2
 
 
 def test_shape_space_ablation_sweep_runs_and_tabulates(tmp_path):
     _prepared_or_skip("hands")
-    r = _sweep("ablation_shape_space", *SHAPE_TINY, "+ablation=full,no_rff", f"hydra.sweep.dir={tmp_path}")
+    r = _sweep("ablation_shape_space", *SHAPE_TINY, "ablation=full,no_rff", f"hydra.sweep.dir={tmp_path}")
     assert r.returncode == 0, r.stderr[-4000:]
     assert "IdentityEncoding" in (tmp_path / "1" / "config.yaml").read_text()  # the ablation took effect
     c = _script("collect_results.py", str(tmp_path))

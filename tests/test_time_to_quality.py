@@ -195,8 +195,8 @@ def test_benchmark_configurations_compose_and_the_plot_draws(tmp_path, make_conf
     from deepcurrents.benchmark import time_to_quality as ttq
 
     assert ttq.case_overrides("hand0", ttq.config_overrides("hand0", "fast")) == ["data.index=0",
-                                                                                  "+exp=recon_hand_fast"]
-    assert ttq.case_overrides("hand0", ttq.config_overrides("hand0", "paper_bf16"))[:1] == ["+exp=recon_hand"]
+                                                                                  "exp=recon_hand_fast"]
+    assert ttq.case_overrides("hand0", ttq.config_overrides("hand0", "paper_bf16"))[:1] == ["exp=recon_hand"]
     with pytest.raises(SystemExit, match="unknown configuration"):
         ttq.config_overrides("disk", "nope")
     for case in ttq.CASES:  # every named configuration composes for every case (no typo in a key)

@@ -49,14 +49,14 @@ def test_each_rule_names_the_key_the_value_and_what_is_allowed(make_config, over
 
 def test_rules_follow_the_application(make_config):
     """Keys of other applications are skipped; each application's own are checked."""
-    validate_config(make_config(["+exp=recon_hand_fast"]))
-    validate_config(make_config(["+exp=hands_cpu"]))
+    validate_config(make_config(["exp=recon_hand_fast"]))
+    validate_config(make_config(["exp=hands_cpu"]))
     validate_config(make_config(["model=grid"]))
     validate_config(make_config(["model/encoding=identity"]))  # null RFF settings are the identity's own
     with pytest.raises(ConfigError, match=r"^data.near_surface_fraction=1.0: must be a number in \[0, 1\)"):
-        validate_config(make_config(["+exp=recon_hand_fast", "data.near_surface_fraction=1.0"]))
+        validate_config(make_config(["exp=recon_hand_fast", "data.near_surface_fraction=1.0"]))
     with pytest.raises(ConfigError, match="^data.shapes_per_batch=0"):
-        validate_config(make_config(["+exp=hands_cpu", "data.shapes_per_batch=0"]))
+        validate_config(make_config(["exp=hands_cpu", "data.shapes_per_batch=0"]))
     with pytest.raises(ConfigError, match="^model.encoding.levels=0"):
         validate_config(make_config(["model=grid", "model.encoding.levels=0"]))
 

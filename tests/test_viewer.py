@@ -260,7 +260,7 @@ def untrained_checkpoint(tmp_path, overrides, name):
 def test_single_current_views_use_the_run_boundary(tmp_path):
     from deepcurrents.viewer.views import SingleCurrentView, open_view
 
-    disk = open_view(untrained_checkpoint(tmp_path, ["+exp=demo", "model=tiny"], "disk"))
+    disk = open_view(untrained_checkpoint(tmp_path, ["exp=demo", "model=tiny"], "disk"))
     assert isinstance(disk, SingleCurrentView) and disk.kind == "minimal surface" and disk.target(None) is None
     (lp,) = disk.loops(disk.default_state())
     np.testing.assert_allclose(np.linalg.norm(lp[:, :2], axis=1), np.linalg.norm(lp[0, :2]), rtol=1e-6)  # a circle
@@ -268,7 +268,7 @@ def test_single_current_views_use_the_run_boundary(tmp_path):
     assert m.resolution == 20 and (len(m.faces) > 0 or m.note)
     if not (REPO / "data" / "prepared" / "hands" / "manifest.json").is_file():
         return
-    recon = open_view(untrained_checkpoint(tmp_path, ["+exp=recon_hand_quick", "model=tiny"], "recon"))
+    recon = open_view(untrained_checkpoint(tmp_path, ["exp=recon_hand_quick", "model=tiny"], "recon"))
     assert recon.kind == "reconstruction"
     tv, _, _ = recon.target(None)
     t = recon.dm.target
@@ -285,7 +285,7 @@ def test_open_view_refuses_what_it_cannot_show(tmp_path):
     (tmp_path / "junk.ckpt").write_bytes(b"not a checkpoint")
     with pytest.raises(CheckpointError, match="not a loadable checkpoint"):
         open_view(tmp_path / "junk.ckpt")
-    planar = untrained_checkpoint(tmp_path, ["+exp=planar_semicircle"], "planar")
+    planar = untrained_checkpoint(tmp_path, ["exp=planar_semicircle"], "planar")
     with pytest.raises(ConfigError, match="planar"):
         open_view(planar)
 

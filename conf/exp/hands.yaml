@@ -1,31 +1,9 @@
 # @package _global_
-# §5.3 as published for hands: one shape space over the category, batches of 8 augmented meshes × 4000 points,
-# 300k steps, Adam 4e-4 ×0.5 every 60k, identity codes and boundary codes of size 256.
+# §5.3 as published for hands (the shared settings: conf/exp/shape_space.yaml).
 defaults:
-  - override /data: shape_space
-  - override /model: shape_space
-  - override /objective: reconstruction
+  - shape_space
+  - _self_
 task_name: shape_space_hands
 data:
   category: hands
   num_loops: 1
-  num_shapes: 96              # meshes 96..99 are held out (fitting unseen shapes)
-  shapes_per_batch: 8
-  points_per_shape: 4000
-  surface_points_per_shape: 4000
-  num_workers: 4              # augmentation in DataLoader workers
-  heldout_shapes: [96, 97, 98, 99]  # fitted by code optimisation at the end (network frozen)
-  fit_steps: 500
-model:
-  latent_dim: 256
-optimizer:
-  lr: 4.0e-4
-scheduler:
-  step_size: 60000
-  gamma: 0.5
-trainer:
-  max_steps: 300000
-callbacks:
-  checkpoint:
-    every_n_train_steps: 5000
-optimized_metric: chamfer_target_to_recon

@@ -2,7 +2,7 @@
 # A faster-converging minimal surface on CPUs (issue 13): a documented departure from §5.1, not the paper.
 # The paper's network and loss, with bf16 decoder products where the machine has fast bf16 (precision=auto:
 # AMX CPUs, bf16 GPUs; fp32 elsewhere) and a warm-up + cosine schedule over max_steps. Any boundary:
-#   python src/train.py +exp=minimal_fast boundary=coaxial_circles
+#   python src/train.py exp=minimal_fast boundary=coaxial_circles
 # Curves it was chosen from: docs/results.md § Time to quality.
 defaults:
   - override /scheduler: cosine

@@ -178,9 +178,9 @@ def load_shape_space(path: str | Path, category: str | None = None):
     field, cfg = load_field(path)
     if not isinstance(field, ShapeSpaceField):
         raise ConfigError(f"{path}: not a shape-space checkpoint (its model is {cfg.model.get('_target_')}); "
-                          "train one with python src/train.py +exp=hands_cpu")
+                          "train one with python src/train.py exp=hands_cpu")
     if category is not None and category != cfg.data.category:
         raise ConfigError(f"category={category}: {path} is a shape space of {cfg.data.category}; shapes of another "
                           f"category cannot be interpolated or fitted in it (train a shape space on {category}, "
-                          f"e.g. python src/train.py +exp={category}_cpu)")
+                          f"e.g. python src/train.py exp={category}_cpu)")
     return field, cfg

@@ -140,6 +140,17 @@ def hydra_error_line(e: BaseException) -> str:
     return " ".join([head, *rest])
 
 
+# Config groups that train.yaml's defaults list holds as null (Lightning-Hydra-Template's shape). Hydra refuses
+# `exp=hands` for a group already in the defaults list; the commands written before it was there keep working.
+SELECTED_GROUPS = ("exp", "ablation", "debug")
+
+
+def canonical_overrides(argv: list[str]) -> list[str]:
+    """argv with `exp=`, `ablation=`, `+debug=` written as `exp=`, `ablation=`, `debug=` (the same choice)."""
+    prefixes = tuple(f"+{g}=" for g in SELECTED_GROUPS)
+    return [a[1:] if a.startswith(prefixes) else a for a in argv]
+
+
 def precheck_overrides(config_dir: Path, config_name: str, argv: list[str], validate=None) -> None:
     """Compose the config of a plain run (no Hydra flags) before Hydra starts it, so that an override Hydra
     cannot parse or apply, and a value `validate(cfg)` refuses, is one line and exit status 2, and no run folder

@@ -42,7 +42,7 @@ def _run_sort_key(p: Path):
 
 
 def override_lines(run: Path) -> list[str]:
-    """The run's command-line overrides as Hydra saved them (`.hydra/overrides.yaml`), e.g. ["+exp=a", "seed=1"]."""
+    """The run's command-line overrides as Hydra saved them (`.hydra/overrides.yaml`), e.g. ["exp=a", "seed=1"]."""
     import yaml
 
     f = run / ".hydra" / "overrides.yaml"

@@ -30,7 +30,7 @@ from deepcurrents.systems.current_module import CurrentModule
 
 def build(exp: str, overrides: list[str]):
     with initialize_config_dir(str(REPO / "conf"), version_base="1.3"):
-        cfg = compose("train", overrides=[f"+exp={exp}", f"paths.root_dir={REPO}", "logger=none", *overrides])
+        cfg = compose("train", overrides=[f"exp={exp}", f"paths.root_dir={REPO}", "logger=none", *overrides])
     dm = hydra.utils.instantiate(cfg.data)
     module = CurrentModule(hydra.utils.instantiate(cfg.model), hydra.utils.instantiate(cfg.objective),
                            hydra.utils.instantiate(cfg.optimizer))

@@ -35,9 +35,9 @@ from deepcurrents.paths import REPO_ROOT as REPO
 
 # Each case: the experiment's overrides and the metrics of its curve (first = the headline metric).
 CASES = {
-    "hand0": {"overrides": ["+exp=recon_hand", "data.index=0"],
+    "hand0": {"overrides": ["exp=recon_hand", "data.index=0"],
               "metrics": ["chamfer_target_to_recon", "chamfer_symmetric", "boundary_error"]},
-    "head0": {"overrides": ["+exp=recon_head", "data.index=0"],
+    "head0": {"overrides": ["exp=recon_head", "data.index=0"],
               "metrics": ["chamfer_target_to_recon", "chamfer_symmetric", "boundary_error"]},
     "disk": {"overrides": ["boundary=circle"],
              "metrics": ["mesh_area_rel_error", "mass_area_rel_error", "mean_distance"]},
@@ -47,7 +47,7 @@ CASES = {
 RECONSTRUCTION_CASES = ("hand0", "head0")
 
 # Named configurations: overrides on top of the case. The paper's configuration is the case itself.
-# `fast` is the case's fast preset (`+exp=recon_<part>_fast` / `+exp=minimal_fast`).
+# `fast` is the case's fast preset (`exp=recon_<part>_fast` / `exp=minimal_fast`).
 CONFIGS = {
     "paper": [],
     "paper_bf16": ["model.precision=bf16"],
@@ -55,8 +55,8 @@ CONFIGS = {
     "grid": ["model=grid"],
     "grid_bf16": ["model=grid", "model.precision=bf16"],
 }
-FAST_PRESETS = {"hand0": "+exp=recon_hand_fast", "head0": "+exp=recon_head_fast", "disk": "+exp=minimal_fast",
-                "catenoid": "+exp=minimal_fast"}
+FAST_PRESETS = {"hand0": "exp=recon_hand_fast", "head0": "exp=recon_head_fast", "disk": "exp=minimal_fast",
+                "catenoid": "exp=minimal_fast"}
 # Every benchmark run: no wandb, no bars, no intermediate checkpoints (last.ckpt stays), no second final export
 # (the clock's last evaluation is the final one), no sweep metric.
 RUN_OVERRIDES = ["logger=csv", "trainer.enable_progress_bar=false", "callbacks.checkpoint.every_n_train_steps=1000000",
@@ -66,7 +66,7 @@ EVAL_FRACTIONS = (1 / 8, 1 / 4, 1 / 2, 3 / 4, 1.0)
 
 
 def config_overrides(case: str, name: str) -> list[str]:
-    """The overrides of configuration `name` for `case` (a known name, `fast`, or `+exp=...`-style 'a b c')."""
+    """The overrides of configuration `name` for `case` (a known name, `fast`, or `exp=...`-style 'a b c')."""
     if name == "fast":
         return [FAST_PRESETS[case]]
     if name == "fast_bf16":
@@ -80,8 +80,8 @@ def config_overrides(case: str, name: str) -> list[str]:
 def case_overrides(case: str, config: list[str]) -> list[str]:
     """The case's experiment, unless the configuration names its own experiment (a fast preset includes it)."""
     base = CASES[case]["overrides"]
-    if any(o.startswith("+exp=") for o in config):
-        base = [o for o in base if not o.startswith("+exp=")]
+    if any(o.startswith(("exp=", "exp=")) for o in config):
+        base = [o for o in base if not o.startswith(("exp=", "exp="))]
     return [*base, *config]
 
 

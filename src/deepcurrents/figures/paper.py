@@ -26,23 +26,14 @@ from deepcurrents.render import draw_surface, save_figure
 
 MINIMAL_CURVES = ("trefoil", "hopf", "borromean")
 ABLATIONS = ("full", "no_rff", "no_surface_loss", "no_boundary_weighting", "relu")
-# The §5.4 ablation on the CPU preset uses hands_cpu's smaller network so that five runs fit in minutes.
-CPU_ABLATION_NETWORK = ["model.encoding.num_frequencies=256", "model.width=128", "model.hidden_layers=3"]
 PRESETS = ("cpu", "paper", "tiny")
-# The `tiny` preset: the `cpu` runs shrunk to a few steps of a tiny network, a smoke test of every figure's
-# whole pipeline (train, evaluate, draw) for the tests; the pictures mean nothing.
-TINY_COMMON = ["trainer.max_steps=3", "scheduler.step_size=1", "logger=none", "trainer.enable_progress_bar=false",
-               "mesh.resolution=24", "mesh.mass_samples=1024"]
-TINY_MODEL = ["model.encoding.num_frequencies=16", "model.width=16", "model.hidden_layers=2"]
-TINY = {
-    "fig1": [*TINY_MODEL, "data.points_per_step=256"],
-    "fig3": ["model=tiny", "data.points_per_step=256"],
-    "fig4": ["model=tiny", "data.points_per_step=256", "data.surface_points_per_step=256", "data.eval_samples=2000"],
-    "fig5": [*TINY_MODEL, "model.latent_dim=8", "model.boundary_channels=8", "data.shapes_per_batch=2",
-             "data.points_per_shape=128", "data.surface_points_per_shape=128", "data.num_workers=0",
-             "data.eval_samples=2000", "data.eval_shapes=[0]"],
-    "fig6": ["model=tiny", "data.points_per_step=256", "data.surface_points_per_step=256", "data.eval_samples=2000"],
-}
+# The `tiny` preset: the `cpu` runs with debug=tiny (conf/debug/tiny.yaml: 3 steps of a 16-wide network), a smoke
+# test of every figure's whole pipeline (train, evaluate, draw) for the tests; the pictures mean nothing.
+TINY = ["debug=tiny"]
+# Figure 5 interpolates between training hands 0 and 3 (two distinct poses of hands_cpu's 8).
+FIG5_SHAPES = (0, 3)
+# ... so its tiny run keeps 4 training hands (debug=tiny's shape spaces have 3).
+TINY_EXTRA = {"fig5": [f"data.num_shapes={max(FIG5_SHAPES) + 1}"]}
 # Grid of the volume renders of Figure 3 per preset (cells per axis over U).
 FIG3_VOLUME_RESOLUTION = {"cpu": 80, "paper": 128, "tiny": 24}
 # Interpolation grid of Figure 5 per preset: (steps per axis, marching-cubes resolution).
@@ -57,31 +48,25 @@ def figure_runs(figure: str, preset: str = "cpu") -> dict[str, list[str]]:
     if preset == "tiny":
         if figure == "fig6":
             runs = dict(list(runs.items())[:2])
-        runs = {name: [*ov, *TINY_COMMON, *TINY[figure]] for name, ov in runs.items()}
+        runs = {name: [*ov, *TINY, *TINY_EXTRA.get(figure, [])] for name, ov in runs.items()}
     return runs
 
 
 def _figure_runs(figure: str, preset: str) -> dict[str, list[str]]:
+    """The `cpu` runs are named experiments (conf/exp/fig*_cpu*.yaml); `paper` runs the published ones."""
     cpu = preset == "cpu"
     if figure == "fig1":
-        return {"planar_segment": ["+exp=planar_segment"], "planar_semicircle": ["+exp=planar_semicircle"]}
+        return {"planar_segment": ["exp=planar_segment"], "planar_semicircle": ["exp=planar_semicircle"]}
     if figure == "fig3":
-        short = ["trainer.max_steps=1000", "scheduler.step_size=350", "logger=csv"] if cpu else []
-        return {f"minimal_{c}": [f"+exp=minimal_{c}", *short] for c in MINIMAL_CURVES}
+        return {f"minimal_{c}": [f"exp=fig3_cpu_{c}" if cpu else f"exp=minimal_{c}"] for c in MINIMAL_CURVES}
     if figure == "fig4":
         if cpu:
-            return {"recon_hand": ["+exp=recon_hand_quick", "trainer.max_steps=300", "scheduler.step_size=100",
-                                   "callbacks.surface.every_n_steps=0", "mesh.resolution=96"]}
-        return {f"recon_{c}": [f"+exp=recon_{c}"] for c in ("hand", "head", "foot", "torso")}
+            return {"recon_hand": ["exp=fig4_cpu"]}
+        return {f"recon_{c}": [f"exp=recon_{c}"] for c in ("hand", "head", "foot", "torso")}
     if figure == "fig5":
-        if cpu:
-            return {"shape_space_hands": ["+exp=hands_cpu", "trainer.max_steps=500", "scheduler.step_size=170",
-                                          "data.heldout_shapes=[]"]}
-        return {"shape_space_hands": ["+exp=hands"]}
+        return {"shape_space_hands": ["exp=fig5_cpu" if cpu else "exp=hands"]}
     if figure == "fig6":
-        short = ["+exp=recon_hand_quick", *CPU_ABLATION_NETWORK, "trainer.max_steps=150", "scheduler.step_size=50",
-                 "callbacks.surface.every_n_steps=0", "mesh.resolution=96"] if cpu else ["+exp=recon_hand"]
-        return {f"ablation_{a}": [*short, f"+ablation={a}"] for a in ABLATIONS}
+        return {f"ablation_{a}": ["exp=fig6_cpu" if cpu else "exp=recon_hand", f"ablation={a}"] for a in ABLATIONS}
     raise ConfigError(f"unknown figure {figure!r}; known: fig1, fig3, fig4, fig5, fig6")
 
 
@@ -168,7 +153,7 @@ def draw_fig5(runs: dict[str, Path], path: Path, repo: Path, preset: str = "cpu"
     steps, resolution = FIG5_GRID[preset]
     if not (out / "grid.png").is_file():
         cmd = [sys.executable, str(repo / "src" / "interpolate.py"), f"ckpt={run / 'checkpoints' / 'last.ckpt'}",
-               "a=0", "b=3", f"steps={steps}", f"resolution={resolution}", f"out={out}"]
+               f"a={FIG5_SHAPES[0]}", f"b={FIG5_SHAPES[1]}", f"steps={steps}", f"resolution={resolution}", f"out={out}"]
         r = subprocess.run(cmd, cwd=repo, check=False)
         if r.returncode != 0:
             raise ConfigError(f"interpolation of {run} failed (exit {r.returncode})")

@@ -39,7 +39,7 @@ class IdentityEncoding(nn.Module):
     """No encoding (the "no random Fourier features" ablation, §5.4). Shapes: x (..., d) → (..., d).
 
     The RFF's settings (num_frequencies, sigma, seed) are accepted and unused, so that the ablation
-    (`+ablation=no_rff`, which swaps the encoding group) applies on top of experiments that size the RFF.
+    (`ablation=no_rff`, which swaps the encoding group) applies on top of experiments that size the RFF.
     """
 
     def __init__(self, in_dim: int = 3, num_frequencies: int | None = None, sigma: float | None = None,

@@ -1,0 +1,11 @@
+# @package _global_
+# Figure 3's borromean on 2 CPU cores (python src/figures.py fig3): minimal_borromean cut to 1000 steps, lr ×0.6 every 350.
+defaults:
+  - minimal_borromean
+  - override /logger: csv
+  - _self_
+task_name: fig3_cpu_borromean
+trainer:
+  max_steps: 1000
+scheduler:
+  step_size: 350
