@@ -1,8 +1,8 @@
 """Evaluate a trained current from its checkpoint alone: `python src/evaluate.py ckpt=path/to/last.ckpt`.
 
-The run config saved in the checkpoint rebuilds the network and the datamodule; the datamodule's `evaluate`
-meshes the current and compares it with what its data knows (the target mesh for reconstruction, the exact
-surface for minimal surfaces). Options (key=value): out_dir (default: <ckpt dir>/../eval_<ckpt stem>),
+The run config saved in the checkpoint rebuilds the network and the datamodule; the application's evaluator
+(`deepcurrents.evaluation`) meshes the current and compares it with what its data knows (the target mesh for
+reconstruction, the exact surface for minimal surfaces). Options (key=value): out_dir (default: <ckpt dir>/../eval_<ckpt stem>),
 resolution, prune_delta, trim_outside_boundary, mass_samples, adaptive (default: the run's `mesh` settings;
 adaptive=true meshes at full resolution only near the level set, e.g. resolution=256 adaptive=true).
 """
@@ -18,7 +18,7 @@ from deepcurrents.cli import parse_key_values, run_script
 APPLICATIONS = {
     "deepcurrents.data.minimal.MinimalSurfaceData": "minimal surface",
     "deepcurrents.data.reconstruction.ReconstructionData": "single-surface reconstruction",
-    "deepcurrents.planar.PlanarPairData": "planar (Figure 1)",
+    "deepcurrents.data.planar.PlanarPairData": "planar (Figure 1)",
 }
 KEYS = {"ckpt": "text", "out_dir": "text", "resolution": "resolution", "prune_delta": "length",
         "trim_outside_boundary": "bool", "mass_samples": "samples", "adaptive": "bool"}
@@ -30,26 +30,22 @@ def parse(argv: list[str]) -> dict:
 
 def evaluate(argv: list[str]) -> dict:
     import hydra
-    from omegaconf import OmegaConf
 
     from deepcurrents.checkpoint import load_field
+    from deepcurrents.evaluation import MeshSettings, evaluate_run
 
     args = parse(argv)
     ckpt = Path(args["ckpt"])
     field, cfg = load_field(ckpt)
     target = cfg.data.get("_target_", "?")
     application = APPLICATIONS.get(target, f"an application with datamodule {target}")
-    mesh = OmegaConf.to_container(cfg.get("mesh") or {})
-    kw = {"resolution": int(args.get("resolution", mesh.get("resolution", 128))),
-          "prune_delta": float(args.get("prune_delta", mesh.get("prune_delta", 5e-3))),
-          "trim_outside_boundary": bool(args.get("trim_outside_boundary", mesh.get("trim_outside_boundary", True))),
-          "mass_samples": int(args.get("mass_samples", mesh.get("mass_samples", 0)))}
-    if args.get("adaptive", mesh.get("adaptive", False)):
-        kw["adaptive"] = True
+    given = {k: args[k] for k in ("resolution", "prune_delta", "trim_outside_boundary", "mass_samples", "adaptive")
+             if k in args}
+    mesh = MeshSettings.from_config(cfg.get("mesh"), **given)
     out = Path(args.get("out_dir") or ckpt.parent.parent / f"eval_{ckpt.stem}")
     print(f"{ckpt}: a checkpoint of a {application} run ({cfg.get('task_name', '?')}); evaluating into {out}")
     datamodule = hydra.utils.instantiate(cfg.data)
-    metrics = datamodule.evaluate(field, out, title=f"{ckpt.name}", **kw)
+    metrics = evaluate_run(datamodule, field, out, title=f"{ckpt.name}", mesh=mesh)
     for k, v in metrics.items():
         print(f"  {k}: {v:.6g}" if isinstance(v, float) else f"  {k}: {v}")
     return metrics

@@ -2,7 +2,7 @@
 
 Training fidelity (every training shape decoded from its code: mean and worst Chamfer), generalisation (held-out
 meshes fitted by code optimisation with the network frozen: mean and worst), code usage and the sharpness of
-interpolants against that of the training shapes (`deepcurrents.shape_space_evaluation`). The config comes from
+interpolants against that of the training shapes (`deepcurrents.evaluation.shape_space`). The config comes from
 the checkpoint; the options override its data.* settings for this evaluation only.
 
 Options (key=value): shapes (training shapes to decode: all, or e.g. 0,3; default all), heldout (held-out meshes
@@ -56,6 +56,8 @@ def evaluate_shape_space(argv: list[str]) -> dict:
     import hydra
 
     from deepcurrents.checkpoint import load_shape_space
+    from deepcurrents.evaluation.settings import MeshSettings
+    from deepcurrents.evaluation.shape_space import evaluate_shape_space as evaluate_space
 
     args = parse_key_values(argv, KEYS, ("ckpt",), USAGE)
     ckpt = Path(args["ckpt"])
@@ -69,14 +71,12 @@ def evaluate_shape_space(argv: list[str]) -> dict:
         if key in args:
             over[key] = args[key]
     dm = hydra.utils.instantiate(cfg.data, **over)
-    mesh = cfg.get("mesh") or {}
-    resolution = int(args.get("resolution", mesh.get("resolution", 128)))
+    mesh = MeshSettings.from_config(cfg.get("mesh"), resolution=args.get("resolution"))
+    resolution = mesh.resolution
     out = Path(args.get("out") or ckpt.parent.parent / "shape_space_eval")
     print(f"{ckpt}: {cfg.data.category}, {len(dm.eval_shapes)} training shapes, {len(dm.heldout_shapes)} held-out, "
           f"pairs {dm.code_usage_pairs}, resolution {resolution} -> {out}")
-    metrics = dm.evaluate(field, out, title=ckpt.name, resolution=resolution,
-                          prune_delta=float(mesh.get("prune_delta", 5e-3)),
-                          trim_outside_boundary=bool(mesh.get("trim_outside_boundary", True)))
+    metrics = evaluate_space(dm, field, out, title=ckpt.name, mesh=mesh.with_(adaptive=False))
     for k in HEADLINE:
         if k in metrics:
             print(f"  {k}: {metrics[k]:.6g}")

@@ -34,6 +34,8 @@ def fit_shape(argv: list[str]) -> dict:
     import trimesh
 
     from deepcurrents.checkpoint import load_shape_space
+    from deepcurrents.evaluation.settings import MeshSettings
+    from deepcurrents.evaluation.shape_space import compare_item, fit_item
     from deepcurrents.user_mesh import prepare_user_mesh
     from deepcurrents.utils.atomic import export_mesh_atomic, write_metrics_json
 
@@ -59,11 +61,11 @@ def fit_shape(argv: list[str]) -> dict:
         label = path.stem
         print(f"{path}: {len(item['vertices'])} vertices, {len(item['loops'])} loop(s); aligned to the mean "
               f"{cfg.data.category} mesh (scale {similarity.scale:.6g}, mean distance {align_err:.4f})")
-    cond, history = dm.fit_item(field, item, args.get("steps", dm.fit_steps), args.get("lr", dm.fit_lr))
+    cond, history = fit_item(dm, field, item, args.get("steps"), args.get("lr"))
     out = Path(args.get("out") or ckpt.parent.parent / f"fit_{label}")
-    resolution = int(args.get("resolution", (cfg.get("mesh") or {}).get("resolution", 128)))
-    m = dm.compare(field, item, cond, f"{'held out' if similarity is None else 'user mesh'}, code fitted in "
-                   f"{len(history)} steps", out, title=f"{ckpt.name}", resolution=resolution)
+    mesh = MeshSettings(resolution=MeshSettings.from_config(cfg.get("mesh"), resolution=args.get("resolution")).resolution)
+    m, _ = compare_item(dm, field, item, cond, f"{'held out' if similarity is None else 'user mesh'}, code fitted in "
+                        f"{len(history)} steps", out, title=f"{ckpt.name}", mesh=mesh)
     m.update(fit_loss_first=history[0], fit_loss_last=history[-1])
     if similarity is not None:
         m.update(alignment_error=align_err, alignment_scale=similarity.scale, source_mesh=str(path))

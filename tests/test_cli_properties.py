@@ -329,7 +329,7 @@ def test_a_partial_write_never_replaces_a_finished_file(tmp_path):
 def test_an_evaluation_that_fails_between_its_files_writes_no_metrics(tmp_path, monkeypatch):
     """metrics.json is the evaluation's last file, its mark of completion: a failure after the mesh is written
     (here the picture) leaves a complete mesh.ply and no metrics.json."""
-    from deepcurrents import evaluation
+    from deepcurrents.evaluation import minimal as evaluation
     from deepcurrents.geometry.curves import Boundary
     from deepcurrents.models.field import build_field
     from deepcurrents.models.fourier import RandomFourierFeatures

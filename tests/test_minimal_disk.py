@@ -16,7 +16,7 @@ import torch
 from deepcurrents.checkpoint import load_field
 from deepcurrents.current import mass_to_area
 from deepcurrents.diagnostics import flux_through
-from deepcurrents.evaluation import estimate_mean_density
+from deepcurrents.evaluation.minimal import estimate_mean_density
 from deepcurrents.geometry.biot_savart import biot_savart
 from deepcurrents.geometry.curves import Boundary
 from deepcurrents.training import train

@@ -6,9 +6,11 @@ import math
 import pytest
 import torch
 
+from deepcurrents.data.planar import PlanarPairData, semicircle_points
 from deepcurrents.errors import ConfigError
 from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE
-from deepcurrents.planar import PlanarPairData, SemicircleMetric, point_pair_form, semicircle_points
+from deepcurrents.geometry.point_pair import point_pair_form
+from deepcurrents.riemannian_metric import SemicircleMetric
 
 A, B = torch.tensor([-0.4, 0.0], dtype=torch.float64), torch.tensor([0.4, 0.0], dtype=torch.float64)
 

@@ -317,6 +317,7 @@ def test_short_reconstruction_beats_the_untrained_network_and_writes_its_report(
     from conftest import compose_config
 
     from deepcurrents.checkpoint import load_field
+    from deepcurrents.evaluation import MeshSettings, evaluate_run
     from deepcurrents.training import train
 
     cfg = compose_config(E2E_OVERRIDES, tmp_path / "run")
@@ -329,8 +330,8 @@ def test_short_reconstruction_beats_the_untrained_network_and_writes_its_report(
     field, saved_cfg = load_field(tmp_path / "run" / "checkpoints" / "last.ckpt")
     untrained = hydra.utils.instantiate(saved_cfg.model)
     dm = hydra.utils.instantiate(saved_cfg.data)
-    before = dm.evaluate(untrained, None, resolution=48)
-    after = dm.evaluate(field, None, resolution=48)
+    before = evaluate_run(dm, untrained, None, mesh=MeshSettings(resolution=48))
+    after = evaluate_run(dm, field, None, mesh=MeshSettings(resolution=48))
     assert after["chamfer_target_to_recon"] == pytest.approx(metrics["chamfer_target_to_recon"], rel=1e-6)
     # The untrained level set fills the box (Σ→Σ* is already small against it, Σ*→Σ is large): both must drop.
     assert after["chamfer_symmetric"] < 0.3 * before["chamfer_symmetric"], (before, after)

@@ -12,7 +12,7 @@ import trimesh
 
 from deepcurrents.checkpoint import CheckpointError, check_resume, load_field
 from deepcurrents.errors import ConfigError, DeepCurrentsError
-from deepcurrents.evaluation import wall_contact
+from deepcurrents.evaluation.minimal import wall_contact
 from deepcurrents.geometry.curves import Boundary, BoundaryError, check_inside_domain, load_polyline_file
 from deepcurrents.validation import validate_config
 

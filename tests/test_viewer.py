@@ -187,7 +187,7 @@ def test_plane_points_span_the_box_with_row_zero_on_top():
 
 # --- views of checkpoints -----------------------------------------------------------------------------------------
 def test_shape_space_view_matches_the_project_meshing_and_follows_its_controls(tiny_shape_space_ckpt, one_thread):
-    from deepcurrents.shape_space_evaluation import decode_surface
+    from deepcurrents.evaluation.shape_space import decode_surface
     from deepcurrents.viewer.views import ShapeSpaceView, open_view
 
     view = open_view(tiny_shape_space_ckpt)

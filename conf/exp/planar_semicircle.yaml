@@ -7,6 +7,6 @@ defaults:
 task_name: planar_semicircle
 objective:
   metric:
-    _target_: deepcurrents.planar.SemicircleMetric
+    _target_: deepcurrents.riemannian_metric.SemicircleMetric
     center: [0.0, 0.0]
     radius: 0.4

@@ -53,38 +53,28 @@ class StepProgressBar(pl.callbacks.TQDMProgressBar):
         self.train_progress_bar.set_description(f"train steps ({limit})")
 
 
-def _mesh_kw(resolution: int, prune_delta: float, trim_outside_boundary: bool, mass_samples: int,
-             adaptive: bool) -> dict:
-    """The meshing settings a datamodule's `evaluate` takes; `adaptive` only when on, so that datamodules
-    without the option keep working."""
-    kw = {"resolution": resolution, "prune_delta": prune_delta, "trim_outside_boundary": trim_outside_boundary,
-          "mass_samples": mass_samples}
-    if adaptive:
-        kw["adaptive"] = True
-    return kw
-
-
 class SurfaceExport(pl.Callback):
     """At the end of training (and every `every_n_steps` if > 0) mesh the current and write a PNG of it.
 
-    The datamodule knows what its data says about a surface: it provides
-    ``evaluate(field, out_dir, title=..., resolution=..., prune_delta=..., trim_outside_boundary=...,
-    mass_samples=...) -> dict`` (minimal surfaces compare with an exact solution where one is known,
-    reconstruction with the target mesh). Writes <out_dir>/surface[_step<k>]/{mesh.ply, surface.png,
+    The evaluator of the datamodule's application (`deepcurrents.evaluation.evaluate_run`: minimal surfaces
+    compare with an exact solution where one is known, reconstruction with the target mesh, ...) meshes it with
+    the meshing keyword arguments (`MeshSettings`' fields, from the run's `mesh:` config). Writes <out_dir>/surface[_step<k>]/{mesh.ply, surface.png,
     metrics.json}; logs the metrics.
     """
 
-    def __init__(self, out_dir: str, resolution: int = 128, prune_delta: float = 5e-3,
-                 trim_outside_boundary: bool = True, mass_samples: int = 2**18, every_n_steps: int = 0,
-                 adaptive: bool = False):
+    def __init__(self, out_dir: str, every_n_steps: int = 0, **mesh):
+        from deepcurrents.evaluation.settings import MeshSettings
+
         self.out_dir = Path(out_dir)
-        self.kw = _mesh_kw(resolution, prune_delta, trim_outside_boundary, mass_samples, adaptive)
+        self.mesh = MeshSettings.from_config(mesh)
         self.every_n_steps = every_n_steps
         self.metrics: dict = {}
 
     def _export(self, trainer, pl_module, name: str) -> dict:
-        metrics = trainer.datamodule.evaluate(pl_module.field, self.out_dir / name,
-                                              title=f"step {trainer.global_step}", **self.kw)
+        from deepcurrents.evaluation import evaluate_run
+
+        metrics = evaluate_run(trainer.datamodule, pl_module.field, self.out_dir / name,
+                               title=f"step {trainer.global_step}", mesh=self.mesh)
         for lg in trainer.loggers:
             lg.log_metrics({f"surface/{k}": v for k, v in metrics.items() if isinstance(v, (int, float))},
                            step=trainer.global_step)
@@ -109,7 +99,7 @@ class TrainingClock(pl.Callback):
     Training time counts from the start of fitting, less the time spent in this callback's evaluations (the
     time-to-quality curve's x axis); it includes everything else a step costs (data, other callbacks such as
     checkpoints and `SurfaceExport`'s every-n-steps exports) and, on CUDA, is read after a synchronize. With
-    `eval_at_seconds`, the datamodule's `evaluate` runs once at the first step past each of those times (one
+    `eval_at_seconds`, the application's evaluator (`deepcurrents.evaluation`) runs once at the first step past each of those times (one
     evaluation if a step passes several), into `<out_dir>/quality/t<seconds>s/` (mesh and picture); each point
     (step, training seconds, evaluation seconds, metrics; null where a metric is not finite, and an `error`
     where no surface could be extracted) is appended to `<out_dir>/quality_curve.json` as it is measured. With
@@ -122,13 +112,12 @@ class TrainingClock(pl.Callback):
         out_dir: the run's output folder.
         train_seconds: budget of training time (> 0), or None (max_steps alone decides).
         eval_at_seconds: increasing training times (> 0) at which to evaluate.
-        resolution, prune_delta, trim_outside_boundary, mass_samples, adaptive: the meshing of each evaluation.
+        **mesh: the meshing of each evaluation (`MeshSettings`' fields; missing ones: its defaults).
     """
 
-    def __init__(self, out_dir: str, train_seconds: float | None = None, eval_at_seconds=(),
-                 resolution: int = 128, prune_delta: float = 5e-3, trim_outside_boundary: bool = True,
-                 mass_samples: int = 2**18, adaptive: bool = False):
+    def __init__(self, out_dir: str, train_seconds: float | None = None, eval_at_seconds=(), **mesh):
         from deepcurrents.errors import ConfigError
+        from deepcurrents.evaluation.settings import MeshSettings
 
         def seconds(v, key: str, allowed: str) -> float:
             try:
@@ -149,7 +138,7 @@ class TrainingClock(pl.Callback):
         self.out_dir = Path(out_dir)
         self.budget = None if train_seconds is None else float(train_seconds)
         self.eval_at = times
-        self.kw = _mesh_kw(resolution, prune_delta, trim_outside_boundary, mass_samples, adaptive)
+        self.mesh = MeshSettings.from_config(mesh)
         self.curve: list[dict] = []
         self.metrics: dict = {}
         self.stopped = False  # the budget has ended training (a resumed run does not train on)
@@ -206,8 +195,10 @@ class TrainingClock(pl.Callback):
         t = time.perf_counter()
         point = {"step": trainer.global_step, "train_seconds": t_train}
         try:
-            metrics = trainer.datamodule.evaluate(pl_module.field, folder, title=f"step {trainer.global_step}, "
-                                                  f"{t_train:.0f} s of training", **self.kw)
+            from deepcurrents.evaluation import evaluate_run
+
+            metrics = evaluate_run(trainer.datamodule, pl_module.field, folder,
+                                   title=f"step {trainer.global_step}, {t_train:.0f} s of training", mesh=self.mesh)
             from deepcurrents.utils.atomic import strict_json_metrics
 
             point.update(strict_json_metrics({k: float(v) for k, v in metrics.items() if isinstance(v, (int, float))}))

@@ -39,7 +39,8 @@ def _short(e: BaseException) -> str:
 
 def load_checkpoint(path: str | Path) -> dict:
     """torch.load with weights_only=True (a checkpoint from elsewhere cannot run code when loaded), checked to be
-    a deepcurrents checkpoint whose config names only the project's classes. `CheckpointError` otherwise."""
+    a deepcurrents checkpoint whose config names only the project's classes (after `upgraded_config`).
+    `CheckpointError` otherwise."""
     path = Path(path)
     if not str(path) or not path.is_file():
         raise CheckpointError(f"checkpoint {path} does not exist" if not path.is_dir()
@@ -58,6 +59,7 @@ def load_checkpoint(path: str | Path) -> dict:
     if not isinstance(ckpt, dict) or "state_dict" not in ckpt or not isinstance(ckpt.get("config"), dict) \
             or not ckpt["config"]:
         raise CheckpointError(f"{path}: not a deepcurrents checkpoint (no state_dict or no saved config)")
+    ckpt["config"] = upgraded_config(ckpt["config"])  # classes that have moved, read where they are now
     for section in INSTANTIATED_SECTIONS:
         for target in _targets(ckpt["config"].get(section)):
             if not _is_project_object(target):
@@ -99,6 +101,23 @@ def _targets(node):
     elif isinstance(node, list):
         for v in node:
             yield from _targets(v)
+
+
+# Classes that moved after checkpoints naming them were written (the planar application, issue 16): a saved
+# config's old `_target_` is read as the new one.
+MOVED_TARGETS = {"deepcurrents.planar.PlanarPairData": "deepcurrents.data.planar.PlanarPairData",
+                 "deepcurrents.planar.PlanarCurrentObjective": "deepcurrents.objectives.PlanarCurrentObjective",
+                 "deepcurrents.planar.SemicircleMetric": "deepcurrents.riemannian_metric.SemicircleMetric"}
+
+
+def upgraded_config(node):
+    """A saved config (plain containers) with every moved `_target_` renamed (`MOVED_TARGETS`)."""
+    if isinstance(node, dict):
+        return {k: MOVED_TARGETS.get(v, v) if k == "_target_" and isinstance(v, str) else upgraded_config(v)
+                for k, v in node.items()}
+    if isinstance(node, list):
+        return [upgraded_config(v) for v in node]
+    return node
 
 
 def load_field(path: str | Path, device: str = "cpu"):

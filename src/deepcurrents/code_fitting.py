@@ -10,6 +10,8 @@ from __future__ import annotations
 import torch
 
 from deepcurrents.data.sampling import step_generator
+from deepcurrents.data.shape_space import ShapeSpaceStream
+from deepcurrents.objectives import ReconstructionObjective
 
 # Adam on a 256-d code: the codes live at scale 0.1 (N(0, 0.1²) at initialisation), so steps of 1e-2.
 DEFAULT_FIT_LR = 1e-2
@@ -25,9 +27,6 @@ def fit_code(field, item: dict, sample_kw: dict, steps: int = DEFAULT_FIT_STEPS,
         sample_kw: per-step sampling (`ReconstructionStream`'s: points_per_step, surface_points_per_step, ...).
         objective: (field, batch) → terms; the paper's reconstruction objective by default.
     """
-    from deepcurrents.data.shape_space import ShapeSpaceStream
-    from deepcurrents.objectives import ReconstructionObjective
-
     objective = objective or ReconstructionObjective()
     params = list(field.parameters())
     was = [p.requires_grad for p in params]
@@ -53,3 +52,15 @@ def fit_code(field, item: dict, sample_kw: dict, steps: int = DEFAULT_FIT_STEPS,
         for p, w in zip(params, was):
             p.requires_grad_(w)
     return code.detach()[0], history
+
+
+def fit_condition(field, item: dict, sample_kw: dict, steps: int | None = None, lr: float | None = None,
+                  seed: int = 0) -> tuple[torch.Tensor, list[float]]:
+    """(condition (1, C), loss history) of mesh `item` (prepared, or `deepcurrents.user_mesh`'s with its
+    ``encoder_loops``): `fit_code`'s code with the item's boundary encoded (None: the defaults above)."""
+    code, history = fit_code(field, item, sample_kw, steps or DEFAULT_FIT_STEPS, lr or DEFAULT_FIT_LR, seed=seed)
+    p = next(field.parameters())
+    loops = item.get("encoder_loops") or [item["vertices"][lp] for lp in item["loops"]]
+    with torch.no_grad():
+        cond = field.condition(code[None], [lp[None].to(p) for lp in loops])
+    return cond, history

@@ -214,45 +214,30 @@ def rff_mlp_value_and_grad(x: torch.Tensor, B: torch.Tensor, weights: list[torch
     return f, grad.to(x.dtype)
 
 
-def _layers(field) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
+def decoder_layers(field) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
+    """The weights and biases of `field.decoder`'s Linear layers, in order."""
     linears = field.decoder.linears
     return [lin.weight for lin in linears], [lin.bias for lin in linears]
 
 
 def field_value(field, x: torch.Tensor, condition: torch.Tensor | None = None,
                 mm_dtype: torch.dtype | None = None) -> torch.Tensor:
-    """f of a `NeuralField` with an explicit path: `rff_mlp_value` (RFF encoding) or `grid_mlp_value`."""
-    if _has_jacobian(field.encoding):
-        from deepcurrents.models.grid import grid_mlp_value
-
-        return grid_mlp_value(field, x, condition if field.condition_dim else None)
-    return rff_mlp_value(x, field.encoding.B, *_layers(field), field.decoder.activation,
-                         condition if field.condition_dim else None, mm_dtype)
+    """f of a `NeuralField` with an explicit path: its encoding's `mlp_value` (`models.base.ExplicitEncoding`)."""
+    return field.encoding.mlp_value(field, x, condition if field.condition_dim else None, mm_dtype)
 
 
 def field_value_and_grad(field, x: torch.Tensor, condition: torch.Tensor | None = None,
                          mm_dtype: torch.dtype | None = None) -> tuple[torch.Tensor, torch.Tensor]:
-    """f and ∇f of a `NeuralField` with an explicit path: `rff_mlp_value_and_grad` (RFF encoding) or, for an
-    encoding with a closed-form Jacobian (`forward_with_jacobian`), `grid_mlp_value_and_grad`."""
-    if _has_jacobian(field.encoding):
-        from deepcurrents.models.grid import grid_mlp_value_and_grad
-
-        return grid_mlp_value_and_grad(field, x, condition if field.condition_dim else None, mm_dtype)
-    return rff_mlp_value_and_grad(x, field.encoding.B, *_layers(field), field.decoder.activation,
-                                  condition if field.condition_dim else None, mm_dtype)
-
-
-def _has_jacobian(encoding) -> bool:
-    return callable(getattr(encoding, "forward_with_jacobian", None))
+    """f and ∇f of a `NeuralField` with an explicit path: its encoding's `mlp_value_and_grad`."""
+    return field.encoding.mlp_value_and_grad(field, x, condition if field.condition_dim else None, mm_dtype)
 
 
 def supports_explicit_grad(field) -> bool:
-    """Whether `field_value_and_grad` applies: an RFF encoding or one with a closed-form Jacobian (the grid),
-    an MLP decoder, a known activation."""
-    from deepcurrents.models.fourier import RandomFourierFeatures
+    """Whether `field_value_and_grad` applies: an explicit encoding (`models.base.ExplicitEncoding`: RFF, the
+    grid), an MLP decoder, a known activation."""
+    from deepcurrents.models.base import ExplicitEncoding
     from deepcurrents.models.mlp import MLP
 
-    enc = getattr(field, "encoding", None)
-    return ((isinstance(enc, RandomFourierFeatures) or _has_jacobian(enc))
+    return (isinstance(getattr(field, "encoding", None), ExplicitEncoding)
             and isinstance(getattr(field, "decoder", None), MLP)
             and field.decoder.activation in _SUPPORTED_ACTIVATIONS)

@@ -18,6 +18,7 @@ import torch
 
 from deepcurrents.current import EuclideanMetric, evaluate_current, mass_density
 from deepcurrents.geometry.biot_savart import biot_savart
+from deepcurrents.geometry.point_pair import point_pair_form
 
 
 def condition_of(field, batch: dict) -> torch.Tensor | None:
@@ -224,3 +225,11 @@ class ShapeSpaceObjective(ReconstructionObjective):
         if self.code_penalty and "codes" not in batch:
             terms["code_norm"] = field.codes(batch["shape_index"]).pow(2).sum(-1).mean()
         return terms
+
+
+class PlanarCurrentObjective(CurrentObjective):
+    """L_curr of eq. 21 in the plane: α is the point-pair form of the batch's ``pair`` (B, 2, 2) = (a, b)."""
+
+    def boundary_form(self, batch: dict) -> torch.Tensor:
+        pair = batch["pair"]
+        return point_pair_form(batch["points"], pair[:, 0], pair[:, 1])

@@ -24,6 +24,7 @@ import numpy as np
 import torch
 
 from deepcurrents.current import project_out
+from deepcurrents.errors import ConfigError
 from deepcurrents.geometry.polyline_distance import closest_point_on_segments
 
 # σ of the boundary weighting (eq. 23), in the units of meshes scaled into [-0.5, 0.5]³ (paper: 0.1).
@@ -113,3 +114,28 @@ class AnisotropicMetric:
         """B_x itself, (…, 3, 3), for tests and pictures: w (I − n nᵀ)."""
         eye = torch.eye(3, dtype=normals.dtype, device=normals.device)
         return weights[..., None, None] * (eye - normals[..., :, None] * normals[..., None, :])
+
+
+class SemicircleMetric:
+    """|B_x ω| with B_x = I − n nᵀ, n the unit normal of the upper semicircle {c + R(cos t, sin t), t ∈ [0, π]}
+    at the point closest to x; B_x = I where that closest point is an end point (x below the diameter), as
+    the 3-D metric is Euclidean where the closest point of Σ lies on Γ.
+
+    Reads the sample points from the batch (``points`` (B, N, 2)); omega (B, N, 2) → density (B, N).
+    """
+
+    def __init__(self, center=(0.0, 0.0), radius: float = 0.4):
+        if radius <= 0:
+            raise ConfigError(f"semicircle radius must be positive, got {radius}")
+        self.center, self.radius = tuple(float(c) for c in center), float(radius)
+
+    def normals(self, points: torch.Tensor) -> torch.Tensor:
+        """n at each point (zero where the metric is Euclidean). (..., 2) → (..., 2)."""
+        r = points - torch.tensor(self.center, dtype=points.dtype, device=points.device)
+        norm = r.norm(dim=-1, keepdim=True)
+        on_arc = (r[..., 1:] >= 0) & (norm > 0)
+        return torch.where(on_arc, r / norm.clamp_min(1e-12), torch.zeros_like(r))
+
+    def __call__(self, omega: torch.Tensor, batch: dict | None = None) -> torch.Tensor:
+        n = self.normals(batch["points"]).to(omega)
+        return project_out(omega, n).norm(dim=-1)

@@ -10,7 +10,6 @@ distance of the mesh to the exact surface. Writes a JSON and a Markdown table.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import re
@@ -19,8 +18,9 @@ import sys
 import time
 from pathlib import Path
 
+from deepcurrents.benchmark.common import benchmark_parser, write_result
 from deepcurrents.checkpoint import load_field
-from deepcurrents.evaluation import evaluate_surface
+from deepcurrents.evaluation.minimal import evaluate_surface
 from deepcurrents.geometry.curves import Boundary
 from deepcurrents.geometry.exact import exact_surface_for
 from deepcurrents.paths import REPO_ROOT as REPO
@@ -71,20 +71,18 @@ def table(rows: list[dict]) -> str:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = benchmark_parser(__doc__, full_doc=True)
     ap.add_argument("--boundary", default="circle", choices=["circle", "coaxial_circles"])
     ap.add_argument("--steps", type=int, default=3000)
     ap.add_argument("--every", type=int, default=500)
     ap.add_argument("--checkpoints", type=Path, help="evaluate this folder instead of training")
     ap.add_argument("--resolution", type=int, default=128)
-    ap.add_argument("--out", type=Path, default=REPO / "bench_results")
     args = ap.parse_args(argv)
     run = args.out / f"convergence_{args.boundary}"
     ckpts = args.checkpoints or train_with_checkpoints(args.boundary, args.steps, args.every, run / "run")
     rows = evaluate_checkpoints(ckpts, args.resolution, run)
-    (args.out / f"convergence_{args.boundary}.json").write_text(json.dumps(
-        {"boundary": args.boundary, "resolution": args.resolution, "loadavg": os.getloadavg(), "rows": rows},
-        indent=2))
+    write_result(args.out / f"convergence_{args.boundary}.json",
+                 {"boundary": args.boundary, "resolution": args.resolution, "loadavg": os.getloadavg(), "rows": rows})
     print(table(rows))
 
 

@@ -12,8 +12,6 @@ Writes bench_results/data_supply_<exp>_<time>.json and prints the wait as a shar
 
 from __future__ import annotations
 
-import argparse
-import json
 import statistics
 import time
 from pathlib import Path
@@ -23,6 +21,7 @@ import torch
 from hydra import compose, initialize_config_dir
 from torch.utils.data import DataLoader
 
+from deepcurrents.benchmark.common import benchmark_parser, write_result
 from deepcurrents.data.sampling import step_generator
 from deepcurrents.paths import REPO_ROOT as REPO
 from deepcurrents.systems.current_module import CurrentModule
@@ -71,12 +70,11 @@ def run(exp: str = "hands", workers: int = 1, steps: int = 6, overrides: list[st
 
 
 def main(argv=None) -> dict:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = benchmark_parser(__doc__)
     ap.add_argument("--exp", default="hands")
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--steps", type=int, default=6)
     ap.add_argument("--threads", type=int, default=None)
-    ap.add_argument("--out", default=str(REPO / "bench_results"))
     ap.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. data.shapes_per_batch=4")
     a = ap.parse_args(argv)
     if a.threads:
@@ -93,7 +91,7 @@ def main(argv=None) -> dict:
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"data_supply_{a.exp}_{time.strftime('%Y%m%d_%H%M%S')}.json"
-    path.write_text(json.dumps(r, indent=2))
+    write_result(path, r)
     print(f"[data] wrote {path}")
     return r
 

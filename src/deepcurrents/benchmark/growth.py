@@ -10,9 +10,7 @@ points × segments while the network scales with points only. Writes growth_<tim
 
 from __future__ import annotations
 
-import argparse
 import functools
-import json
 import math
 import statistics
 import time
@@ -20,12 +18,12 @@ from pathlib import Path
 
 import torch
 
+from deepcurrents.benchmark.common import benchmark_parser, write_result
 from deepcurrents.benchmark.steps import PAPER_LR, CodedField
 from deepcurrents.geometry.biot_savart import biot_savart, loops_to_segments, pad_segments
 from deepcurrents.models.field import build_field
 from deepcurrents.models.fourier import RandomFourierFeatures
 from deepcurrents.objectives import CurrentObjective
-from deepcurrents.paths import REPO_ROOT as REPO
 from deepcurrents.systems.current_module import CurrentModule
 
 # The sizes of each sweep; the others stay at the base point.
@@ -128,11 +126,10 @@ def plot(results: dict, path: Path, title: str) -> Path:
 
 
 def main(argv=None) -> dict:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = benchmark_parser(__doc__)
     ap.add_argument("--impl", default="fast_fp32", help="framework | fast_fp32 | fast_bf16")
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--rounds", type=int, default=3)
-    ap.add_argument("--out", default=str(REPO / "bench_results"))
     a = ap.parse_args(argv)
     if a.threads:
         torch.set_num_threads(a.threads)
@@ -145,7 +142,7 @@ def main(argv=None) -> dict:
             "loadavg_start": load0, "loadavg_end": loadavg(), "base": BASE, "results": results}
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / f"growth_{stamp}.json").write_text(json.dumps(meta, indent=2))
+    write_result(out / f"growth_{stamp}.json", meta)
     png = plot(results, out / f"growth_{stamp}.png",
                f"step cost growth ({a.impl}, {meta['threads']} thread(s), load {load0[0]:.1f})")
     print(f"[growth] wrote {out / f'growth_{stamp}.json'} and {png}")

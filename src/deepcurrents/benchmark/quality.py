@@ -14,6 +14,7 @@ import sys
 import time
 from pathlib import Path
 
+from deepcurrents.benchmark.common import RESULTS_DIR, write_result
 from deepcurrents.paths import REPO_ROOT as REPO
 
 # A precision whose mass-derived area differs from fp32's by more than this is not the default (issue 7).
@@ -70,8 +71,8 @@ if __name__ == "__main__":
     steps = int(sys.argv[1]) if len(sys.argv) > 1 else 1000
     bnds = tuple(sys.argv[2].split(",")) if len(sys.argv) > 2 else ("circle",)
     rows = precision_quality(bnds, steps=steps)
-    out = REPO / "bench_results" / f"quality_{steps}.json"
+    out = RESULTS_DIR / f"quality_{steps}.json"
     out.parent.mkdir(exist_ok=True)
     load = Path("/proc/loadavg").read_text().split()[:3]
-    out.write_text(json.dumps({"rows": rows, "loadavg": load}, indent=2))
-    print(json.dumps(rows, indent=2))
+    write_result(out, {"rows": rows, "loadavg": load})
+    print(json.dumps(rows))

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import torch
 
+from deepcurrents.benchmark.common import benchmark_parser, write_result
 from deepcurrents.benchmark.steps import IMPLEMENTATIONS, SCENARIOS, Step, check_same_current
 from deepcurrents.paths import REPO_ROOT as REPO
 
@@ -170,7 +171,7 @@ def _memory_child(scenario: str, impl: str, steps: int) -> None:
 
 
 def main(argv=None) -> dict:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = benchmark_parser(__doc__)
     ap.add_argument("--quick", action="store_true", help="few steps, minimal scenario + shape (< 2 min)")
     ap.add_argument("--device", default="cpu", help="cpu or cuda")
     ap.add_argument("--scenarios", default=None, help=f"comma list of {', '.join(SCENARIOS)}")
@@ -181,7 +182,6 @@ def main(argv=None) -> dict:
     ap.add_argument("--no-memory", action="store_true")
     ap.add_argument("--quality-steps", type=int, default=0,
                     help="also train the disk at fp32 and bf16 for this many steps (minutes; see quality.py)")
-    ap.add_argument("--out", default=str(REPO / "bench_results"))
     ap.add_argument("--_memory", nargs=3, help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a._memory:
@@ -230,7 +230,7 @@ def main(argv=None) -> dict:
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     name = f"bench_{device.type}_{'quick' if quick else 'full'}_{time.strftime('%Y%m%d_%H%M%S')}.json"
-    (out / name).write_text(json.dumps(result, indent=2))  # before printing: a display bug loses nothing
+    write_result(out / name, result)  # before printing: a display bug loses nothing
     print_table(result)
     print(f"[bench] wrote {out / name}")
     return result

@@ -20,10 +20,8 @@ catenoid (minimal surfaces: mesh-area error, mass-derived area error, mean dista
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
-import platform
 import shlex
 import subprocess
 import sys
@@ -31,6 +29,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+from deepcurrents.benchmark.common import benchmark_parser, machine, write_result
 from deepcurrents.paths import REPO_ROOT as REPO
 
 # Each case: the experiment's overrides and the metrics of its curve (first = the headline metric).
@@ -117,22 +116,6 @@ def run_one(case: str, name: str, overrides: list[str], budget: float, threads: 
     return row
 
 
-def machine() -> dict:
-    """What the figures depend on: CPU model and flags that matter (AMX), cores, torch."""
-    import torch
-
-    from deepcurrents.models.field import _cpu_has_amx_bf16
-
-    cpu = ""
-    try:
-        cpu = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
-                    if line.startswith("model name")), "")
-    except OSError:
-        pass
-    return {"cpu": cpu or platform.processor(), "amx_bf16": _cpu_has_amx_bf16(), "cores": os.cpu_count(),
-            "torch": torch.__version__, "loadavg_start": list(os.getloadavg())}
-
-
 def plot(result: dict, path: Path) -> None:
     """One panel per metric: each configuration's curve against training seconds (log y)."""
     import matplotlib
@@ -214,14 +197,14 @@ def merge(files: list[Path], out: Path) -> dict:
         if r["machine"]["cpu"] != first["machine"]["cpu"]:
             raise SystemExit("cannot merge results of different CPUs")
     merged = {**first, "runs": [row for r in results for row in r["runs"]], "merged_from": [str(f) for f in files]}
-    out.write_text(json.dumps(merged, indent=2))
+    write_result(out, merged)
     plot(merged, out.with_suffix(".png"))
     final_sheet(merged, out.with_name(out.stem + "_final.png"))
     return merged
 
 
 def main(argv=None) -> dict:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = benchmark_parser(__doc__, full_doc=True)
     ap.add_argument("--merge", nargs="+", type=Path, metavar="JSON",
                     help="combine earlier result files of one case into --merged-out (no training)")
     ap.add_argument("--merged-out", type=Path, default=None)
@@ -234,7 +217,6 @@ def main(argv=None) -> dict:
     ap.add_argument("--jobs", type=int, default=1, help="runs at a time (then one thread each)")
     ap.add_argument("--resolution", type=int, default=None, help="marching-cubes resolution of every evaluation")
     ap.add_argument("--adaptive", action="store_true", help="mesh at full resolution only near the level set")
-    ap.add_argument("--out", type=Path, default=REPO / "bench_results", help="where the JSON and PNG go")
     ap.add_argument("--runs", type=Path, default=REPO / "outputs" / "ttq", help="where the run folders go")
     args = ap.parse_args(argv)
     if args.merge:
@@ -266,7 +248,7 @@ def main(argv=None) -> dict:
     result["machine"]["loadavg_end"] = list(os.getloadavg())
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / f"ttq_{args.case}_{stamp}.json"
-    path.write_text(json.dumps(result, indent=2))
+    write_result(path, result)
     plot(result, path.with_suffix(".png"))
     sheet = path.with_name(path.stem + "_final.png")
     wrote_sheet = final_sheet(result, sheet)

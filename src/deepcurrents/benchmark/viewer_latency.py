@@ -13,14 +13,12 @@ seconds of each stage. Writes bench_results/viewer_latency_<stamp>.json and prin
 
 from __future__ import annotations
 
-import json
 import statistics
 import sys
 import time
 from pathlib import Path
 
-from deepcurrents.benchmark.run import REPO
-from deepcurrents.benchmark.time_to_quality import machine
+from deepcurrents.benchmark.common import RESULTS_DIR, machine, write_result
 from deepcurrents.cli import parse_key_values
 
 KEYS = {"ckpt": "text", "presses": "count", "coarse": "resolution", "fine": "resolution", "out": "text"}
@@ -76,9 +74,8 @@ def measure(argv: list[str]) -> dict:
     result = {"benchmark": "viewer_latency", "ckpt": str(args["ckpt"]), "coarse": coarse, "fine": fine,
               "fine_adaptive": True, "presses": rows, "median": med, "console_errors": errors, **machine(),
               "date": time.strftime("%Y-%m-%d %H:%M:%S")}
-    out = Path(args.get("out") or REPO / "bench_results" / f"viewer_latency_{time.strftime('%Y%m%d_%H%M%S')}.json")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=1))
+    out = Path(args.get("out") or RESULTS_DIR / f"viewer_latency_{time.strftime('%Y%m%d_%H%M%S')}.json")
+    write_result(out, result, indent=1)
     print(f"viewer latency on {result['cpu']} ({result['cores']} cores), coarse {coarse}³ / fine {fine}³ adaptive, "
           f"median of {len(rows)} presses: coarse on screen {med['to_coarse_on_screen_s']:.2f} s, fine "
           f"{med['to_fine_on_screen_s']:.2f} s (press → server {med['to_request_s'] * 1000:.0f} ms) -> {out}")

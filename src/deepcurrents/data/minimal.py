@@ -7,9 +7,7 @@ import torch
 from torch.utils.data import DataLoader
 
 from deepcurrents.data.sampling import STEP_SEED_STRIDE, StepStream, step_generator, uniform_box  # noqa: F401 (step_generator re-exported)
-from deepcurrents.evaluation import evaluate_surface
 from deepcurrents.geometry.curves import Boundary, check_inside_domain
-from deepcurrents.geometry.exact import exact_surface_for
 
 
 class UniformBoxStream(StepStream):
@@ -46,11 +44,6 @@ class MinimalSurfaceData(pl.LightningDataModule):
     def domain_volume(self) -> float:
         lo, hi = self.domain
         return (hi - lo) ** 3
-
-    def evaluate(self, field, out_dir, title: str = "", **mesh_kw) -> dict:
-        """Mesh the current, compare with the exact minimal surface where one is known (disk, catenoid)."""
-        return evaluate_surface(field, self.boundary, self.domain, exact_surface_for(self.boundary_cfg),
-                                out_dir, title=title, **mesh_kw)
 
     def train_dataloader(self) -> DataLoader:
         start = self.trainer.global_step if self.trainer is not None else 0  # restored before this call

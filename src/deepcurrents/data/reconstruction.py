@@ -16,8 +16,6 @@ The target is a prepared mesh (``category`` + ``index`` under ``root``) or any m
 
 from __future__ import annotations
 
-import csv
-import logging
 from dataclasses import dataclass
 from dataclasses import field as dc_field
 from pathlib import Path
@@ -27,32 +25,18 @@ import pytorch_lightning as pl
 import torch
 from torch.utils.data import DataLoader
 
-from deepcurrents.current import current_in_chunks
 from deepcurrents.data.sampling import StepStream, uniform_box
 from deepcurrents.errors import DeepCurrentsError
-from deepcurrents.geometry.biot_savart import biot_savart, loops_to_segments
-from deepcurrents.geometry.mesh_ops import face_areas_torch, face_cross, face_normals
-from deepcurrents.mesh_comparison import (
-    DEFAULT_FSCORE_TAU,
-    DEFAULT_SAMPLES,
-    boundary_error,
-    compare_meshes,
-    mesh_area,
-    sample_surface,
-)
-from deepcurrents.meshing import PAPER_PRUNE_DELTA, MeshingError, extract_surface
+from deepcurrents.geometry.biot_savart import loops_to_segments
+from deepcurrents.geometry.mesh_ops import face_areas_torch, face_normals
+from deepcurrents.mesh_comparison import DEFAULT_FSCORE_TAU, DEFAULT_SAMPLES
 from deepcurrents.objectives import PAPER_SURFACE_EPS_RANGE
 from deepcurrents.riemannian_metric import (
     PAPER_BOUNDARY_SIGMA,
     PAPER_BOUNDARY_WEIGHTED_FRACTION,
-    closest_points_on_mesh,
     metric_normals,
     sample_weights,
 )
-from deepcurrents.utils.atomic import atomic_path, export_mesh_atomic, write_metrics_json
-from deepcurrents.utils.modes import evaluates
-
-log = logging.getLogger(__name__)
 
 # Targets live in [-0.5, 0.5]³ (§5.2); a mesh outside it is an error (or rescaled with fit_to_box).
 TARGET_HALF_EXTENT = 0.5
@@ -61,8 +45,7 @@ FIT_HALF_EXTENT = 0.49
 # Marching-cubes box: the target box plus a margin, so that a reconstruction overshooting the target by up to
 # 0.1 is meshed, not clipped, and the voxels are 2.2/1.1 ≈ 1.8× finer than over U = [-1, 1]³.
 DEFAULT_MESH_BOUNDS = (-0.6, 0.6)
-# Target points at which the orientation of ω is checked against the target normal (oriented consistency).
-ORIENTATION_SAMPLES = 20_000
+
 
 
 class ReconstructionDataError(DeepCurrentsError, ValueError):
@@ -237,50 +220,9 @@ class ReconstructionStream(StepStream):
         return self.sample(generator)
 
 
-def _device_dtype(field):
-    p = next(field.parameters())
-    return p.device, p.dtype
-
-
-def _omega_at(field, x: np.ndarray, segments: torch.Tensor, chunk: int = 8192) -> torch.Tensor:
-    """ω = ∇f + α at points x (n, 3), without a training graph, as float64 on the CPU."""
-    device, dtype = _device_dtype(field)
-    seg = segments.to(device, dtype)
-    xs = torch.as_tensor(np.asarray(x), device=device, dtype=dtype)
-    return current_in_chunks(field, xs, lambda xc: biot_savart(xc, seg), None, chunk).omega.double().cpu()
-
-
-def orient_like_current(field, segments: torch.Tensor, vertices: np.ndarray, faces: np.ndarray,
-                        n: int = ORIENTATION_SAMPLES) -> np.ndarray:
-    """The faces of an extracted mesh, reversed if need be so that their normals point along −ω on average.
-
-    Loops oriented like the target's faces give ω ∝ −n_target, so after this the reconstruction is oriented
-    like the target (same colours in the renders, comparable normals in mesh.ply). Marching cubes' own winding
-    depends on the grid's axis order and is not used. One global flip: a reconstruction is one oriented sheet.
-    """
-    if len(faces) == 0:
-        return faces
-    pick = np.random.default_rng(0).choice(len(faces), size=min(n, len(faces)), replace=False)
-    nf = face_cross(vertices, faces[pick], dtype=None)
-    w = _omega_at(field, vertices[faces[pick]].mean(1), segments).numpy()
-    return faces if float((-(w * nf).sum(1)).sum()) >= 0 else faces[:, ::-1].copy()
-
-
-def oriented_normal_consistency(field, target: TargetSurface, recon_vertices: np.ndarray, recon_faces: np.ndarray,
-                                n: int = ORIENTATION_SAMPLES, seed: int = 0, chunk: int = 8192) -> float:
-    """E_{y∼U(Σ)} ⟨−ω̂(c(y)), n(y)⟩ with c(y) the closest point of Σ* (1: ω points against the target normal,
-    as α's convention makes it for loops oriented like the faces; −1: the current is reversed)."""
-    if len(recon_faces) == 0:
-        return 0.0
-    y, face = sample_surface(target.vertices.numpy(), target.faces.numpy(), n, seed)
-    _, _, c = closest_points_on_mesh(y, recon_vertices, recon_faces)
-    w = _omega_at(field, c, target.segments(), chunk)
-    w = w / w.norm(dim=-1, keepdim=True).clamp_min(1e-30)
-    return float((-(w * target.face_normals.double()[torch.from_numpy(face)]).sum(-1)).mean())
-
-
 class ReconstructionData(pl.LightningDataModule):
-    """One target surface and its per-step samples; `evaluate` meshes a current and compares it with the target.
+    """One target surface and its per-step samples (`deepcurrents.evaluation.reconstruction` compares a current
+    with the target).
 
     Args:
         root, category, index: a prepared mesh (``data/prepared/<category>``, position `index`).
@@ -325,61 +267,3 @@ class ReconstructionData(pl.LightningDataModule):
         stream = ReconstructionStream(self.target, start=start, **self.stream_kw)
         return DataLoader(stream, batch_size=None, num_workers=self.num_workers,
                           persistent_workers=self.num_workers > 0)
-
-    def evaluate(self, field, out_dir=None, title: str = "", resolution: int = 128,
-                 prune_delta: float = PAPER_PRUNE_DELTA, trim_outside_boundary: bool = True, mass_samples: int = 0,
-                 adaptive: bool = False) -> dict:
-        """Mesh the current over `mesh_bounds`³ and compare it with the target (see `deepcurrents.mesh_comparison`).
-
-        Writes to out_dir: mesh.ply (the reconstruction), comparison.png (target beside reconstruction),
-        metrics.json and metrics.csv. `mass_samples` is accepted for the common protocol and unused (the area
-        of a reconstruction is measured on its mesh). A current without a level set in the box gives an empty
-        mesh and infinite distances, not an exception.
-        """
-        return self.evaluate_with_mesh(field, out_dir, title, resolution, prune_delta, trim_outside_boundary,
-                                       mass_samples, adaptive)[0]
-
-    @evaluates("field")
-    def evaluate_with_mesh(self, field, out_dir=None, title: str = "", resolution: int = 128,
-                           prune_delta: float = PAPER_PRUNE_DELTA, trim_outside_boundary: bool = True,
-                           mass_samples: int = 0, adaptive: bool = False) -> tuple[dict, tuple[np.ndarray, np.ndarray]]:
-        """`evaluate`, also returning the oriented reconstruction (vertices (V, 3), faces (F, 3))."""
-        from deepcurrents.render import render_comparison
-
-        t = self.target
-        seg = t.segments()
-        metrics: dict = {}  # numbers only: SurfaceExport logs every value
-        try:
-            surf = extract_surface(field, seg, resolution, self.mesh_bounds, prune_delta, trim_outside_boundary,
-                                   boundary_vertices=t.vertices[torch.cat(t.loops)], adaptive=adaptive)
-            rv = np.asarray(surf.mesh.vertices)
-            rf = orient_like_current(field, seg, rv, np.asarray(surf.mesh.faces))
-            metrics.update(level=surf.level, level_set_faces=surf.level_set_faces)
-        except MeshingError as e:
-            log.warning("no surface extracted: %s", e)
-            rv, rf = np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
-            metrics.update(level=float("nan"), level_set_faces=0)
-        tv, tf = t.vertices.numpy(), t.faces.numpy()
-        metrics.update(compare_meshes(tv, tf, rv, rf, self.eval_samples, self.fscore_tau))
-        metrics.update(boundary_error(rv, rf, seg.numpy()))
-        metrics["oriented_normal_consistency"] = oriented_normal_consistency(field, t, rv, rf)
-        recon_area = mesh_area(rv, rf)
-        metrics.update(mesh_faces=len(rf), mesh_area=recon_area, target_area=float(t.face_areas.sum()))
-        metrics["mesh_area_rel_error"] = recon_area / metrics["target_area"] - 1
-        if out_dir is not None:
-            out = Path(out_dir)
-            out.mkdir(parents=True, exist_ok=True)
-            if len(rf):
-                import trimesh
-
-                export_mesh_atomic(trimesh.Trimesh(rv, rf, process=False), out / "mesh.ply")
-            caption = (f"{t.name}  {title}  Chamfer Σ→Σ* {metrics['chamfer_target_to_recon']:.4f}, "
-                       f"Σ*→Σ {metrics['chamfer_recon_to_target']:.4f}, F@{self.fscore_tau:g} "
-                       f"{metrics[f'fscore@{self.fscore_tau:g}']:.3f}")
-            render_comparison(out / "comparison.png", (tv, tf), (rv, rf), t.loop_points(), caption)
-            write_metrics_json(out / "metrics.json", {"target": t.name, **metrics})
-            with atomic_path(out / "metrics.csv") as tmp, open(tmp, "w", newline="") as fh:
-                writer = csv.DictWriter(fh, fieldnames=["target", *metrics])
-                writer.writeheader()
-                writer.writerow({"target": t.name, **metrics})
-        return metrics, (rv, rf)

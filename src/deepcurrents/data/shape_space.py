@@ -27,12 +27,10 @@ from __future__ import annotations
 
 import logging
 
-import numpy as np
 import pytorch_lightning as pl
 import torch
 from torch.utils.data import DataLoader
 
-from deepcurrents.code_fitting import DEFAULT_FIT_LR, DEFAULT_FIT_STEPS, fit_code
 from deepcurrents.data.augmentation import (
     DEFAULT_MAX_EXTENT,
     PAPER_LOOP_SCALE,
@@ -45,7 +43,6 @@ from deepcurrents.data.augmentation import (
 from deepcurrents.data.prepared import PreparedCategory
 from deepcurrents.data.reconstruction import (
     DEFAULT_MESH_BOUNDS,
-    ReconstructionData,
     ReconstructionStream,
     TargetSurface,
 )
@@ -54,7 +51,6 @@ from deepcurrents.errors import ConfigError
 from deepcurrents.geometry.biot_savart import pad_segments
 from deepcurrents.geometry.mesh_ops import face_normals
 from deepcurrents.mesh_comparison import DEFAULT_FSCORE_TAU
-from deepcurrents.models.shape_space import FixedCondition
 from deepcurrents.objectives import PAPER_SURFACE_EPS_RANGE
 from deepcurrents.riemannian_metric import PAPER_BOUNDARY_SIGMA, PAPER_BOUNDARY_WEIGHTED_FRACTION
 from deepcurrents.shape_space_measures import DEFAULT_SHARPNESS_RADIUS, DEFAULT_SHARPNESS_SAMPLES
@@ -155,18 +151,6 @@ def _all_or(shapes, everything: range, key: str) -> list[int]:
     return [int(i) for i in shapes]
 
 
-class _OneShape:
-    """What `ReconstructionData.evaluate` reads from its datamodule, for one mesh of the shape space: its
-    evaluation is reused as is (meshing, orientation, Chamfer / F-score / boundary error, comparison.png)."""
-
-    evaluate = ReconstructionData.evaluate
-    evaluate_with_mesh = ReconstructionData.evaluate_with_mesh
-
-    def __init__(self, target: TargetSurface, mesh_bounds, eval_samples: int, fscore_tau: float):
-        self.target, self.mesh_bounds = target, tuple(mesh_bounds)
-        self.eval_samples, self.fscore_tau = eval_samples, fscore_tau
-
-
 class ShapeSpaceData(pl.LightningDataModule):
     """The first `num_shapes` meshes of a prepared category, augmented on the fly (§5.3).
 
@@ -180,7 +164,8 @@ class ShapeSpaceData(pl.LightningDataModule):
         mesh_bounds, eval_samples, fscore_tau: evaluation as `ReconstructionData`.
         eval_shapes: training shapes meshed and compared at the end of training (their own codes, unaugmented).
         heldout_shapes: meshes of the category (>= num_shapes) fitted by code optimisation with the network
-            frozen (`deepcurrents.code_fitting`), then meshed and compared; fit_steps, fit_lr: that fit.
+            frozen (`deepcurrents.code_fitting`), then meshed and compared; fit_steps, fit_lr: that fit (None: the
+            defaults of `deepcurrents.code_fitting`).
         seed, num_workers: sample stream seed; DataLoader workers doing the augmentation (0: main process).
         near_surface_fraction, near_surface_radius: importance sampling of the current loss around each
             augmented mesh (`deepcurrents.data.importance`, occupancy from area samples); 0: the paper's uniform.
@@ -189,7 +174,7 @@ class ShapeSpaceData(pl.LightningDataModule):
             carries them (the data terms first form the training shapes' sheets: from step 0 the regulariser
             wins and every shape collapses onto the minimal surface of its loops, measured on hands).
         code_usage_pairs: pairs of training shapes [a, b] whose code usage and interpolant sharpness are measured
-            at the end of training (`deepcurrents.shape_space_evaluation`); sharpness_samples: points of each
+            at the end of training (`deepcurrents.evaluation.shape_space`); sharpness_samples: points of each
             sharpness estimate (0: skip the sharpness measures); sharpness_radius: the band counted as the sheet.
         eval_shapes and heldout_shapes also take "all": every training mesh / every held-out mesh.
     """
@@ -203,7 +188,7 @@ class ShapeSpaceData(pl.LightningDataModule):
                  shift: float = PAPER_SHIFT, max_extent: float = DEFAULT_MAX_EXTENT,
                  mesh_bounds=DEFAULT_MESH_BOUNDS, eval_samples: int = DEFAULT_EVAL_SAMPLES,
                  fscore_tau: float = DEFAULT_FSCORE_TAU, eval_shapes=(0, 1), heldout_shapes=(),
-                 fit_steps: int = DEFAULT_FIT_STEPS, fit_lr: float = DEFAULT_FIT_LR, seed: int = 0,
+                 fit_steps: int | None = None, fit_lr: float | None = None, seed: int = 0,
                  num_workers: int = 0, near_surface_fraction: float = 0.0, near_surface_radius: float = 0.05,
                  interpolant_points: int = 0, interpolant_start_step: int = 0, code_usage_pairs=(),
                  sharpness_samples: int = DEFAULT_SHARPNESS_SAMPLES, sharpness_radius: float = DEFAULT_SHARPNESS_RADIUS):
@@ -264,48 +249,3 @@ class ShapeSpaceData(pl.LightningDataModule):
         rank, world = (t.global_rank, t.world_size) if t is not None else (0, 1)
         return DataLoader(self.stream(start, rank, world), batch_size=None, num_workers=self.num_workers,
                           persistent_workers=self.num_workers > 0)
-
-    def shape_condition(self, field, index: int) -> torch.Tensor:
-        """The condition (1, C) of training shape `index` as prepared (its own code and loops)."""
-        item = self.items[index]
-        p = next(field.parameters())
-        batch = {"shape_index": torch.tensor([index], device=p.device),
-                 "loops": [item["vertices"][lp][None].to(p) for lp in item["loops"]]}
-        with torch.no_grad():
-            return field.encode_condition(batch)
-
-    def compare(self, field, item: dict, condition: torch.Tensor, label: str, out_dir=None, title: str = "",
-                **mesh_kw) -> dict:
-        """Mesh one shape (condition (1, C)) and compare it with `item` (`ReconstructionData.evaluate`)."""
-        return self.compare_with_mesh(field, item, condition, label, out_dir, title, **mesh_kw)[0]
-
-    def compare_with_mesh(self, field, item: dict, condition: torch.Tensor, label: str, out_dir=None,
-                          title: str = "", **mesh_kw) -> tuple[dict, tuple[np.ndarray, np.ndarray]]:
-        """`compare`, also returning the decoded mesh (vertices (V, 3), faces (F, 3))."""
-        target = target_of(item, name=f"{self.category_name}/{item['name']} ({label})")
-        one = _OneShape(target, self.mesh_bounds, self.eval_samples, self.fscore_tau)
-        return one.evaluate_with_mesh(FixedCondition(field, condition), out_dir, title=title, **mesh_kw)
-
-    def fit_heldout(self, field, index: int, steps: int | None = None, lr: float | None = None):
-        """(condition (1, C), loss history) of held-out mesh `index` fitted with the network frozen."""
-        return self.fit_item(field, self.category[index], steps, lr)
-
-    def fit_item(self, field, item: dict, steps: int | None = None, lr: float | None = None):
-        """(condition (1, C), loss history) of a mesh item (prepared, or `deepcurrents.user_mesh`'s with its
-        ``encoder_loops``) fitted by code optimisation with the network frozen."""
-        kw = {k: v for k, v in self.sample_kw.items()}
-        code, history = fit_code(field, item, kw, steps or self.fit_steps, lr or self.fit_lr, seed=self.seed)
-        p = next(field.parameters())
-        loops = item.get("encoder_loops") or [item["vertices"][lp] for lp in item["loops"]]
-        with torch.no_grad():
-            cond = field.condition(code[None], [lp[None].to(p) for lp in loops])
-        return cond, history
-
-    def evaluate(self, field, out_dir=None, title: str = "", **mesh_kw) -> dict:
-        """Training fidelity, held-out fits, code usage and sharpness (`deepcurrents.shape_space_evaluation`).
-
-        Writes <out_dir>/shape<i>/ and heldout<i>/ {mesh.ply, comparison.png, metrics.json} and summary.json.
-        """
-        from deepcurrents.shape_space_evaluation import evaluate_shape_space
-
-        return evaluate_shape_space(self, field, out_dir, title, **mesh_kw)

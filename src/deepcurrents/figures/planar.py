@@ -10,6 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from deepcurrents.data.planar import segment_points, semicircle_points
 from deepcurrents.render import save_figure
 
 # Arrows of α drawn per axis (the grid is subsampled to this many).
@@ -36,8 +37,6 @@ def _draw_f_and_alpha(ax, s: dict, start, end, title: str | None) -> None:
 
 
 def _draw_density(ax, s: dict, start, end, curves: dict, title: str | None) -> None:
-    from deepcurrents.planar import segment_points, semicircle_points
-
     c = s["coords"]
     ext = (c[0], c[-1], c[0], c[-1])
     d = np.linalg.norm(s["omega"], axis=-1)

@@ -7,6 +7,8 @@ import math
 import torch
 from torch import nn
 
+from deepcurrents.fast_current import decoder_layers, rff_mlp_value, rff_mlp_value_and_grad
+
 # Paper: 2048 features = sin and cos of 1024 projections, entries N(0, σ²) with σ = 2.
 PAPER_NUM_FREQUENCIES = 1024
 PAPER_SIGMA = 2.0
@@ -33,6 +35,17 @@ class RandomFourierFeatures(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         p = (2 * math.pi) * (x @ self.B)
         return torch.cat([torch.sin(p), torch.cos(p)], dim=-1)
+
+    # An explicit encoding (`deepcurrents.models.base.ExplicitEncoding`): f and ∇f of MLP([c | γ(x)]) written out.
+
+    def mlp_value(self, field, x: torch.Tensor, condition: torch.Tensor | None = None,
+                  mm_dtype: torch.dtype | None = None) -> torch.Tensor:
+        return rff_mlp_value(x, self.B, *decoder_layers(field), field.decoder.activation, condition, mm_dtype)
+
+    def mlp_value_and_grad(self, field, x: torch.Tensor, condition: torch.Tensor | None = None,
+                           mm_dtype: torch.dtype | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        return rff_mlp_value_and_grad(x, self.B, *decoder_layers(field), field.decoder.activation, condition,
+                                      mm_dtype)
 
 
 class IdentityEncoding(nn.Module):

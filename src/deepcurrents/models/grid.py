@@ -26,6 +26,8 @@ import math
 import torch
 from torch import nn
 
+from deepcurrents.fast_current import _act, _act_and_slope, _condition_bias, first_layer_delta
+
 INTERPOLATIONS = ("linear", "smoothstep")
 # Spatial-hash primes of instant-NGP (one per axis; the first is 1 so that a dense axis stays contiguous).
 HASH_PRIMES = (1, 2654435761, 805459861)
@@ -135,6 +137,17 @@ class MultiResolutionGrid(nn.Module):
         """γ(x) (..., E) and the Jacobian of its grid part ∂φ/∂x (..., L·F, 3) (the x part's is the identity)."""
         return self._encode(x.detach(), jacobian=True)
 
+    # An explicit encoding (`deepcurrents.models.base.ExplicitEncoding`): the MLP's input gradient written out and
+    # contracted with the grid's Jacobian.
+
+    def mlp_value(self, field, x: torch.Tensor, condition: torch.Tensor | None = None,
+                  mm_dtype: torch.dtype | None = None) -> torch.Tensor:
+        return grid_mlp_value(field, x, condition)  # in the parameters' dtype (f enters the surface loss)
+
+    def mlp_value_and_grad(self, field, x: torch.Tensor, condition: torch.Tensor | None = None,
+                           mm_dtype: torch.dtype | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        return grid_mlp_value_and_grad(field, x, condition, mm_dtype)
+
     def _encode(self, x: torch.Tensor, jacobian: bool):
         rows, w, dw = self._weights(x, jacobian)
         feat = self.features[rows].to(x.dtype)  # (..., L, 8, F)
@@ -154,8 +167,6 @@ def grid_mlp_value_and_grad(field, x: torch.Tensor, condition: torch.Tensor | No
     ∂f/∂γ = W₁ᵀ δ₁) and contracted with the encoding's Jacobian; the condition enters z₁ as a per-item bias.
     Shapes: x (N, 3) or (Bt, N, 3); condition None or (Bt, C) / (1, C) → f (..., N), ∇f (..., N, 3).
     """
-    from deepcurrents.fast_current import _act_and_slope, _condition_bias, first_layer_delta
-
     enc = field.encoding
     h, jac = enc.forward_with_jacobian(x)
     weights = [lin.weight for lin in field.decoder.linears]
@@ -183,8 +194,6 @@ def grid_mlp_value_and_grad(field, x: torch.Tensor, condition: torch.Tensor | No
 
 def grid_mlp_value(field, x: torch.Tensor, condition: torch.Tensor | None = None) -> torch.Tensor:
     """f alone for such a field (meshing, the surface loss), the condition as a first-layer bias."""
-    from deepcurrents.fast_current import _act, _condition_bias
-
     h = field.encoding(x)
     linears = field.decoder.linears
     cdim = field.condition_dim

@@ -93,6 +93,8 @@ class FixedCondition(nn.Module):
     condition: (1, C).
     """
 
+    condition_dim = 0  # a single-surface field: it takes no condition of its own
+
     def __init__(self, field: nn.Module, condition: torch.Tensor):
         super().__init__()
         self.field = field

@@ -31,7 +31,7 @@ from deepcurrents.viewer.loop_edit import LoopEdit, edit_loop
 SINGLE_CURRENT_DATA = {"deepcurrents.data.minimal.MinimalSurfaceData": "minimal surface",
                        "deepcurrents.data.reconstruction.ReconstructionData": "reconstruction"}
 SHAPE_SPACE_DATA = "deepcurrents.data.shape_space.ShapeSpaceData"
-PLANAR_DATA = "deepcurrents.planar.PlanarPairData"
+PLANAR_DATA = "deepcurrents.data.planar.PlanarPairData"
 # |ω| colour scale of the slice: log10 from δ/10 (well inside what pruning removes) up to this quantile of the
 # slice, so that the wire's 1/r singularity does not wash out the sheet.
 SLICE_OMEGA_QUANTILE = 0.99
@@ -167,7 +167,7 @@ class CurrentView:
 
     def mesh(self, state: ViewState, resolution: int, adaptive: bool = False) -> ViewMesh:
         """The surface of the state's current at `resolution`³ (adaptive: fine only near the level set)."""
-        from deepcurrents.data.reconstruction import orient_like_current
+        from deepcurrents.evaluation.reconstruction import orient_like_current
         from deepcurrents.mesh_comparison import boundary_error
 
         t0 = time.perf_counter()
@@ -300,7 +300,7 @@ class ShapeSpaceView(CurrentView):
         return [lp if e.is_identity() else edit_loop(lp, e) for lp, e in zip(blend, edits)]
 
     def _current(self, state):
-        from deepcurrents.shape_space_evaluation import fixed_shape
+        from deepcurrents.evaluation.shape_space import fixed_shape
 
         s = state.code_t
         code = (1 - s) * self.code(state.shape_a) + s * self.code(state.shape_b)

@@ -1,9 +1,9 @@
-"""Evaluation of a trained shape space, shared by the end of training, `src/evaluate_shape_space.py` and
-`src/interpolate.py`.
+"""Evaluation of a trained shape space, shared by the end of training, `src/evaluate_shape_space.py`,
+`src/fit_shape.py` and `src/interpolate.py`.
 
 For a `ShapeSpaceData` datamodule and its field:
 - **training fidelity**: every shape of `eval_shapes` decoded from its code at its own loops and compared with
-  its mesh (`ReconstructionData.evaluate`'s metrics), mean under the plain names and worst under ``worst/``;
+  its mesh (`deepcurrents.evaluation.reconstruction`'s metrics), mean under the plain names and worst under ``worst/``;
 - **generalisation**: every mesh of `heldout_shapes` fitted by code optimisation (network frozen), mean under
   ``heldout/`` and worst under ``heldout_worst/``;
 - for every pair (a, b) of `code_usage_pairs`: **code usage** (`deepcurrents.shape_space_measures.code_usage`,
@@ -26,7 +26,14 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from deepcurrents.meshing import PAPER_PRUNE_DELTA
+from deepcurrents.code_fitting import fit_condition
+from deepcurrents.data.shape_space import ShapeSpaceData, target_of
+from deepcurrents.evaluation.reconstruction import compare_with_target, orient_like_current
+from deepcurrents.evaluation.settings import MeshSettings
+from deepcurrents.geometry.biot_savart import loops_to_segments
+from deepcurrents.meshing import MeshingError, extract_surface
+from deepcurrents.models.shape_space import FixedCondition
+from deepcurrents.shape_space_measures import code_usage, field_omega, sharpness
 from deepcurrents.utils.atomic import write_metrics_json
 from deepcurrents.utils.modes import evaluates
 
@@ -40,14 +47,12 @@ SHARPNESS_KEYS = ("mass_to_mesh_area", "mass_near_mesh_share")
 INTERPOLANT_CELLS = ("cell_code_half", "cell_boundary_half", "cell_both_half")
 # Mesh settings a cell is decoded with when the caller gives none (the run's `mesh.*` are usually passed).
 DEFAULT_CELL_RESOLUTION = 96
+DEFAULT_SHAPE_MESH = MeshSettings(resolution=DEFAULT_CELL_RESOLUTION, mass_samples=0)
 
 
 def fixed_shape(field, code: torch.Tensor, loops: list[torch.Tensor]):
     """The single-shape field of `code` (latent_dim,) at `loops` [(b_i, 3)]: (`FixedCondition` field, segments of
     the loops (S, 2, 3), the loops in the field's dtype)."""
-    from deepcurrents.geometry.biot_savart import loops_to_segments
-    from deepcurrents.models.shape_space import FixedCondition
-
     p = next(field.parameters())
     loops = [torch.as_tensor(lp).to(p) for lp in loops]
     with torch.no_grad():
@@ -62,9 +67,6 @@ def decode_surface(field, code: torch.Tensor, loops: list[torch.Tensor], mesh_bo
     Returns (vertices (V, 3), faces (F, 3) oriented along −ω, the single-shape field, segments (S, 2, 3));
     an empty mesh (logged) if the current has no surface in the box.
     """
-    from deepcurrents.data.reconstruction import orient_like_current
-    from deepcurrents.meshing import MeshingError, extract_surface
-
     one, seg, loops = fixed_shape(field, code, loops)
     try:
         surf = extract_surface(one, seg, resolution, tuple(mesh_bounds), prune_delta, trim_outside_boundary,
@@ -78,8 +80,6 @@ def decode_surface(field, code: torch.Tensor, loops: list[torch.Tensor], mesh_bo
 
 def cell_sharpness(one, seg: torch.Tensor, mesh: tuple, domain, samples: int, radius: float) -> dict:
     """`sharpness` of one decoded shape (a single-shape field and its segments) against its mesh."""
-    from deepcurrents.shape_space_measures import field_omega, sharpness
-
     return sharpness(field_omega(one, seg), *mesh, domain=domain, radius=radius, n=samples)
 
 
@@ -100,36 +100,58 @@ def _mean(vals: list[float]) -> float:
     return float(np.mean(vals)) if vals else math.nan
 
 
+def shape_condition(dm: ShapeSpaceData, field, index: int) -> torch.Tensor:
+    """The condition (1, C) of training shape `index` as prepared (its own code and loops)."""
+    item = dm.items[index]
+    p = next(field.parameters())
+    batch = {"shape_index": torch.tensor([index], device=p.device),
+             "loops": [item["vertices"][lp][None].to(p) for lp in item["loops"]]}
+    with torch.no_grad():
+        return field.encode_condition(batch)
+
+
+def compare_item(dm: ShapeSpaceData, field, item: dict, condition: torch.Tensor, label: str, out_dir=None,
+                 title: str = "", mesh: MeshSettings = DEFAULT_SHAPE_MESH
+                 ) -> tuple[dict, tuple[np.ndarray, np.ndarray]]:
+    """Mesh one shape (condition (1, C)) and compare it with mesh `item` (`compare_with_target`): its metrics
+    and the decoded mesh (vertices (V, 3), faces (F, 3))."""
+    target = target_of(item, name=f"{dm.category_name}/{item['name']} ({label})")
+    return compare_with_target(FixedCondition(field, condition), target, dm.mesh_bounds, dm.eval_samples,
+                               dm.fscore_tau, out_dir, title, mesh)
+
+
+def fit_item(dm: ShapeSpaceData, field, item: dict, steps: int | None = None, lr: float | None = None):
+    """(condition (1, C), loss history) of a mesh item (prepared, or `deepcurrents.user_mesh`'s with its
+    ``encoder_loops``) fitted by code optimisation with the network frozen, with `dm`'s samples and fit settings."""
+    return fit_condition(field, item, dict(dm.sample_kw), steps or dm.fit_steps, lr or dm.fit_lr, seed=dm.seed)
+
+
 @evaluates("field")
-def evaluate_shape_space(dm, field, out_dir=None, title: str = "", resolution: int = DEFAULT_CELL_RESOLUTION,
-                         prune_delta: float = PAPER_PRUNE_DELTA, trim_outside_boundary: bool = True, mass_samples: int = 0,
-                         adaptive: bool = False) -> dict:
-    """The measures of the module docstring; `dm` is a `ShapeSpaceData`.
+def evaluate_shape_space(dm: ShapeSpaceData, field, out_dir=None, title: str = "",
+                         mesh: MeshSettings = DEFAULT_SHAPE_MESH) -> dict:
+    """The measures of the module docstring.
 
     Writes <out_dir>/shape<i>/ and heldout<i>/ {mesh.ply, comparison.png, metrics.json} and summary.json;
     returns per-shape metrics as ``shape<i>/<name>`` and ``heldout<i>/<name>``, per pair as ``pair<a>-<b>/…``,
-    plus the summary keys. `mass_samples` is accepted for the common protocol (sharpness has its own count).
+    plus the summary keys. `mesh.mass_samples` is unused (sharpness has its own count).
     """
-    from deepcurrents.shape_space_measures import code_usage
-
-    mesh_kw = {"resolution": resolution, "prune_delta": prune_delta, "trim_outside_boundary": trim_outside_boundary,
-               "adaptive": adaptive}
+    mesh_kw = {"resolution": mesh.resolution, "prune_delta": mesh.prune_delta,
+               "trim_outside_boundary": mesh.trim_outside_boundary, "adaptive": mesh.adaptive}
     sharp_n, radius = dm.sharpness_samples, dm.sharpness_radius
     domain = dm.sample_kw["domain"]
     metrics: dict = {}
     train, heldout, decoded = [], [], {}  # decoded: training shape i → its mesh (vertices, faces)
     for i in dm.eval_shapes:
         sub = None if out_dir is None else Path(out_dir) / f"shape{i}"
-        cond = dm.shape_condition(field, i)
-        m, mesh = dm.compare_with_mesh(field, dm.items[i], cond, f"code {i}", sub, title, **mesh_kw)
-        decoded[i] = mesh
+        cond = shape_condition(dm, field, i)
+        m, decoded[i] = compare_item(dm, field, dm.items[i], cond, f"code {i}", sub, title, mesh)
         train.append(m)
         metrics.update({f"shape{i}/{k}": v for k, v in m.items()})
     for i in dm.heldout_shapes:
-        cond, history = dm.fit_heldout(field, i)
+        cond, history = fit_item(dm, field, dm.category[i])
         sub = None if out_dir is None else Path(out_dir) / f"heldout{i}"
-        m = dm.compare(field, dm.category[i], cond, f"held out, code fitted in {len(history)} steps", sub,
-                       title, **mesh_kw)
+        m, _ = compare_item(dm, field, dm.category[i], cond, f"held out, code fitted in {len(history)} steps", sub,
+                            title, mesh)
         m["fit_loss_first"], m["fit_loss_last"] = history[0], history[-1]
         heldout.append(m)
         metrics.update({f"heldout{i}/{k}": v for k, v in m.items()})
@@ -137,7 +159,7 @@ def evaluate_shape_space(dm, field, out_dir=None, title: str = "", resolution: i
     _summarise(metrics, heldout, "heldout/", "heldout_worst/")
     usages, sharp = [], {(group, k): [] for group in ("train", "interp") for k in SHARPNESS_KEYS}
     for a, b in dm.code_usage_pairs:
-        pm = _pair_measures(field, dm, a, b, decoded, mesh_kw, sharp_n, radius, domain, code_usage)
+        pm = _pair_measures(field, dm, a, b, decoded, mesh_kw, sharp_n, radius, domain)
         metrics.update({f"pair{a}-{b}/{k}": v for k, v in pm.items()})
         usages.append(pm["code_usage"])
         for k in SHARPNESS_KEYS:
@@ -163,16 +185,13 @@ def evaluate_shape_space(dm, field, out_dir=None, title: str = "", resolution: i
 
 def _one_shape(field, dm, i: int):
     """(single-shape field, segments) of training shape i at its own loops."""
-    from deepcurrents.geometry.biot_savart import loops_to_segments
-    from deepcurrents.models.shape_space import FixedCondition
-
     item = dm.items[i]
-    return FixedCondition(field, dm.shape_condition(field, i)), loops_to_segments(
+    return FixedCondition(field, shape_condition(dm, field, i)), loops_to_segments(
         [item["vertices"][lp] for lp in item["loops"]])
 
 
-def _pair_measures(field, dm, a: int, b: int, decoded: dict, mesh_kw: dict, sharp_n: int, radius: float, domain,
-                   code_usage) -> dict:
+def _pair_measures(field, dm, a: int, b: int, decoded: dict, mesh_kw: dict, sharp_n: int, radius: float,
+                   domain) -> dict:
     """Code usage of shapes a, b and the sharpness of the training shapes and of three interpolated cells."""
     p = next(field.parameters())
     items = {j: dm.items[j] for j in (a, b)}

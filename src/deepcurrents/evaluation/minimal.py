@@ -1,4 +1,4 @@
-"""Evaluate a learned current: mass-derived area, extracted mesh, distances to an exact surface."""
+"""Evaluation of a minimal surface (§5.1): mass-derived area, extracted mesh, distances to an exact surface."""
 
 from __future__ import annotations
 
@@ -10,15 +10,20 @@ import torch
 import trimesh
 
 from deepcurrents.current import current_in_chunks, mass_to_area
+from deepcurrents.data.minimal import MinimalSurfaceData
+from deepcurrents.evaluation.settings import (
+    DEFAULT_MASS_SAMPLES,
+    DEFAULT_MESH,
+    DEFAULT_RESOLUTION,
+    MeshSettings,
+)
 from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE, biot_savart
+from deepcurrents.geometry.exact import exact_surface_for
 from deepcurrents.meshing import PAPER_PRUNE_DELTA, extract_surface
 from deepcurrents.render import render_surface
 from deepcurrents.utils.atomic import export_mesh_atomic, write_metrics_json
 from deepcurrents.utils.modes import evaluates
 
-# Quasi-random samples for E|ω| in the mass-derived area: 2**18 Sobol points give a relative quadrature
-# error far below the 0.5% quality margins (4096, a training batch, gives about 2-5%).
-DEFAULT_MASS_SAMPLES = 2**18
 # Points of each extracted mesh used for mean/max distance to an exact surface.
 DISTANCE_SAMPLES = 100_000
 
@@ -82,7 +87,7 @@ def _sample_mesh(mesh, n: int, seed: int = 0) -> np.ndarray:
 
 @evaluates("field")
 def evaluate_surface(field, boundary, domain=(-1.0, 1.0), exact=None, out_dir: str | Path | None = None,
-                     resolution: int = 128, prune_delta: float = PAPER_PRUNE_DELTA,
+                     resolution: int = DEFAULT_RESOLUTION, prune_delta: float = PAPER_PRUNE_DELTA,
                      trim_outside_boundary: bool = True, mass_samples: int = DEFAULT_MASS_SAMPLES,
                      title: str = "", scale: float = BIOT_SAVART_SCALE, adaptive: bool = False) -> dict:
     """Metrics of a current with boundary `boundary`; writes mesh.ply, surface.png, metrics.json to out_dir.
@@ -134,3 +139,10 @@ def evaluate_surface(field, boundary, domain=(-1.0, 1.0), exact=None, out_dir: s
         render_surface(out / "surface.png", mesh.vertices, mesh.faces, loops, caption)
         write_metrics_json(out / "metrics.json", metrics)
     return metrics
+
+
+def evaluate_minimal(data: MinimalSurfaceData, field, out_dir=None, title: str = "",
+                     mesh: MeshSettings = DEFAULT_MESH) -> dict:
+    """Mesh the current, compare with the exact minimal surface where one is known (disk, catenoid)."""
+    return evaluate_surface(field, data.boundary, data.domain, exact_surface_for(data.boundary_cfg), out_dir,
+                            title=title, **mesh.as_dict())

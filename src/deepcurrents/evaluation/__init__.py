@@ -1,0 +1,59 @@
+"""Evaluation per application, called by the training callbacks and by the scripts; datamodules only supply data.
+
+`evaluate_run(datamodule, field, out_dir, title, mesh)` picks the evaluator of the datamodule's application:
+
+    minimal surfaces  `minimal.evaluate_minimal`                 mass area, mesh, distance to an exact surface
+    reconstruction    `reconstruction.evaluate_reconstruction`   Chamfer / F-score / normals against the target
+    shape spaces      `shape_space.evaluate_shape_space`         training fidelity, held-out fits, code usage
+    planar (Fig. 1)   `planar.evaluate_planar`                   mass length, where the mass lies
+
+Each takes (datamodule, field, out_dir=None, title="", mesh: MeshSettings) and returns its metrics (numbers), and
+writes its files (meshes, pictures, metrics.json) to out_dir. A new application registers its own with
+`register_evaluator(DataModuleClass, fn)`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from deepcurrents.data.minimal import MinimalSurfaceData
+from deepcurrents.data.planar import PlanarPairData
+from deepcurrents.data.reconstruction import ReconstructionData
+from deepcurrents.data.shape_space import ShapeSpaceData
+from deepcurrents.errors import ConfigError
+from deepcurrents.evaluation.minimal import evaluate_minimal
+from deepcurrents.evaluation.planar import evaluate_planar
+from deepcurrents.evaluation.reconstruction import evaluate_reconstruction
+from deepcurrents.evaluation.settings import DEFAULT_MESH, MeshSettings
+from deepcurrents.evaluation.shape_space import evaluate_shape_space
+
+Evaluator = Callable[..., dict]
+# (datamodule class, evaluator): the first class the datamodule is an instance of decides.
+_EVALUATORS: list[tuple[type, Evaluator]] = [
+    (ShapeSpaceData, evaluate_shape_space),
+    (ReconstructionData, evaluate_reconstruction),
+    (MinimalSurfaceData, evaluate_minimal),
+    (PlanarPairData, evaluate_planar),
+]
+
+
+def register_evaluator(datamodule_class: type, evaluator: Evaluator) -> None:
+    """Evaluate runs whose datamodule is a `datamodule_class` with `evaluator` (ahead of the built-in ones)."""
+    _EVALUATORS.insert(0, (datamodule_class, evaluator))
+
+
+def evaluator_for(datamodule) -> Evaluator:
+    """The evaluator of the datamodule's application (a clear error for a datamodule without one)."""
+    for cls, fn in _EVALUATORS:
+        if isinstance(datamodule, cls):
+            return fn
+    raise ConfigError(f"no evaluation for datamodule {type(datamodule).__name__}: register one with "
+                      "deepcurrents.evaluation.register_evaluator")
+
+
+def evaluate_run(datamodule, field, out_dir=None, title: str = "", mesh: MeshSettings = DEFAULT_MESH) -> dict:
+    """Evaluate `field` with the evaluator of `datamodule`'s application (see the module docstring)."""
+    return evaluator_for(datamodule)(datamodule, field, out_dir, title, mesh)
+
+
+__all__ = ["DEFAULT_MESH", "MeshSettings", "evaluate_run", "evaluator_for", "register_evaluator"]
