@@ -111,3 +111,15 @@ def test_current_in_chunks_is_the_current_at_every_point():
     torch.testing.assert_close(batched.f, x @ field.a.detach() + 2.0, rtol=0, atol=1e-15)
     empty = current_in_chunks(field, x[:0], lambda p: biot_savart(p, seg), None)
     assert empty.f.shape == (0,) and empty.omega.shape == (0, 3)
+
+
+def test_closest_points_on_a_triangle_are_the_orthogonal_projection_inside_and_the_nearest_edge_outside():
+    from deepcurrents.geometry.mesh_ops import closest_points_on_mesh
+
+    v = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    f = np.array([[0, 1, 2]])
+    p = np.array([[0.2, 0.3, 0.5], [0.2, 0.3, -2.0], [2.0, 0.0, 0.0], [-1.0, -1.0, 1.0]])
+    sqd, face, c = closest_points_on_mesh(p, v, f)
+    expected = np.array([[0.2, 0.3, 0], [0.2, 0.3, 0], [1.0, 0, 0], [0.0, 0, 0]])
+    assert np.allclose(c, expected) and (face == 0).all()
+    assert np.allclose(sqd, ((p - expected) ** 2).sum(1))

@@ -23,12 +23,12 @@ from deepcurrents.data.reconstruction import (
     oriented_loops,
 )
 from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE, biot_savart, loops_to_segments
+from deepcurrents.geometry.mesh_ops import closest_points_on_mesh
 from deepcurrents.mesh_comparison import boundary_error, compare_meshes, face_normals, sample_surface
 from deepcurrents.objectives import PAPER_SURFACE_MARGIN, ReconstructionObjective, surface_hinge
 from deepcurrents.riemannian_metric import (
     AnisotropicMetric,
     boundary_weights,
-    closest_points_on_mesh,
     metric_normals,
     sample_weights,
 )

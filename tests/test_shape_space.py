@@ -152,7 +152,7 @@ def test_batches_are_augmented_reproducible_and_their_loops_stay_loops(one_threa
     assert torch.allclose(b["segments"][0, :, 0], b["loops"][0][0])
     assert float(t.vertices.abs().max()) <= 0.6
     # the surface samples lie on the augmented mesh
-    from deepcurrents.riemannian_metric import closest_points_on_mesh
+    from deepcurrents.geometry.mesh_ops import closest_points_on_mesh
 
     d2, _, _ = closest_points_on_mesh(b["surface_points"][0].numpy(), t.vertices.numpy(), t.faces.numpy())
     assert d2.max() < 1e-10

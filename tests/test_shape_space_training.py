@@ -131,7 +131,7 @@ def test_batches_carry_reproducible_interpolants_and_near_surface_points(one_thr
     first = next(iter(ShapeSpaceData(**{**dm_kw, "interpolant_start_step": 10}).stream(start=9)))
     assert "mix_points" not in first and torch.equal(first["points"], stream.sample(step_generator(0, 9))["points"])
     # half of the current-loss points near the mesh: many more within 0.05 of Σ than a uniform draw gives
-    from deepcurrents.riemannian_metric import closest_points_on_mesh
+    from deepcurrents.geometry.mesh_ops import closest_points_on_mesh
 
     item = dm.items[0]
     d2, _, _ = closest_points_on_mesh(b["points"][0].numpy(), item["vertices"].numpy(), item["faces"].numpy())

@@ -19,9 +19,8 @@ import numpy as np
 import torch
 import trimesh
 
-from deepcurrents.geometry.mesh_ops import face_normals, mesh_area, sample_surface  # noqa: F401 (re-exported)
+from deepcurrents.geometry.mesh_ops import closest_points_on_mesh, face_normals, mesh_area, sample_surface  # noqa: F401 (re-exported)
 from deepcurrents.geometry.polyline_distance import closest_point_on_segments
-from deepcurrents.riemannian_metric import closest_points_on_mesh
 
 # Points sampled on each mesh: the sampling error of a mean distance is about std/√n, i.e. < 1% for 100k.
 DEFAULT_SAMPLES = 100_000

@@ -20,11 +20,11 @@ A GPU closest-point kernel is not provided: with data loading in worker processe
 
 from __future__ import annotations
 
-import numpy as np
 import torch
 
 from deepcurrents.current import project_out
 from deepcurrents.errors import ConfigError
+from deepcurrents.geometry.mesh_ops import closest_points_on_mesh
 from deepcurrents.geometry.polyline_distance import closest_point_on_segments
 
 # σ of the boundary weighting (eq. 23), in the units of meshes scaled into [-0.5, 0.5]³ (paper: 0.1).
@@ -35,22 +35,6 @@ PAPER_BOUNDARY_WEIGHTED_FRACTION = 0.5
 # a point beyond a border edge lies on that edge up to float64 rounding (~1e-16 relative); 1e-9 in units of
 # a [-0.5, 0.5]³ mesh is far above rounding and far below any edge length.
 BOUNDARY_CLOSEST_TOL = 1e-9
-
-
-def closest_points_on_mesh(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray
-                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Euclidean closest points on a triangle mesh (libigl AABB tree, CPU).
-
-    Args: points (N, 3); vertices (V, 3); faces (F, 3).
-    Returns: squared distances (N,), index of the closest face (N,), closest points (N, 3), float64/int64.
-    """
-    import igl
-
-    p = np.ascontiguousarray(points, dtype=np.float64)
-    v = np.ascontiguousarray(vertices, dtype=np.float64)
-    f = np.ascontiguousarray(faces, dtype=np.int64)
-    sqd, face, closest = igl.point_mesh_squared_distance(p, v, f)
-    return np.asarray(sqd), np.asarray(face, dtype=np.int64), np.asarray(closest)
 
 
 def metric_normals(points: torch.Tensor, vertices: torch.Tensor, faces: torch.Tensor, face_normals: torch.Tensor,

@@ -30,8 +30,8 @@ import torch
 
 from deepcurrents.current import mass_to_area
 from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE
+from deepcurrents.geometry.mesh_ops import closest_points_on_mesh
 from deepcurrents.mesh_comparison import compare_meshes, face_normals, mesh_area, sample_surface
-from deepcurrents.riemannian_metric import closest_points_on_mesh
 
 # Half-width r of the band counted as "on the mesh": the surface loss's offset ε (0.02) — a current whose jump
 # is narrower than the surface loss's probe is as sharp as training asks it to be.

@@ -95,9 +95,9 @@ def align_to(v: np.ndarray, f: np.ndarray, ref_v: np.ndarray, ref_f: np.ndarray,
     """The similarity taking mesh (v, f) onto mesh (ref_v, ref_f) (module docstring, step 2) and its mean
     sample-to-reference distance after alignment (in the reference's units). scale: the factor from the
     mesh's units to the reference's, if known (else the two areas are matched)."""
+    from deepcurrents.geometry.mesh_ops import closest_points_on_mesh
     from deepcurrents.geometry.rigid import kabsch_rotation
     from deepcurrents.mesh_comparison import sample_surface
-    from deepcurrents.riemannian_metric import closest_points_on_mesh
 
     c, area = _area_centroid_and_area(v, f)
     rc, ref_area = _area_centroid_and_area(ref_v, ref_f)
@@ -157,8 +157,8 @@ def prepare_user_mesh(path: str | Path, category, num_reference: int, units_to_s
     relative to the training meshes. None: its area is matched to the mean mesh's (its size is not kept).
     """
     from deepcurrents.data.reconstruction import ReconstructionDataError, oriented_loops, read_target_mesh
+    from deepcurrents.geometry.mesh_ops import closest_points_on_mesh
     from deepcurrents.mesh_comparison import face_normals
-    from deepcurrents.riemannian_metric import closest_points_on_mesh
 
     path = Path(path)
     if not path.is_file():

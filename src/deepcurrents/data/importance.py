@@ -27,7 +27,7 @@ OCCUPANCY_RESOLUTION = 64
 
 def _occupancy_by_distance(vertices, faces, lo: float, cell: float, resolution: int, radius: float) -> np.ndarray:
     """Voxels whose centre lies within radius + half a diagonal of Σ (one closest-point query per voxel)."""
-    from deepcurrents.riemannian_metric import closest_points_on_mesh
+    from deepcurrents.geometry.mesh_ops import closest_points_on_mesh
 
     axis = lo + cell * (np.arange(resolution) + 0.5)
     centres = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), -1).reshape(-1, 3)

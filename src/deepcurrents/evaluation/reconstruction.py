@@ -15,10 +15,9 @@ from deepcurrents.current import current_in_chunks
 from deepcurrents.data.reconstruction import ReconstructionData, TargetSurface
 from deepcurrents.evaluation.settings import DEFAULT_MESH, MeshSettings
 from deepcurrents.geometry.biot_savart import biot_savart
-from deepcurrents.geometry.mesh_ops import face_cross
+from deepcurrents.geometry.mesh_ops import closest_points_on_mesh, face_cross
 from deepcurrents.mesh_comparison import boundary_error, compare_meshes, mesh_area, sample_surface
 from deepcurrents.meshing import MeshingError, extract_surface
-from deepcurrents.riemannian_metric import closest_points_on_mesh
 from deepcurrents.utils.atomic import atomic_path, export_mesh_atomic, write_metrics_json
 from deepcurrents.utils.modes import evaluates
 

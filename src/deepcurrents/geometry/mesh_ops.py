@@ -1,4 +1,5 @@
-"""Per-face quantities of triangle meshes and area-uniform sampling: the one home of these formulas (issue 16).
+"""Per-face quantities of triangle meshes, area-uniform sampling and closest points: the one home of these
+operations (issue 16).
 
 A mesh is vertices (V, 3) and faces (F, 3) of vertex indices; face i's normal is right-handed with its vertex
 order. The per-face functions compute in float64 unless given `dtype=None` (then in the vertices' own dtype, as
@@ -58,3 +59,19 @@ def sample_surface(vertices: np.ndarray, faces: np.ndarray, n: int, seed: int = 
     u[flip], v[flip] = 1 - u[flip], 1 - v[flip]
     t = tri[face]
     return t[:, 0] + u[:, None] * (t[:, 1] - t[:, 0]) + v[:, None] * (t[:, 2] - t[:, 0]), face
+
+
+def closest_points_on_mesh(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray
+                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Euclidean closest points on a triangle mesh (libigl AABB tree, CPU).
+
+    Args: points (N, 3); vertices (V, 3); faces (F, 3).
+    Returns: squared distances (N,), index of the closest face (N,), closest points (N, 3), float64/int64.
+    """
+    import igl
+
+    p = np.ascontiguousarray(points, dtype=np.float64)
+    v = np.ascontiguousarray(vertices, dtype=np.float64)
+    f = np.ascontiguousarray(faces, dtype=np.int64)
+    sqd, face, closest = igl.point_mesh_squared_distance(p, v, f)
+    return np.asarray(sqd), np.asarray(face, dtype=np.int64), np.asarray(closest)
