@@ -1,0 +1,8 @@
+"""Stitched currents (issue 19, the paper's §6 future work): part surfaces that share their boundary loops,
+joined along those seams into one surface.
+
+- `seams.find_seams`: which loop of which part is which loop of another part (shared source vertices), with the
+  vertex correspondence and the check that the two parts run along it in opposite directions;
+- `weld.weld_parts`: each part mesh's border zipped onto its seams' shared polylines, so that adjacent parts
+  share the polyline's vertices and the assembled mesh has no gap and no crack along a seam.
+"""

@@ -1,0 +1,110 @@
+"""The seam table of a body cut into parts: which boundary loop of which part is which loop of which other part.
+
+Parts cut from one source mesh keep, for every vertex, its index in the source (`source_vertex_index` of a
+prepared category). Two loops are one seam when they pass through the same source vertices; their faces then lie
+on either side of it, so a consistently oriented whole has them run along the seam in opposite directions (each
+loop runs like the directed edges of its own part's faces).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from deepcurrents.errors import DeepCurrentsError
+
+
+class SeamError(DeepCurrentsError, ValueError):
+    """Parts whose loops cannot form seams (a loop shared by three parts, a partial overlap, equal directions)."""
+
+
+@dataclass(frozen=True)
+class Seam:
+    """One loop shared by two parts.
+
+    part_a, loop_a, part_b, loop_b: the parts and the index of the loop in each part's loop list.
+    correspondence: (n, 2) positions along loop a and loop b of the same source vertex, in loop a's order.
+    source_vertices: (n,) the shared source vertices, in loop a's order.
+    """
+
+    part_a: str
+    loop_a: int
+    part_b: str
+    loop_b: int
+    correspondence: np.ndarray
+    source_vertices: np.ndarray
+
+
+def _cyclic_direction(a: np.ndarray, b: np.ndarray) -> int:
+    """+1 if cycle b visits the shared vertices in a's cyclic order, −1 if in reverse (both the same vertex set)."""
+    pos = {int(v): i for i, v in enumerate(b)}
+    steps = [(pos[int(a[(i + 1) % len(a)])] - pos[int(a[i])]) % len(b) for i in range(len(a))]
+    if all(s == 1 for s in steps):
+        return 1
+    if all(s == len(b) - 1 for s in steps):
+        return -1
+    raise SeamError("two loops share their vertices but not their order along the loop (not one seam)")
+
+
+def find_seams(loops: dict[str, list[np.ndarray]]) -> list[Seam]:
+    """The seams among parts.
+
+    Args:
+        loops: {part name: its boundary loops}, each loop the source-vertex indices (n_i,) of its vertices in the
+            order the part's faces traverse its border.
+    Returns:
+        one `Seam` per loop shared by two parts (parts in the order given, then loops), each checked to be
+        traversed in opposite directions; loops of no other part (open ends, e.g. a wrist cut with no hand) are
+        not seams. Raises `SeamError` for a loop in three parts, two loops that overlap without being equal, or a
+        seam both parts run along in the same direction.
+    """
+    owners: dict[frozenset, list[tuple[str, int, np.ndarray]]] = {}
+    loop_of_vertex: dict[int, frozenset] = {}
+    for part, part_loops in loops.items():
+        for k, lp in enumerate(part_loops):
+            lp = np.asarray(lp, dtype=np.int64)
+            key = frozenset(lp.tolist())
+            if len(key) != len(lp):
+                raise SeamError(f"{part} loop {k} passes through a source vertex twice")
+            owners.setdefault(key, []).append((part, k, lp))
+            for v in lp.tolist():
+                if loop_of_vertex.setdefault(v, key) != key:
+                    p0, k0, _ = owners[loop_of_vertex[v]][0]
+                    raise SeamError(f"{part} loop {k} and {p0} loop {k0} share source vertex {v} but are not the "
+                                    "same loop")
+    seams = []
+    for entries in owners.values():
+        if len(entries) == 1:
+            continue
+        if len(entries) > 2:
+            raise SeamError("a loop shared by more than two parts: " + ", ".join(f"{p} loop {k}" for p, k, _ in entries))
+        (pa, ka, a), (pb, kb, b) = entries
+        if pa == pb:
+            raise SeamError(f"{pa} has two loops through the same source vertices ({ka} and {kb})")
+        if _cyclic_direction(a, b) != -1:
+            raise SeamError(f"{pa} loop {ka} and {pb} loop {kb} run along their seam in the same direction: the parts "
+                            "are not consistently oriented (one would be inside out)")
+        pos_b = {int(v): i for i, v in enumerate(b)}
+        corr = np.array([[i, pos_b[int(v)]] for i, v in enumerate(a)], dtype=np.int64)
+        seams.append(Seam(pa, ka, pb, kb, corr, a.copy()))
+    return seams
+
+
+# The body parts data_prep cuts (one side: the right arm), in the order their seams chain.
+PREPARED_PARTS = ("hands", "forearms", "arms", "torsos", "heads")
+
+
+def body_seams(root, index: int, categories=PREPARED_PARTS) -> tuple[dict[str, list[np.ndarray]], list[Seam]]:
+    """The seam table of body `index` of the prepared categories under `root` (every category is cut from the
+    same source bodies, mesh i of each from body i): ({category: its loops as source-vertex indices}, seams)."""
+    from deepcurrents.data.prepared import PreparedCategory
+
+    loops = {}
+    for cat in categories:
+        prepared = PreparedCategory(root, cat)
+        item = prepared[index]
+        with np.load(prepared.folder / f"{prepared.names[index]}.npz") as z:  # not among the items' arrays
+            src = np.asarray(z["source_vertex_index"])
+        loops[cat] = [src[lp.numpy()] for lp in item["loops"]]
+    return loops, find_seams(loops)

@@ -1,0 +1,167 @@
+"""Join part meshes along shared polylines into one mesh: each part's border is zipped onto the seam's polyline,
+and the parts then share the polyline's vertices (no gap, no crack, one consistently oriented surface).
+
+A part's border near a seam (the rim its extraction left, a few grid cells from Γ) runs like its faces'
+directed edges; the two parts of a seam run along it in opposite directions. Zipping adds a strip of triangles
+between the rim and the polyline, oriented like the part (a rim edge a → b appears in the strip as b → a), so
+the part's border becomes the polyline, traversed in the rim's direction; the other part traverses it the other
+way, and every polyline edge ends up in exactly two faces, one of each part, in opposite directions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from deepcurrents.errors import DeepCurrentsError
+
+
+class WeldError(DeepCurrentsError, ValueError):
+    """Parts and seams that cannot be joined (no border near a seam, a seam used by a part twice, ...)."""
+
+
+def border_loops(faces: np.ndarray) -> list[np.ndarray]:
+    """Border loops of a mesh, each traversed like the directed edges of its faces (vertex indices (n_i,))."""
+    f = np.asarray(faces, dtype=np.int64)
+    nxt: dict[int, int] = {}
+    directed = {(int(a), int(b)) for a, b in f[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)}
+    for a, b in directed:
+        if (b, a) not in directed:
+            if a in nxt:
+                raise WeldError(f"vertex {a} starts two border edges: the border is not a set of simple loops")
+            nxt[a] = b
+    loops, seen = [], set()
+    for start in sorted(nxt):
+        if start in seen:
+            continue
+        lp, v = [], start
+        while v not in seen:
+            seen.add(v)
+            lp.append(v)
+            if v not in nxt:
+                raise WeldError(f"the border breaks off at vertex {v}")
+            v = nxt[v]
+        loops.append(np.asarray(lp, dtype=np.int64))
+    return loops
+
+
+def _arc_parameter(points: np.ndarray) -> np.ndarray:
+    """Normalised cumulative arc length at each vertex of a closed polyline (n,) in [0, 1), starting at 0."""
+    seg = np.linalg.norm(np.roll(points, -1, axis=0) - points, axis=1)
+    t = np.concatenate([[0.0], np.cumsum(seg)[:-1]])
+    return t / max(float(seg.sum()), 1e-300)
+
+
+def zip_rim(rim_points: np.ndarray, polyline: np.ndarray) -> list[tuple[tuple[str, int], ...]]:
+    """Triangles of the strip from a rim (m, 3) to a closed polyline (n, 3), both in the rim's direction.
+
+    Returns triangles as triples of ("r", i) / ("p", j) vertex references (rim vertex i, polyline vertex j),
+    ordered so that a rim edge i → i+1 appears as i+1 → i (the strip continues the part's orientation) and a
+    polyline edge as j → j+1. The polyline must already run in the rim's direction (`weld_parts` sees to it).
+    """
+    m, n = len(rim_points), len(polyline)
+    j0 = int(np.argmin(np.linalg.norm(polyline - rim_points[0], axis=1)))
+    poly = np.roll(polyline, -j0, axis=0)
+    tr, tp = _arc_parameter(rim_points), _arc_parameter(poly)
+    tr, tp = np.append(tr, 1.0), np.append(tp, 1.0)  # the loops close at parameter 1
+    tris = []
+    i = j = 0
+    while i < m or j < n:
+        advance_rim = j == n or (i < m and tr[i + 1] <= tp[j + 1])
+        r, rn, p, pn = ("r", i % m), ("r", (i + 1) % m), ("p", (j + j0) % n), ("p", (j + 1 + j0) % n)
+        if advance_rim:
+            tris.append((r, p, rn))
+            i += 1
+        else:
+            tris.append((r, p, pn))
+            j += 1
+    return tris
+
+
+@dataclass
+class WeldedMesh:
+    """The assembled mesh and, per seam, the largest gap between each part's rim and the seam before welding."""
+
+    vertices: np.ndarray   # (V, 3)
+    faces: np.ndarray      # (F, 3)
+    seam_gaps: dict        # {seam name: {part name: largest rim-to-polyline distance}}
+
+
+def _hausdorff(a: np.ndarray, b: np.ndarray) -> float:
+    from scipy.spatial import cKDTree
+
+    return float(max(cKDTree(b).query(a)[0].max(), cKDTree(a).query(b)[0].max()))
+
+
+def weld_parts(parts: dict[str, tuple[np.ndarray, np.ndarray]], seams: dict[str, tuple[str, str, np.ndarray]]
+               ) -> WeldedMesh:
+    """One mesh from part meshes and the closed polylines they share.
+
+    Args:
+        parts: {name: (vertices (V_k, 3), faces (F_k, 3))}, each consistently oriented.
+        seams: {seam name: (part a, part b, polyline (n, 3))}; for each, the border loop of each part nearest the
+            polyline (mean distance) is zipped onto it.
+    Returns:
+        a `WeldedMesh`: the parts' vertices, then every seam's polyline vertices once; the parts' faces and the
+        zip strips. Its remaining border is every part border that is no seam.
+    Raises `WeldError` for an unknown part, a part border claimed by two seams, or parts that run along a seam
+    in the same direction (they would not join into one oriented surface).
+    """
+    offsets, verts, faces = {}, [], []
+    total = 0
+    for name, (v, f) in parts.items():
+        offsets[name] = total
+        verts.append(np.asarray(v, dtype=np.float64))
+        faces.append(np.asarray(f, dtype=np.int64) + total)
+        total += len(v)
+    borders = {name: border_loops(f) for name, (_, f) in parts.items()}
+    used: dict[tuple[str, int], str] = {}
+    gaps: dict = {}
+    for seam, (pa, pb, polyline) in seams.items():
+        poly = np.asarray(polyline, dtype=np.float64)
+        base = total
+        verts.append(poly)
+        total += len(poly)
+        gaps[seam] = {}
+        directions = []
+        for part in (pa, pb):
+            if part not in parts:
+                raise WeldError(f"seam {seam}: no part named {part!r} (parts: {', '.join(parts)})")
+            v = verts[list(parts).index(part)]
+            if not borders[part]:
+                raise WeldError(f"seam {seam}: part {part} has no border to weld")
+            dist = [float(np.linalg.norm(v[lp][:, None] - poly[None], axis=2).min(1).mean()) for lp in borders[part]]
+            k = int(np.argmin(dist))
+            if (part, k) in used:
+                raise WeldError(f"seams {used[part, k]} and {seam} both claim border {k} of part {part}")
+            used[part, k] = seam
+            rim = borders[part][k]
+            rim_pts = v[rim]
+            # does the polyline run like the rim? compare their tangents at the rim's nearest polyline points
+            near = np.linalg.norm(rim_pts[:, None] - poly[None], axis=2).argmin(1)
+            tangent_r = np.roll(rim_pts, -1, axis=0) - rim_pts
+            tangent_p = np.roll(poly, -1, axis=0)[near] - poly[near]
+            forward = float((tangent_r * tangent_p).sum()) >= 0
+            directions.append(forward)
+            order = np.arange(len(poly)) if forward else np.arange(len(poly))[::-1]
+            gaps[seam][part] = _hausdorff(rim_pts, poly)
+            for tri in zip_rim(rim_pts, poly[order]):
+                faces.append(np.array([[offsets[part] + rim[i] if kind == "r" else base + order[i]
+                                        for kind, i in tri]], dtype=np.int64))
+        if directions[0] == directions[1]:
+            raise WeldError(f"seam {seam}: parts {pa} and {pb} run along it in the same direction (one of them is "
+                            "inside out); they cannot join into one oriented surface")
+    return WeldedMesh(np.concatenate(verts), np.concatenate(faces), gaps)
+
+
+def mesh_report(vertices: np.ndarray, faces: np.ndarray) -> dict:
+    """Whether a mesh is one closed, manifold, consistently oriented surface: trimesh's checks and χ."""
+    import trimesh
+
+    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    edges = np.sort(mesh.edges, axis=1)
+    _, counts = np.unique(edges, axis=0, return_counts=True)
+    return {"watertight": bool(mesh.is_watertight), "winding_consistent": bool(mesh.is_winding_consistent),
+            "edge_manifold": bool((counts <= 2).all()), "border_edges": int((counts == 1).sum()),
+            "euler_characteristic": int(mesh.euler_number), "faces": len(faces), "vertices": len(vertices)}

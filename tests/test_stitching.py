@@ -1,0 +1,143 @@
+"""Stitched parts (issue 19, first part): the seam table of parts cut from one mesh, and welding part meshes along
+a shared polyline into one closed, manifold, consistently oriented surface with the expected Euler characteristic."""
+
+import math
+
+import numpy as np
+import pytest
+
+from deepcurrents.stitching.seams import SeamError, find_seams
+from deepcurrents.stitching.weld import WeldError, border_loops, mesh_report, weld_parts
+
+
+def ring_strip(rings: list[np.ndarray]) -> np.ndarray:
+    """Faces (outward, counter-clockwise seen from outside) between consecutive rings of equal size n, listed
+    bottom to top; ring r's vertex k has index r·n + k."""
+    n = len(rings[0])
+    faces = []
+    for r in range(len(rings) - 1):
+        for k in range(n):
+            a, b = r * n + k, r * n + (k + 1) % n
+            c, d = a + n, b + n
+            faces += [[a, b, d], [a, d, c]]
+    return np.array(faces, dtype=np.int64)
+
+
+def circle(n: int, z: float, radius: float = 1.0, phase: float = 0.0) -> np.ndarray:
+    t = phase + 2 * math.pi * np.arange(n) / n
+    return np.stack([radius * np.cos(t), radius * np.sin(t), np.full(n, z)], 1)
+
+
+def cylinder(n=24, heights=(-1.0, -0.5, 0.0, 0.5, 1.0)):
+    rings = [circle(n, z) for z in heights]
+    return np.concatenate(rings), ring_strip(rings)
+
+
+def cut(vertices, faces, keep_vertex):
+    """The faces whose vertices all pass `keep_vertex`, reindexed; (vertices, faces, source index of each)."""
+    keep = keep_vertex[faces].all(1)
+    used = np.unique(faces[keep])
+    local = -np.ones(len(vertices), dtype=np.int64)
+    local[used] = np.arange(len(used))
+    return vertices[used], local[faces[keep]], used
+
+
+def test_the_seam_table_of_a_cylinder_cut_in_two_is_its_middle_ring_run_both_ways():
+    v, f = cylinder()
+    z = v[:, 2]
+    parts = {"bottom": cut(v, f, z <= 0.0), "top": cut(v, f, z >= 0.0)}
+    loops = {name: [src[lp] for lp in border_loops(pf)] for name, (_, pf, src) in parts.items()}
+    seams = find_seams(loops)
+    assert len(seams) == 1  # the ends z = ±1 belong to one part each: not seams
+    s = seams[0]
+    middle = set(range(2 * 24, 3 * 24))  # ring 2 (z = 0) of the source
+    assert set(s.source_vertices.tolist()) == middle and {s.part_a, s.part_b} == {"bottom", "top"}
+    a, b = loops[s.part_a][s.loop_a], loops[s.part_b][s.loop_b]
+    assert (a[s.correspondence[:, 0]] == b[s.correspondence[:, 1]]).all()  # the same source vertex
+    # opposite directions: the successor of a vertex along a is its predecessor along b
+    pos_b = {int(x): i for i, x in enumerate(b)}
+    assert all(b[(pos_b[int(a[i])] - 1) % len(b)] == a[(i + 1) % len(a)] for i in range(len(a)))
+    # an inside-out part runs along the seam the same way: refused
+    flipped = dict(loops, top=[lp[::-1] for lp in loops["top"]])
+    with pytest.raises(SeamError, match="same direction"):
+        find_seams(flipped)
+    top_middle = next(lp for lp in loops["top"] if set(lp.tolist()) == middle)
+    with pytest.raises(SeamError, match="more than two parts"):
+        find_seams({**loops, "third": [top_middle[::-1]]})
+
+
+def test_welding_two_halves_of_a_cylinder_onto_a_finer_middle_polyline_gives_one_open_cylinder():
+    # the halves end a little short of z = 0 (as extracted rims do) and the seam has more vertices than the rims
+    lower = [circle(24, z) for z in (-1.0, -0.5, -0.04)]
+    upper = [circle(24, z, phase=0.1) for z in (0.03, 0.5, 1.0)]
+    parts = {"lower": (np.concatenate(lower), ring_strip(lower)), "upper": (np.concatenate(upper), ring_strip(upper))}
+    seam = circle(37, 0.0, phase=0.05)
+    welded = weld_parts(parts, {"middle": ("lower", "upper", seam)})
+    rep = mesh_report(welded.vertices, welded.faces)
+    assert rep["winding_consistent"] and rep["edge_manifold"] and rep["euler_characteristic"] == 0
+    assert rep["border_edges"] == 2 * 24  # the two ends remain open, nothing else
+    assert len(border_loops(welded.faces)) == 2
+    gaps = welded.seam_gaps["middle"]
+    assert 0.04 <= gaps["lower"] < 0.2 and 0.03 <= gaps["upper"] < 0.2
+
+
+def sphere_halves(n=32, rings=8, gap=0.05):
+    """Two caps of the unit sphere (pole + latitude rings), each stopping `gap` short of the equator."""
+    halves = {}
+    for name, sign in (("north", 1.0), ("south", -1.0)):
+        lats = np.linspace(math.pi / 2 / rings, math.pi / 2 - gap, rings)  # polar angle from this pole
+        ring_list = [circle(n, sign * math.cos(t), math.sin(t)) for t in lats]
+        strip = ring_strip(ring_list)  # rings listed from the pole outwards
+        pole = len(ring_list) * n
+        fan = np.array([[pole, (k + 1) % n, k] for k in range(n)], dtype=np.int64)  # oriented like the strip
+        faces = np.concatenate([strip, fan])
+        verts = np.concatenate([*ring_list, [[0.0, 0.0, sign]]])
+        tri = verts[faces[0]]
+        if np.dot(np.cross(tri[1] - tri[0], tri[2] - tri[0]), tri.mean(0)) < 0:  # make the cap face outward
+            faces = faces[:, ::-1].copy()
+        halves[name] = (verts, faces)
+    return halves
+
+
+def test_welding_two_caps_onto_the_equator_closes_the_sphere():
+    halves = sphere_halves()
+    for v, f in halves.values():  # each cap is consistently oriented with one border loop
+        rep = mesh_report(v, f)
+        assert rep["winding_consistent"] and len(border_loops(f)) == 1
+    welded = weld_parts(halves, {"equator": ("north", "south", circle(50, 0.0))})
+    rep = mesh_report(welded.vertices, welded.faces)
+    assert rep["watertight"] and rep["winding_consistent"] and rep["edge_manifold"]
+    assert rep["euler_characteristic"] == 2 and rep["border_edges"] == 0
+    import trimesh
+
+    assert trimesh.Trimesh(welded.vertices, welded.faces, process=False).volume > 0  # outward: positive volume
+
+
+def test_parts_that_cannot_be_welded_are_one_clear_error():
+    halves = sphere_halves()
+    bad = dict(halves, south=(halves["south"][0], halves["south"][1][:, ::-1]))  # inside out
+    with pytest.raises(WeldError, match="same direction"):
+        weld_parts(bad, {"equator": ("north", "south", circle(50, 0.0))})
+    with pytest.raises(WeldError, match="no part named 'east'"):
+        weld_parts(halves, {"equator": ("north", "east", circle(50, 0.0))})
+    with pytest.raises(WeldError, match="both claim border"):
+        weld_parts(halves, {"a": ("north", "south", circle(50, 0.0)), "b": ("north", "south", circle(40, 0.0))})
+
+
+def test_the_prepared_parts_of_one_body_chain_wrist_elbow_shoulder_and_neck():
+    """On the prepared Anny parts: hand ∩ forearm is the wrist, forearm ∩ arm the elbow, arm ∩ torso the shoulder,
+    torso ∩ head the neck, each run both ways; the torso's other shoulder and hips have no part yet (no legs)."""
+    from pathlib import Path
+
+    from deepcurrents.stitching.seams import PREPARED_PARTS, body_seams
+
+    root = Path(__file__).resolve().parents[1] / "data" / "prepared"
+    if not all((root / c / "manifest.json").is_file() for c in PREPARED_PARTS):
+        pytest.skip("data/prepared missing: run `python -m data_prep` (make prep)")
+    loops, seams = body_seams(root, 0)
+    pairs = {(s.part_a, s.part_b): len(s.source_vertices) for s in seams}
+    assert pairs == {("hands", "forearms"): 20, ("forearms", "arms"): 24, ("arms", "torsos"): 36,
+                     ("torsos", "heads"): 42}
+    seam_loops = {(s.part_b, s.loop_b) for s in seams} | {(s.part_a, s.loop_a) for s in seams}
+    open_torso = [k for k in range(len(loops["torsos"])) if ("torsos", k) not in seam_loops]
+    assert sorted(len(loops["torsos"][k]) for k in open_torso) == [28, 28, 36]  # hips ×2, the left shoulder
