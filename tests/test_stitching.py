@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from deepcurrents.stitching.seams import SeamError, find_seams
-from deepcurrents.stitching.weld import WeldError, border_loops, mesh_report, weld_parts
+from deepcurrents.stitching.weld import WeldError, border_loops, loop_gap, mesh_report, weld_parts
 
 
 def ring_strip(rings: list[np.ndarray]) -> np.ndarray:
@@ -77,8 +77,22 @@ def test_welding_two_halves_of_a_cylinder_onto_a_finer_middle_polyline_gives_one
     assert rep["winding_consistent"] and rep["edge_manifold"] and rep["euler_characteristic"] == 0
     assert rep["border_edges"] == 2 * 24  # the two ends remain open, nothing else
     assert len(border_loops(welded.faces)) == 2
-    gaps = welded.seam_gaps["middle"]
-    assert 0.04 <= gaps["lower"] < 0.2 and 0.03 <= gaps["upper"] < 0.2
+    gaps = welded.seam_gaps["middle"]  # the rims lie 0.04 below and 0.03 above the seam's plane; polygons of 24 and
+    sag = 1 - math.cos(math.pi / 24)   # 37 vertices inscribed in one circle differ by at most the coarser one's sag
+    assert 0.04 <= gaps["lower"] <= math.hypot(0.04, sag) and 0.03 <= gaps["upper"] <= math.hypot(0.03, sag)
+
+
+def test_the_gap_of_two_loops_is_their_hausdorff_distance():
+    from scipy.spatial import cKDTree
+
+    def brute(a, b, k=2000):  # both curves sampled 2000 times per segment
+        t = (np.arange(k) / k)[None, :, None]
+        pa, pb = ((x[:, None] * (1 - t) + np.roll(x, -1, 0)[:, None] * t).reshape(-1, 3) for x in (a, b))
+        return max(cKDTree(pb).query(pa)[0].max(), cKDTree(pa).query(pb)[0].max())
+
+    a, b = circle(64, 0.0), circle(17, 0.0, phase=0.3)
+    assert loop_gap(a, b) == pytest.approx(brute(a, b), rel=1e-3)
+    assert loop_gap(a, circle(64, 0.25)) == pytest.approx(0.25, rel=1e-12)  # the same polygon, lifted
 
 
 def sphere_halves(n=32, rings=8, gap=0.05):

@@ -81,17 +81,40 @@ def zip_rim(rim_points: np.ndarray, polyline: np.ndarray) -> list[tuple[tuple[st
 
 @dataclass
 class WeldedMesh:
-    """The assembled mesh and, per seam, the largest gap between each part's rim and the seam before welding."""
+    """The assembled mesh and, per seam, the largest gap between each part's rim and the seam before welding
+    (`loop_gap`: the Hausdorff distance of the rim and the seam's polyline)."""
 
     vertices: np.ndarray   # (V, 3)
     faces: np.ndarray      # (F, 3)
     seam_gaps: dict        # {seam name: {part name: largest rim-to-polyline distance}}
 
 
-def _hausdorff(a: np.ndarray, b: np.ndarray) -> float:
-    from scipy.spatial import cKDTree
+# Points per polyline segment at which `loop_gap` measures (the farthest point of a segment from the other curve
+# may lie inside it: 16 points bound the error by 1/32 of a segment's length times the curves' angle).
+GAP_SAMPLES_PER_SEGMENT = 16
 
-    return float(max(cKDTree(b).query(a)[0].max(), cKDTree(a).query(b)[0].max()))
+
+def _densified(loop: np.ndarray, k: int) -> np.ndarray:
+    """Points of a closed polyline (n, 3), k per segment starting at each vertex: (n·k, 3)."""
+    t = (np.arange(k) / k)[None, :, None]
+    return (loop[:, None] * (1 - t) + np.roll(loop, -1, axis=0)[:, None] * t).reshape(-1, 3)
+
+
+def loop_gap(a: np.ndarray, b: np.ndarray, samples_per_segment: int = GAP_SAMPLES_PER_SEGMENT) -> float:
+    """The largest distance from a point of closed polyline a (m, 3) to polyline b (n, 3) or back: the Hausdorff
+    distance of the two curves, measured at `samples_per_segment` points of every segment to the other's
+    segments."""
+    import torch
+
+    from deepcurrents.geometry.polyline_distance import closest_point_on_segments
+
+    def one_way(x, y):
+        y = torch.from_numpy(y)
+        segments = torch.stack([y, torch.roll(y, -1, 0)], 1)
+        return float(closest_point_on_segments(torch.from_numpy(_densified(x, samples_per_segment)), segments)[0].max())
+
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    return max(one_way(a, b), one_way(b, a))
 
 
 def weld_parts(parts: dict[str, tuple[np.ndarray, np.ndarray]], seams: dict[str, tuple[str, str, np.ndarray]]
@@ -145,7 +168,7 @@ def weld_parts(parts: dict[str, tuple[np.ndarray, np.ndarray]], seams: dict[str,
             forward = float((tangent_r * tangent_p).sum()) >= 0
             directions.append(forward)
             order = np.arange(len(poly)) if forward else np.arange(len(poly))[::-1]
-            gaps[seam][part] = _hausdorff(rim_pts, poly)
+            gaps[seam][part] = loop_gap(rim_pts, poly)
             for tri in zip_rim(rim_pts, poly[order]):
                 faces.append(np.array([[offsets[part] + rim[i] if kind == "r" else base + order[i]
                                         for kind, i in tri]], dtype=np.int64))
