@@ -155,3 +155,26 @@ def test_the_prepared_parts_of_one_body_chain_wrist_elbow_shoulder_and_neck():
     seam_loops = {(s.part_b, s.loop_b) for s in seams} | {(s.part_a, s.loop_a) for s in seams}
     open_torso = [k for k in range(len(loops["torsos"])) if ("torsos", k) not in seam_loops]
     assert sorted(len(loops["torsos"][k]) for k in open_torso) == [28, 28, 36]  # hips ×2, the left shoulder
+
+
+def test_the_prepared_parts_of_one_body_weld_back_into_one_oriented_surface():
+    """Hand, forearm, arm, torso and head of Anny body 0, taken back to its source frame and welded along their
+    four seams: one consistently oriented, edge-manifold surface whose only border is the torso's three open loops
+    (left shoulder, hips), χ = 1 + 0 + 0 − 3 + 1 = −1 (disk, two tubes, a five-holed sphere, a disk)."""
+    from pathlib import Path
+
+    from deepcurrents.stitching.seams import PREPARED_PARTS, prepared_body
+
+    root = Path(__file__).resolve().parents[1] / "data" / "prepared"
+    if not all((root / c / "manifest.json").is_file() for c in PREPARED_PARTS):
+        pytest.skip("data/prepared missing: run `python -m data_prep` (make prep)")
+    parts, seams, polylines = prepared_body(root, 0)
+    for v, f in parts.values():
+        assert mesh_report(v, f)["winding_consistent"]
+    welded = weld_parts(parts, polylines)
+    rep = mesh_report(welded.vertices, welded.faces)
+    assert rep["winding_consistent"] and rep["edge_manifold"] and rep["euler_characteristic"] == -1
+    assert sorted(len(lp) for lp in border_loops(welded.faces)) == [28, 28, 36]
+    shared = sum(len(s.source_vertices) for s in seams)
+    assert rep["vertices"] == sum(len(v) for v, _ in parts.values()) - shared  # each seam's vertices once
+    assert max(g for gap in welded.seam_gaps.values() for g in gap.values()) < 1e-7  # cut from one mesh: no gap

@@ -108,3 +108,24 @@ def body_seams(root, index: int, categories=PREPARED_PARTS) -> tuple[dict[str, l
             src = np.asarray(z["source_vertex_index"])
         loops[cat] = [src[lp.numpy()] for lp in item["loops"]]
     return loops, find_seams(loops)
+
+
+def prepared_body(root, index: int, categories=PREPARED_PARTS):
+    """Body `index` of the prepared categories in its source frame: (parts {category: (vertices (V, 3) float64,
+    faces (F, 3))}, seams, {seam name "<a>-<b>": (part a, part b, polyline (n, 3) of the shared loop in part a's
+    order)}). A prepared mesh is scale · (source − center) @ rotationᵀ; this undoes it."""
+    from deepcurrents.data.prepared import PreparedCategory
+
+    _, seams = body_seams(root, index, categories)
+    parts = {}
+    for cat in categories:
+        prepared = PreparedCategory(root, cat)
+        with np.load(prepared.folder / f"{prepared.names[index]}.npz") as z:
+            v = np.asarray(z["vertices"], dtype=np.float64) / float(z["scale"]) @ np.asarray(z["rotation"]) \
+                + np.asarray(z["center"])
+            parts[cat] = (v, np.asarray(z["faces"], dtype=np.int64))
+    polylines = {}
+    for s in seams:
+        item = PreparedCategory(root, s.part_a)[index]
+        polylines[f"{s.part_a}-{s.part_b}"] = (s.part_a, s.part_b, parts[s.part_a][0][item["loops"][s.loop_a].numpy()])
+    return parts, seams, polylines

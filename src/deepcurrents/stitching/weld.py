@@ -117,6 +117,24 @@ def loop_gap(a: np.ndarray, b: np.ndarray, samples_per_segment: int = GAP_SAMPLE
     return max(one_way(a, b), one_way(b, a))
 
 
+# Rim and polyline vertices closer than this share of the seam's length are the same point (merged, not zipped):
+# parts cut from one mesh and stored in float32 agree to ~1e-7 of their size; an extracted rim sits a grid cell away.
+SAME_POINT_TOL = 1e-6
+
+
+def _same_points(rim: np.ndarray, poly: np.ndarray) -> np.ndarray | None:
+    """For a rim whose every vertex is a polyline vertex and back (a part cut from the mesh the polyline comes
+    from), the polyline index of each rim vertex; else None."""
+    if len(rim) != len(poly):
+        return None
+    tol = SAME_POINT_TOL * float(np.linalg.norm(np.roll(poly, -1, axis=0) - poly, axis=1).sum())
+    d = np.linalg.norm(rim[:, None] - poly[None], axis=2)
+    nearest = d.argmin(1)
+    if d[np.arange(len(rim)), nearest].max() > tol or len(np.unique(nearest)) != len(rim):
+        return None
+    return nearest
+
+
 def weld_parts(parts: dict[str, tuple[np.ndarray, np.ndarray]], seams: dict[str, tuple[str, str, np.ndarray]]
                ) -> WeldedMesh:
     """One mesh from part meshes and the closed polylines they share.
@@ -127,7 +145,8 @@ def weld_parts(parts: dict[str, tuple[np.ndarray, np.ndarray]], seams: dict[str,
             polyline (mean distance) is zipped onto it.
     Returns:
         a `WeldedMesh`: the parts' vertices, then every seam's polyline vertices once; the parts' faces and the
-        zip strips. Its remaining border is every part border that is no seam.
+        zip strips (a rim that is the polyline, vertex for vertex, is merged into it instead). Its remaining
+        border is every part border that is no seam.
     Raises `WeldError` for an unknown part, a part border claimed by two seams, or parts that run along a seam
     in the same direction (they would not join into one oriented surface).
     """
@@ -139,6 +158,7 @@ def weld_parts(parts: dict[str, tuple[np.ndarray, np.ndarray]], seams: dict[str,
         faces.append(np.asarray(f, dtype=np.int64) + total)
         total += len(v)
     borders = {name: border_loops(f) for name, (_, f) in parts.items()}
+    remap = np.arange(total + sum(len(np.asarray(pl)) for _, _, pl in seams.values()))  # merged rim vertices
     used: dict[tuple[str, int], str] = {}
     gaps: dict = {}
     for seam, (pa, pb, polyline) in seams.items():
@@ -169,13 +189,21 @@ def weld_parts(parts: dict[str, tuple[np.ndarray, np.ndarray]], seams: dict[str,
             directions.append(forward)
             order = np.arange(len(poly)) if forward else np.arange(len(poly))[::-1]
             gaps[seam][part] = loop_gap(rim_pts, poly)
+            same = _same_points(rim_pts, poly)
+            if same is not None:  # the rim is the polyline (parts cut from one mesh): share its vertices
+                remap[offsets[part] + rim] = base + same
+                continue
             for tri in zip_rim(rim_pts, poly[order]):
                 faces.append(np.array([[offsets[part] + rim[i] if kind == "r" else base + order[i]
                                         for kind, i in tri]], dtype=np.int64))
         if directions[0] == directions[1]:
             raise WeldError(f"seam {seam}: parts {pa} and {pb} run along it in the same direction (one of them is "
                             "inside out); they cannot join into one oriented surface")
-    return WeldedMesh(np.concatenate(verts), np.concatenate(faces), gaps)
+    v_all, f_all = np.concatenate(verts), remap[np.concatenate(faces)]
+    used_v = np.unique(f_all)  # drop the merged rim vertices
+    index = -np.ones(len(v_all), dtype=np.int64)
+    index[used_v] = np.arange(len(used_v))
+    return WeldedMesh(v_all[used_v], index[f_all], gaps)
 
 
 def mesh_report(vertices: np.ndarray, faces: np.ndarray) -> dict:
