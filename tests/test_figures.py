@@ -59,10 +59,10 @@ def _fake_run(folder: Path, overrides: list[str], metrics: dict | None = None, e
 
 
 def test_results_table_keeps_failed_and_unfinished_runs_and_shows_what_varies(tmp_path):
-    _fake_run(tmp_path / "0", ["exp=a", "model.width=64"], {"chamfer": 0.02, "train/loss": 1.0})
-    _fake_run(tmp_path / "1", ["exp=a", "model.width=128"], {"chamfer": 0.01, "train/loss": 0.5})
-    _fake_run(tmp_path / "2", ["exp=a", "model.width=256"], error="ConfigError: bad width")
-    _fake_run(tmp_path / "10", ["exp=a", "model.width=512"])  # killed: neither metrics nor error
+    _fake_run(tmp_path / "0", ["+exp=a", "model.width=64"], {"chamfer": 0.02, "train/loss": 1.0})
+    _fake_run(tmp_path / "1", ["+exp=a", "model.width=128"], {"chamfer": 0.01, "train/loss": 0.5})
+    _fake_run(tmp_path / "2", ["+exp=a", "model.width=256"], error="ConfigError: bad width")
+    _fake_run(tmp_path / "10", ["+exp=a", "model.width=512"])  # killed: neither metrics nor error
     rows = collect([tmp_path])
     assert [Path(r["run"]).name for r in rows] == ["0", "1", "2", "10"]  # job-number order
     assert [r["status"] for r in rows] == ["ok", "ok", "failed", "unfinished"]

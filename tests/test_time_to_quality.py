@@ -197,6 +197,8 @@ def test_benchmark_configurations_compose_and_the_plot_draws(tmp_path, make_conf
     assert ttq.case_overrides("hand0", ttq.config_overrides("hand0", "fast")) == ["data.index=0",
                                                                                   "exp=recon_hand_fast"]
     assert ttq.case_overrides("hand0", ttq.config_overrides("hand0", "paper_bf16"))[:1] == ["exp=recon_hand"]
+    # a configuration naming its experiment in the older +exp= form replaces the case's experiment all the same
+    assert ttq.case_overrides("hand0", ["+exp=recon_hand_fast"]) == ["data.index=0", "+exp=recon_hand_fast"]
     with pytest.raises(SystemExit, match="unknown configuration"):
         ttq.config_overrides("disk", "nope")
     for case in ttq.CASES:  # every named configuration composes for every case (no typo in a key)

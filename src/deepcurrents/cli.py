@@ -141,12 +141,12 @@ def hydra_error_line(e: BaseException) -> str:
 
 
 # Config groups that train.yaml's defaults list holds as null (Lightning-Hydra-Template's shape). Hydra refuses
-# `exp=hands` for a group already in the defaults list; the commands written before it was there keep working.
+# `+exp=hands` for a group already in the defaults list; the commands written before it was there keep working.
 SELECTED_GROUPS = ("exp", "ablation", "debug")
 
 
 def canonical_overrides(argv: list[str]) -> list[str]:
-    """argv with `exp=`, `ablation=`, `+debug=` written as `exp=`, `ablation=`, `debug=` (the same choice)."""
+    """argv with `+exp=`, `+ablation=`, `+debug=` written as `exp=`, `ablation=`, `debug=` (the same choice)."""
     prefixes = tuple(f"+{g}=" for g in SELECTED_GROUPS)
     return [a[1:] if a.startswith(prefixes) else a for a in argv]
 

@@ -75,4 +75,4 @@ if __name__ == "__main__":
     out.parent.mkdir(exist_ok=True)
     load = Path("/proc/loadavg").read_text().split()[:3]
     write_result(out, {"rows": rows, "loadavg": load})
-    print(json.dumps(rows))
+    print(json.dumps(rows, indent=2))

@@ -79,8 +79,8 @@ def config_overrides(case: str, name: str) -> list[str]:
 def case_overrides(case: str, config: list[str]) -> list[str]:
     """The case's experiment, unless the configuration names its own experiment (a fast preset includes it)."""
     base = CASES[case]["overrides"]
-    if any(o.startswith(("exp=", "exp=")) for o in config):
-        base = [o for o in base if not o.startswith(("exp=", "exp="))]
+    if any(o.startswith(("exp=", "+exp=")) for o in config):
+        base = [o for o in base if not o.startswith(("exp=", "+exp="))]
     return [*base, *config]
 
 
