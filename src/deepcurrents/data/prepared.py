@@ -59,6 +59,12 @@ def available_categories(root: str | Path) -> list[str]:
     return sorted(p.name for p in root.iterdir() if not p.name.startswith(".") and (p / MANIFEST).is_file())
 
 
+def split_loops(loop_vertices, loop_offsets) -> list:
+    """The loops of a prepared mesh: loop i is loop_vertices[loop_offsets[i]:loop_offsets[i + 1]]."""
+    off = [int(o) for o in loop_offsets]
+    return [loop_vertices[off[k] : off[k + 1]] for k in range(len(off) - 1)]
+
+
 class PreparedCategory(Dataset):
     """The meshes of one prepared category, as dicts of torch tensors (see module docstring).
 
@@ -105,8 +111,7 @@ class PreparedCategory(Dataset):
         path = self.folder / f"{self.names[i]}.npz"
         with np.load(path) as z:
             arrays = {k: torch.from_numpy(np.array(z[k])) for k in ARRAY_KEYS}
-        off = arrays["loop_offsets"].tolist()
-        arrays["loops"] = [arrays["loop_vertices"][off[k] : off[k + 1]] for k in range(len(off) - 1)]
+        arrays["loops"] = split_loops(arrays["loop_vertices"], arrays["loop_offsets"])
         arrays["name"] = self.names[i]
         arrays["index"] = i
         return arrays

@@ -36,13 +36,14 @@ class Seam:
     source_vertices: np.ndarray
 
 
-def _cyclic_direction(a: np.ndarray, b: np.ndarray) -> int:
-    """+1 if cycle b visits the shared vertices in a's cyclic order, −1 if in reverse (both the same vertex set)."""
-    pos = {int(v): i for i, v in enumerate(b)}
-    steps = [(pos[int(a[(i + 1) % len(a)])] - pos[int(a[i])]) % len(b) for i in range(len(a))]
+def _cyclic_direction(a: np.ndarray, pos_b: dict[int, int]) -> int:
+    """+1 if cycle b visits the shared vertices in a's cyclic order, −1 if in reverse (both the same vertex set;
+    pos_b: each vertex's position along b)."""
+    n = len(pos_b)
+    steps = [(pos_b[int(a[(i + 1) % len(a)])] - pos_b[int(a[i])]) % n for i in range(len(a))]
     if all(s == 1 for s in steps):
         return 1
-    if all(s == len(b) - 1 for s in steps):
+    if all(s == n - 1 for s in steps):
         return -1
     raise SeamError("two loops share their vertices but not their order along the loop (not one seam)")
 
@@ -82,10 +83,10 @@ def find_seams(loops: dict[str, list[np.ndarray]]) -> list[Seam]:
         (pa, ka, a), (pb, kb, b) = entries
         if pa == pb:
             raise SeamError(f"{pa} has two loops through the same source vertices ({ka} and {kb})")
-        if _cyclic_direction(a, b) != -1:
+        pos_b = {int(v): i for i, v in enumerate(b)}
+        if _cyclic_direction(a, pos_b) != -1:
             raise SeamError(f"{pa} loop {ka} and {pb} loop {kb} run along their seam in the same direction: the parts "
                             "are not consistently oriented (one would be inside out)")
-        pos_b = {int(v): i for i, v in enumerate(b)}
         corr = np.array([[i, pos_b[int(v)]] for i, v in enumerate(a)], dtype=np.int64)
         seams.append(Seam(pa, ka, pb, kb, corr, a.copy()))
     return seams
@@ -95,18 +96,30 @@ def find_seams(loops: dict[str, list[np.ndarray]]) -> list[Seam]:
 PREPARED_PARTS = ("hands", "forearms", "arms", "torsos", "heads")
 
 
+def _body_parts(root, index: int, categories) -> dict[str, dict]:
+    """Mesh `index` of each prepared category: its npz arrays (the source-vertex index and the frame too, which
+    the category's items leave out) and its loops, each read once."""
+    from deepcurrents.data.prepared import PreparedCategory, split_loops
+
+    out = {}
+    for cat in categories:
+        prepared = PreparedCategory(root, cat)
+        with np.load(prepared.folder / f"{prepared.names[index]}.npz") as z:
+            arrays = {k: np.asarray(z[k]) for k in ("vertices", "faces", "loop_vertices", "loop_offsets",
+                                                     "source_vertex_index", "scale", "rotation", "center")}
+        arrays["loops"] = split_loops(arrays["loop_vertices"], arrays["loop_offsets"])
+        out[cat] = arrays
+    return out
+
+
 def body_seams(root, index: int, categories=PREPARED_PARTS) -> tuple[dict[str, list[np.ndarray]], list[Seam]]:
     """The seam table of body `index` of the prepared categories under `root` (every category is cut from the
     same source bodies, mesh i of each from body i): ({category: its loops as source-vertex indices}, seams)."""
-    from deepcurrents.data.prepared import PreparedCategory
+    return _seams_of(_body_parts(root, index, categories))
 
-    loops = {}
-    for cat in categories:
-        prepared = PreparedCategory(root, cat)
-        item = prepared[index]
-        with np.load(prepared.folder / f"{prepared.names[index]}.npz") as z:  # not among the items' arrays
-            src = np.asarray(z["source_vertex_index"])
-        loops[cat] = [src[lp.numpy()] for lp in item["loops"]]
+
+def _seams_of(body: dict[str, dict]) -> tuple[dict[str, list[np.ndarray]], list[Seam]]:
+    loops = {cat: [a["source_vertex_index"][lp] for lp in a["loops"]] for cat, a in body.items()}
     return loops, find_seams(loops)
 
 
@@ -114,18 +127,10 @@ def prepared_body(root, index: int, categories=PREPARED_PARTS):
     """Body `index` of the prepared categories in its source frame: (parts {category: (vertices (V, 3) float64,
     faces (F, 3))}, seams, {seam name "<a>-<b>": (part a, part b, polyline (n, 3) of the shared loop in part a's
     order)}). A prepared mesh is scale · (source − center) @ rotationᵀ; this undoes it."""
-    from deepcurrents.data.prepared import PreparedCategory
-
-    _, seams = body_seams(root, index, categories)
-    parts = {}
-    for cat in categories:
-        prepared = PreparedCategory(root, cat)
-        with np.load(prepared.folder / f"{prepared.names[index]}.npz") as z:
-            v = np.asarray(z["vertices"], dtype=np.float64) / float(z["scale"]) @ np.asarray(z["rotation"]) \
-                + np.asarray(z["center"])
-            parts[cat] = (v, np.asarray(z["faces"], dtype=np.int64))
-    polylines = {}
-    for s in seams:
-        item = PreparedCategory(root, s.part_a)[index]
-        polylines[f"{s.part_a}-{s.part_b}"] = (s.part_a, s.part_b, parts[s.part_a][0][item["loops"][s.loop_a].numpy()])
+    body = _body_parts(root, index, categories)
+    _, seams = _seams_of(body)
+    parts = {cat: (a["vertices"].astype(np.float64) / float(a["scale"]) @ a["rotation"] + a["center"],
+                   a["faces"].astype(np.int64)) for cat, a in body.items()}
+    polylines = {f"{s.part_a}-{s.part_b}": (s.part_a, s.part_b, parts[s.part_a][0][body[s.part_a]["loops"][s.loop_a]])
+                 for s in seams}
     return parts, seams, polylines

@@ -122,15 +122,15 @@ def loop_gap(a: np.ndarray, b: np.ndarray, samples_per_segment: int = GAP_SAMPLE
 SAME_POINT_TOL = 1e-6
 
 
-def _same_points(rim: np.ndarray, poly: np.ndarray) -> np.ndarray | None:
+def _same_points(d: np.ndarray, nearest: np.ndarray, poly: np.ndarray) -> np.ndarray | None:
     """For a rim whose every vertex is a polyline vertex and back (a part cut from the mesh the polyline comes
-    from), the polyline index of each rim vertex; else None."""
-    if len(rim) != len(poly):
+    from), the polyline index of each rim vertex; else None. d: rim-to-polyline vertex distances (m, n);
+    nearest: each rim vertex's nearest polyline vertex (m,)."""
+    m, n = d.shape
+    if m != n:
         return None
     tol = SAME_POINT_TOL * float(np.linalg.norm(np.roll(poly, -1, axis=0) - poly, axis=1).sum())
-    d = np.linalg.norm(rim[:, None] - poly[None], axis=2)
-    nearest = d.argmin(1)
-    if d[np.arange(len(rim)), nearest].max() > tol or len(np.unique(nearest)) != len(rim):
+    if d[np.arange(m), nearest].max() > tol or len(np.unique(nearest)) != m:
         return None
     return nearest
 
@@ -151,12 +151,13 @@ def weld_parts(parts: dict[str, tuple[np.ndarray, np.ndarray]], seams: dict[str,
     in the same direction (they would not join into one oriented surface).
     """
     offsets, verts, faces = {}, [], []
+    part_vertices = {name: np.asarray(v, dtype=np.float64) for name, (v, _) in parts.items()}
     total = 0
-    for name, (v, f) in parts.items():
+    for name, (_, f) in parts.items():
         offsets[name] = total
-        verts.append(np.asarray(v, dtype=np.float64))
+        verts.append(part_vertices[name])
         faces.append(np.asarray(f, dtype=np.int64) + total)
-        total += len(v)
+        total += len(part_vertices[name])
     borders = {name: border_loops(f) for name, (_, f) in parts.items()}
     remap = np.arange(total + sum(len(np.asarray(pl)) for _, _, pl in seams.values()))  # merged rim vertices
     used: dict[tuple[str, int], str] = {}
@@ -171,25 +172,26 @@ def weld_parts(parts: dict[str, tuple[np.ndarray, np.ndarray]], seams: dict[str,
         for part in (pa, pb):
             if part not in parts:
                 raise WeldError(f"seam {seam}: no part named {part!r} (parts: {', '.join(parts)})")
-            v = verts[list(parts).index(part)]
+            v = part_vertices[part]
             if not borders[part]:
                 raise WeldError(f"seam {seam}: part {part} has no border to weld")
-            dist = [float(np.linalg.norm(v[lp][:, None] - poly[None], axis=2).min(1).mean()) for lp in borders[part]]
-            k = int(np.argmin(dist))
+            # vertex distances of each border to the polyline (m_k, n); the nearest border on average is the rim
+            dists = [np.linalg.norm(v[lp][:, None] - poly[None], axis=2) for lp in borders[part]]
+            k = int(np.argmin([float(d.min(1).mean()) for d in dists]))
             if (part, k) in used:
                 raise WeldError(f"seams {used[part, k]} and {seam} both claim border {k} of part {part}")
             used[part, k] = seam
             rim = borders[part][k]
             rim_pts = v[rim]
             # does the polyline run like the rim? compare their tangents at the rim's nearest polyline points
-            near = np.linalg.norm(rim_pts[:, None] - poly[None], axis=2).argmin(1)
+            near = dists[k].argmin(1)
             tangent_r = np.roll(rim_pts, -1, axis=0) - rim_pts
             tangent_p = np.roll(poly, -1, axis=0)[near] - poly[near]
             forward = float((tangent_r * tangent_p).sum()) >= 0
             directions.append(forward)
             order = np.arange(len(poly)) if forward else np.arange(len(poly))[::-1]
             gaps[seam][part] = loop_gap(rim_pts, poly)
-            same = _same_points(rim_pts, poly)
+            same = _same_points(dists[k], near, poly)
             if same is not None:  # the rim is the polyline (parts cut from one mesh): share its vertices
                 remap[offsets[part] + rim] = base + same
                 continue
