@@ -46,6 +46,12 @@ def evaluate_current(field, x: torch.Tensor, alpha: torch.Tensor, condition: tor
     return CurrentSample(f, grad_f, alpha, grad_f + alpha)
 
 
+def field_device_dtype(field) -> tuple[torch.device, torch.dtype]:
+    """Where a field computes: its first parameter's device and dtype (CPU float32 for a field without any)."""
+    p = next(iter(field.parameters()), None) if hasattr(field, "parameters") else None
+    return (p.device, p.dtype) if p is not None else (torch.device("cpu"), torch.float32)
+
+
 def point_field(field, condition: torch.Tensor | None):
     """`field` as a callable (x (n, 3), condition) → f (n,): a conditioned (shape-space) field takes a batch of
     point sets, so its points are given as (1, n, 3)."""

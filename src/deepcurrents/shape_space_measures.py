@@ -28,7 +28,7 @@ import math
 import numpy as np
 import torch
 
-from deepcurrents.current import mass_to_area
+from deepcurrents.current import field_device_dtype, mass_to_area
 from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE
 from deepcurrents.geometry.mesh_ops import closest_points_on_mesh
 from deepcurrents.mesh_comparison import compare_meshes, face_normals, mesh_area, sample_surface
@@ -94,8 +94,7 @@ def field_omega(field, segments: torch.Tensor, chunk: int = 16384):
     """ω = ∇f + α of a single-surface field (e.g. `FixedCondition`) as the `omega_fn` of `sharpness`."""
     from deepcurrents.meshing import current_at
 
-    p = next(iter(field.parameters()), None)
-    dtype = p.dtype if p is not None else torch.float32
+    _, dtype = field_device_dtype(field)
 
     def omega(x: torch.Tensor) -> torch.Tensor:
         return current_at(field, x.to(dtype), segments.to(dtype), None, chunk)[2]

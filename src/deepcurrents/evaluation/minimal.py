@@ -9,7 +9,7 @@ import numpy as np
 import torch
 import trimesh
 
-from deepcurrents.current import current_in_chunks, mass_to_area
+from deepcurrents.current import current_in_chunks, field_device_dtype, mass_to_area
 from deepcurrents.data.minimal import MinimalSurfaceData
 from deepcurrents.evaluation.settings import (
     DEFAULT_MASS_SAMPLES,
@@ -28,11 +28,6 @@ from deepcurrents.utils.modes import evaluates
 DISTANCE_SAMPLES = 100_000
 
 
-def _device_dtype(field):
-    p = next(iter(field.parameters()), None) if hasattr(field, "parameters") else None
-    return (p.device, p.dtype) if p is not None else (torch.device("cpu"), torch.float32)
-
-
 def estimate_mean_density(field, alpha_fn, domain=(-1.0, 1.0), n: int = DEFAULT_MASS_SAMPLES,
                           chunk: int = 16384, seed: int = 0, condition=None) -> float:
     """E_{x∼U}|∇f(x) + α(x)| by scrambled Sobol quadrature (Euclidean metric).
@@ -41,7 +36,7 @@ def estimate_mean_density(field, alpha_fn, domain=(-1.0, 1.0), n: int = DEFAULT_
         field: f_θ, (x (n,3), condition) → (n,) (a conditioned field gets x as (1, n, 3)).
         alpha_fn: x (n, 3) → α♯(x) (n, 3), e.g. ``lambda x: biot_savart(x, segments)``.
     """
-    device, dtype = _device_dtype(field)
+    device, dtype = field_device_dtype(field)
     lo, hi = domain
     sobol = torch.quasirandom.SobolEngine(3, scramble=True, seed=seed)
     total = 0.0
@@ -99,7 +94,7 @@ def evaluate_surface(field, boundary, domain=(-1.0, 1.0), exact=None, out_dir: s
     lo, hi = domain
     metrics: dict = {}
     if mass_samples:
-        seg_d = seg.to(*_device_dtype(field))
+        seg_d = seg.to(*field_device_dtype(field))
         e = estimate_mean_density(field, lambda x: biot_savart(x, seg_d), domain, mass_samples)
         metrics["mean_density"] = e
         metrics["mass_area"] = mass_to_area(e, (hi - lo) ** 3, scale)

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from deepcurrents.current import current_in_chunks
+from deepcurrents.current import current_in_chunks, field_device_dtype
 from deepcurrents.data.reconstruction import ReconstructionData, TargetSurface
 from deepcurrents.evaluation.settings import DEFAULT_MESH, MeshSettings
 from deepcurrents.geometry.biot_savart import biot_savart
@@ -27,14 +27,9 @@ log = logging.getLogger(__name__)
 ORIENTATION_SAMPLES = 20_000
 
 
-def _device_dtype(field):
-    p = next(field.parameters())
-    return p.device, p.dtype
-
-
 def _omega_at(field, x: np.ndarray, segments: torch.Tensor, chunk: int = 8192) -> torch.Tensor:
     """ω = ∇f + α at points x (n, 3), without a training graph, as float64 on the CPU."""
-    device, dtype = _device_dtype(field)
+    device, dtype = field_device_dtype(field)
     seg = segments.to(device, dtype)
     xs = torch.as_tensor(np.asarray(x), device=device, dtype=dtype)
     return current_in_chunks(field, xs, lambda xc: biot_savart(xc, seg), None, chunk).omega.double().cpu()
