@@ -4,7 +4,7 @@ PY ?= python
 # run `make install TORCH_SPEC=` to keep it.
 TORCH_SPEC ?= torch==2.13.0
 
-.PHONY: help install install-data install-browser prep demo demo-disk train view test test-full bench figures lint clean
+.PHONY: help install install-data install-browser prep prep-body demo demo-disk train view test test-full bench figures lint clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-12s %s\n", $$1, $$2}'
@@ -27,6 +27,9 @@ install-browser: install  ## install the system Chromium the viewer's browser te
 
 prep: install-data  ## prepare the default body-part datasets into data/prepared
 	$(PY) -m data_prep
+
+prep-body: install-data  ## every part of 4 whole bodies, both sides, and their seam tables, into data/body (issue 19)
+	$(PY) -m data_prep --config-name body
 
 # One folder per `make demo`, named by the time it started (evaluated once, so train and interpolate agree).
 DEMO_STAMP := $(shell date +%Y-%m-%d_%H-%M-%S)

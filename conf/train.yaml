@@ -28,6 +28,7 @@ seed: 0                     # seeds torch, numpy, python and the sample stream
 ckpt_path: null             # resume from this Lightning checkpoint
 resume: false               # true: resume from <output_dir>/checkpoints/last.ckpt if it exists
 resume_anyway: false        # true: resume a checkpoint whose boundary, target or network differ (logged)
+init_from: null             # a warm start: this checkpoint's network weights, then a fresh optimizer, schedule and step 0
 optimized_metric: null      # a key of metrics.json returned to a sweeper (e.g. mean_distance, chamfer_target_to_recon)
 matmul_precision: highest   # torch.set_float32_matmul_precision: highest | high (TF32) | medium
 loss_weights: {}            # weight per loss term name (default 1)

@@ -7,6 +7,7 @@ Exit status 2 with a one-line message naming the file and the problem on bad inp
 
 from __future__ import annotations
 
+import json
 import logging
 import sys
 import time
@@ -18,6 +19,7 @@ from omegaconf import DictConfig, OmegaConf
 from data_prep.errors import DataPrepError
 from data_prep.pipeline import (
     FIT_HALF_EXTENT,
+    MANIFEST,
     config_hash,
     is_up_to_date,
     prepare,
@@ -38,7 +40,12 @@ def _bar(total: int, desc: str, enabled: bool):
 def category_configs(cfg: DictConfig) -> dict[str, dict]:
     """Per category: everything its output depends on (the no-op rerun key hashes this)."""
     src = OmegaConf.to_container(cfg.source, resolve=True)
-    names = list(src["categories"]) if src["name"] == "anny" else list(src["categories"].keys())
+    if src["name"] == "anny":
+        from data_prep.sources.anny_source import category_names
+
+        names = category_names(list(src["categories"]), str(src["side"]))
+    else:
+        names = list(src["categories"].keys())
     if cfg.categories is not None:
         unknown = [c for c in cfg.categories if c not in names]
         if unknown:
@@ -129,9 +136,7 @@ def run(cfg: DictConfig) -> dict[str, str]:
             status[name] = "up to date"
         else:
             todo.append(name)
-    if not todo:
-        return status
-    for raw in load_source(cfg, todo):
+    for raw in load_source(cfg, todo) if todo else []:
         t = time.time()
         with _bar(len(raw.meshes), f"{raw.name}: weights", cfg.progress) as bar:
             cat = prepare(raw, progress=bar.update, laplacian=str(cfg.laplacian))
@@ -151,7 +156,23 @@ def run(cfg: DictConfig) -> dict[str, str]:
             [len(loop) for loop in cat.loops], cat.scale, path, time.time() - t,
         )
         status[raw.name] = "prepared"
+    if cfg.get("seam_tables", False):
+        write_body_seams(out_root, list(configs))
     return status
+
+
+def write_body_seams(out_root: Path, categories: list[str]) -> None:
+    """The seam table of every body, from the prepared categories (all cut from the same bodies)."""
+    from data_prep.seam_table import write_seam_tables
+
+    manifests = {c: json.loads((out_root / c / MANIFEST).read_text()) for c in categories}
+    meshes = manifests[categories[0]]["meshes"]
+    for c, m in manifests.items():
+        if m["meshes"] != meshes:
+            raise DataPrepError(str(out_root / c), f"holds meshes {m['meshes'][:3]}..., {categories[0]} holds "
+                                f"{meshes[:3]}...: seam tables need every part cut from the same bodies")
+    path = write_seam_tables(out_root, categories, meshes)
+    log.info("seam tables of %d bodies -> %s", len(meshes), path)
 
 
 @hydra.main(config_path=CONFIG_DIR, config_name="prep", version_base="1.3")

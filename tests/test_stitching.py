@@ -178,3 +178,80 @@ def test_the_prepared_parts_of_one_body_weld_back_into_one_oriented_surface():
     shared = sum(len(s.source_vertices) for s in seams)
     assert rep["vertices"] == sum(len(v) for v, _ in parts.values()) - shared  # each seam's vertices once
     assert max(g for gap in welded.seam_gaps.values() for g in gap.values()) < 1e-7  # cut from one mesh: no gap
+
+
+def prepared_like(vertices, faces, src, seed):
+    """The arrays of a part as data_prep writes them: its source points moved into a box of its own (a rotation,
+    a centre and a scale of its own), its loops as local vertex indices, its harmonic weights."""
+    from scipy.spatial.transform import Rotation
+
+    from data_prep.harmonic import harmonic_weights
+
+    rotation = Rotation.random(random_state=seed).as_matrix()
+    center = vertices.mean(0)
+    scale = 0.49 / float(np.abs((vertices - center) @ rotation.T).max())
+    prepared = scale * (vertices - center) @ rotation.T
+    loops = border_loops(faces)
+    boundary = np.concatenate(loops)
+    return {"vertices": prepared, "faces": faces, "loops": loops, "loop_vertices": boundary,
+            "harmonic_weights": harmonic_weights(prepared, faces, boundary, "test part", "cotangent"),
+            "source_vertex_index": src, "scale": scale, "rotation": rotation, "center": center}
+
+
+def test_a_seam_edit_moves_both_sides_boundaries_exactly():
+    """A cylinder cut in two, each half in a box of its own: the middle ring edited once in the body's frame (scaled
+    1.3×, turned 20°, shifted) is handed to both halves in their own frames and loop orders; taken back, both are
+    the edited ring vertex for vertex and the halves' other ends are untouched. Both halves deformed onto it (their
+    harmonic weights) end on it exactly and weld into one open tube again."""
+    from deepcurrents.stitching.edit import deformed_part, edit_loop, edited_part_loops
+    from deepcurrents.stitching.seams import to_source_frame
+
+    v, f = cylinder(n=24, heights=(-1.0, -0.5, 0.0, 0.5, 1.0))
+    z = v[:, 2]
+    body = {name: prepared_like(*cut(v, f, keep), seed) for seed, (name, keep) in
+            enumerate((("bottom", z <= 0.0), ("top", z >= 0.0)))}
+    seam = find_seams({n: [a["source_vertex_index"][lp] for lp in a["loops"]] for n, a in body.items()})[0]
+    ring = v[seam.source_vertices]  # the middle ring in the body's frame, in part a's order
+    edited = edit_loop(ring, scale=1.3, turn_degrees=20.0, shift=(0.0, 0.0, 0.1))
+    assert np.allclose(edited[:, 2], 0.1) and np.allclose(np.linalg.norm(edited[:, :2], axis=1), 1.3)
+    turn = np.degrees(np.arctan2(edited[:, 1], edited[:, 0]) - np.arctan2(ring[:, 1], ring[:, 0])) % 360
+    assert np.allclose(np.minimum(turn, 360 - turn), 20.0)  # turned about the ring's axis
+    loops = edited_part_loops(body, seam, edited)
+    deformed = {}
+    for part, k in ((seam.part_a, seam.loop_a), (seam.part_b, seam.loop_b)):
+        arrays = body[part]
+        source_ids = arrays["source_vertex_index"][arrays["loops"][k]]
+        expected = edited[[int(np.nonzero(seam.source_vertices == s)[0][0]) for s in source_ids]]
+        assert np.abs(to_source_frame(loops[part][k], arrays) - expected).max() < 1e-12  # in this part's order
+        other = 1 - k
+        assert np.abs(loops[part][other] - arrays["vertices"][arrays["loops"][other]]).max() == 0
+        moved = to_source_frame(deformed_part(arrays, loops[part]), arrays)
+        assert np.abs(moved[arrays["loops"][k]] - expected).max() < 1e-9  # the deformed border is the edit
+        far_end = arrays["loops"][other]
+        assert np.abs(moved[far_end] - v[arrays["source_vertex_index"][far_end]]).max() < 1e-9  # the far end stays
+        deformed[part] = (moved, arrays["faces"])
+    welded = weld_parts(deformed, {"middle": (seam.part_a, seam.part_b, edited)})
+    rep = mesh_report(welded.vertices, welded.faces)
+    assert rep["winding_consistent"] and rep["edge_manifold"] and rep["euler_characteristic"] == 0
+    assert rep["border_edges"] == 2 * 24 and max(welded.seam_gaps["middle"].values()) < 1e-9
+
+
+def test_a_part_is_cleaned_to_its_largest_piece_with_only_its_rims_open():
+    """A cap with a face punched out of its middle and a stray triangle beside it: the stray piece is dropped, the
+    punched hole closed by a fan oriented like the cap, the rim (nearest the equator loop) left open: one border,
+    χ = 1, consistently oriented."""
+    from deepcurrents.stitching.assembly import clean_part
+
+    v, f = sphere_halves()["north"]
+    pole_fan = len(f) - 5  # a face of the fan around the pole, far from the rim
+    holed = np.delete(f, pole_fan, axis=0)
+    speck = np.array([[0.0, 0.0, 2.0], [0.1, 0.0, 2.0], [0.0, 0.1, 2.0]])
+    v2 = np.concatenate([v, speck])
+    f2 = np.concatenate([holed, [[len(v), len(v) + 1, len(v) + 2]]])
+    assert len(border_loops(f2)) == 3
+    (cv, cf), done = clean_part(v2, f2, [circle(50, 0.0)])
+    assert done == {"faces_dropped": 1, "holes_filled": 1, "largest_hole_vertices": 3}
+    rep = mesh_report(cv, cf)
+    assert rep["winding_consistent"] and rep["edge_manifold"] and rep["euler_characteristic"] == 1
+    (rim,) = border_loops(cf)
+    assert np.allclose(np.linalg.norm(cv[rim][:, :2], axis=1), math.sin(math.pi / 2 - 0.05))  # the cap's last ring

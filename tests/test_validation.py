@@ -166,3 +166,26 @@ def test_a_checkpoint_naming_a_foreign_class_is_refused(tmp_path, make_config):
         load_field(evil)
     with torch.no_grad():
         assert math.isfinite(float(load_field(ckpt)[0](torch.zeros(2, 3)).sum()))
+
+
+def test_a_warm_start_loads_the_network_only_and_refuses_what_does_not_fit(tmp_path, make_config):
+    """init_from: the checkpoint's field weights, exactly, in a fresh module (another boundary is fine: a warm start
+    is for another problem); a network of another shape, a missing file, or init_from with a resume: one error."""
+    from deepcurrents.training import build, validate_run_config, warm_start
+
+    ckpt, _ = _tiny_checkpoint(tmp_path, make_config)
+    saved = torch.load(ckpt, weights_only=True)["state_dict"]
+    _, module, _ = build(make_config(["model=tiny", "boundary=trefoil", "mesh.mass_samples=0"]))
+    assert any(not torch.equal(v, saved[f"field.{k}"]) for k, v in module.field.state_dict().items())
+    warm_start(module, ckpt)
+    assert all(torch.equal(v, saved[f"field.{k}"]) for k, v in module.field.state_dict().items())
+    _, wider, _ = build(make_config(["model=tiny", "model.width=32", "mesh.mass_samples=0"]))
+    with pytest.raises(CheckpointError, match="has shape"):
+        warm_start(wider, ckpt)
+    with pytest.raises(ConfigError, match="init_from='nowhere.ckpt': no such checkpoint file"):
+        validate_run_config(make_config(["model=tiny", "init_from=nowhere.ckpt"]))
+    from deepcurrents.training import train
+
+    with pytest.raises(ConfigError, match="either resumes"):
+        train(make_config(["model=tiny", f"init_from={ckpt}", f"ckpt_path={ckpt}", "trainer.max_steps=2",
+                           "data.points_per_step=64", "mesh.resolution=16", "mesh.mass_samples=0"]))

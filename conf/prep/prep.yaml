@@ -12,6 +12,7 @@ force: false                # true: re-prepare even when a category's manifest h
 laplacian: cotangent        # harmonic weights: cotangent (igl.cotmatrix) or intrinsic_delaunay (weights in [0, 1])
 contact_sheet_meshes: 16    # meshes drawn in each category's contact_sheet.png (first ones, in file order)
 progress: true              # tqdm progress bars
+seam_tables: false          # true: also write <out_dir>/seams/<mesh>.json, the seam table of each body (conf/prep/body.yaml)
 
 hydra:
   run:

@@ -32,7 +32,11 @@ CATEGORY_LABELS = {
     "torsos": ["torso"],
     "arms": ["arm.{s}"],
     "forearms": ["forearm.{s}"],
+    "thighs": ["thigh.{s}"],
+    "shins": ["shin.{s}"],
 }
+# ``side: both`` (a whole body, for stitching): a sided category c becomes two, c_R and c_L.
+SIDES = {"R": ("R",), "L": ("L",), "both": ("R", "L")}
 
 # The ``body`` label (trunk and limbs) is split by bone groups: a face goes to the group with the largest
 # skinning weight summed over the four vertices of its quad (see quad_scores).
@@ -95,7 +99,8 @@ def _rotation(axis: str, angle: torch.Tensor) -> torch.Tensor:
 
 
 def sample_parameters(n: int, seed: int, side: str, phenotype_ranges: dict, pose_scale: float):
-    """Seeded phenotypes {label: (n,)} and local bone rotations {bone: (n, 3, 3)}."""
+    """Seeded phenotypes {label: (n,)} and local bone rotations {bone: (n, 3, 3)}; ``side`` R, L or both
+    (both: every sided joint on each side, drawn independently; R and L alone draw as they always have)."""
     g = torch.Generator().manual_seed(int(seed))
 
     def uniform(lo, hi):
@@ -108,12 +113,15 @@ def sample_parameters(n: int, seed: int, side: str, phenotype_ranges: dict, pose
         R = _rotation(axis, angle * pose_scale)
         rotations[bone] = rotations[bone] @ R if bone in rotations else R
 
+    sides = SIDES[side]
     for (bone, axis), (lo, hi) in POSE_LIMITS.items():
-        rotate(bone.format(s=side), axis, uniform(lo, hi))
-    for k in range(2, 6):
-        curl = uniform(*FINGER_CURL)
-        for j in (1, 2, 3):
-            rotate(f"finger{k}-{j}.{side}", "x", curl + uniform(-FINGER_JITTER, FINGER_JITTER))
+        for s in sides if "{s}" in bone else sides[:1]:
+            rotate(bone.format(s=s), axis, uniform(lo, hi))
+    for s in sides:
+        for k in range(2, 6):
+            curl = uniform(*FINGER_CURL)
+            for j in (1, 2, 3):
+                rotate(f"finger{k}-{j}.{s}", "x", curl + uniform(-FINGER_JITTER, FINGER_JITTER))
     return phenotypes, rotations
 
 
@@ -134,7 +142,8 @@ def quad_scores(F: np.ndarray, per_vertex: np.ndarray) -> np.ndarray:
 
 
 def face_labels(model, side: str) -> np.ndarray:
-    """One string label per face of the full-body model (see module docstring)."""
+    """One string label per face of the full-body model (see module docstring); ``side`` R, L or both: the
+    limb bone groups of those sides (the other side's limbs stay ``body.other``)."""
     import yaml
     from anny.face_segmentation import get_face_segmentation_mask
     from anny.paths import get_anny_root_dir
@@ -147,9 +156,10 @@ def face_labels(model, side: str) -> np.ndarray:
         labels[get_face_segmentation_mask(model, [name]).cpu().numpy()] = name
     # split "body" by the dominant bone group of each face
     bone_group = np.full(len(model.bone_labels), -1)
-    groups = [g.format(s=side) for g, _ in BONE_GROUPS]
-    for gi, (_, pattern) in enumerate(BONE_GROUPS):
-        rx = re.compile(pattern.replace("{s}", side))
+    sided = [(g, p, s) for g, p in BONE_GROUPS for s in (SIDES[side] if "{s}" in g else ("",))]
+    groups = [g.format(s=s) for g, _, s in sided]
+    for gi, (_, pattern, s) in enumerate(sided):
+        rx = re.compile(pattern.replace("{s}", s))
         for bi, bone in enumerate(model.bone_labels):
             if rx.fullmatch(bone):
                 bone_group[bi] = gi
@@ -174,6 +184,30 @@ def build_model():
         return anny.create_fullbody_model(triangulate_faces=True)
 
 
+def category_names(categories: list[str], side: str) -> list[str]:
+    """The categories a source config prepares: with ``side: both`` each sided category c is c_R and c_L
+    (unsided ones, heads and torsos, stay one); with R or L the names as given."""
+    if side not in SIDES:
+        raise DataPrepError("anny", f"side must be 'R', 'L' or 'both', got {side!r}")
+    unknown = [c for c in categories if c not in CATEGORY_LABELS]
+    if unknown:
+        raise DataPrepError("anny", f"unknown categories {unknown}; known: {sorted(CATEGORY_LABELS)}")
+    if side != "both":
+        return list(categories)
+    return [f"{c}_{s}" if _is_sided(c) else c for c in categories for s in (SIDES[side] if _is_sided(c) else ("",))]
+
+
+def _is_sided(category: str) -> bool:
+    return any("{s}" in lab for lab in CATEGORY_LABELS[category])
+
+
+def _split_name(name: str, side: str) -> tuple[str, str]:
+    """(category, side) of a prepared category name (``hands_L`` -> (hands, L) when side is both)."""
+    if side == "both" and name not in CATEGORY_LABELS and name[-2:] in ("_R", "_L"):
+        return name[:-2], name[-1]
+    return name, side
+
+
 def load_anny(
     categories: list[str],
     n_meshes: int,
@@ -184,12 +218,14 @@ def load_anny(
     batch_size: int,
     progress=None,
 ) -> list[RawCategory]:
-    """Sample, pose and label ``n_meshes`` bodies; one RawCategory per requested category."""
-    unknown = [c for c in categories if c not in CATEGORY_LABELS]
+    """Sample, pose and label ``n_meshes`` bodies; one RawCategory per requested category (names as
+    :func:`category_names` gives them: ``hands_L`` with ``side: both``)."""
+    if side not in SIDES:
+        raise DataPrepError("anny", f"side must be 'R', 'L' or 'both', got {side!r}")
+    split = [_split_name(c, side) for c in categories]
+    unknown = [c for c, _ in split if c not in CATEGORY_LABELS]
     if unknown:
         raise DataPrepError("anny", f"unknown categories {unknown}; known: {sorted(CATEGORY_LABELS)}")
-    if side not in ("L", "R"):
-        raise DataPrepError("anny", f"side must be 'L' or 'R', got {side!r}")
     model = build_model()
     phenotypes, rotations = sample_parameters(n_meshes, seed, side, phenotype_ranges, pose_scale)
     bad = [b for b in rotations if b not in model.bone_labels]
@@ -215,15 +251,15 @@ def load_anny(
     per_mesh = [{k: round(float(v[i]), 6) for k, v in phenotypes.items()} for i in range(n_meshes)]
     return [
         RawCategory(
-            name=c,
+            name=name,
             faces=F,
             face_labels=labels,
-            labels=[lab.format(s=side) for lab in CATEGORY_LABELS[c]],
+            labels=[lab.format(s=s) for lab in CATEGORY_LABELS[c]],
             meshes=meshes,
             component=0,
             up=(0.0, 0.0, 1.0),  # Anny is z-up
             view=CATEGORY_VIEWS.get(c),
             info={"phenotypes": per_mesh},
         )
-        for c in categories
+        for name, (c, s) in zip(categories, split)
     ]

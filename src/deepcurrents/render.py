@@ -37,10 +37,11 @@ def _view_dir(elev: float, azim: float) -> np.ndarray:
 
 
 def draw_surface(ax, vertices: np.ndarray, faces: np.ndarray, loops=(), view=(25, -60), lim: float = 1.0,
-                 title: str | None = None) -> None:
-    """Draw one mesh with its boundary loops into a 3-D matplotlib axis."""
-    if len(faces) > MAX_RENDER_FACES:
-        faces = faces[np.random.default_rng(0).choice(len(faces), MAX_RENDER_FACES, replace=False)]
+                 title: str | None = None, max_faces: int = MAX_RENDER_FACES) -> None:
+    """Draw one mesh with its boundary loops into a 3-D matplotlib axis (at most `max_faces` faces, a random
+    subset beyond that)."""
+    if len(faces) > max_faces:
+        faces = faces[np.random.default_rng(0).choice(len(faces), max_faces, replace=False)]
     if len(faces):
         coll = Poly3DCollection(vertices[faces], facecolors=_face_colors(vertices, faces, _view_dir(*view)),
                                 edgecolors="none", linewidths=0)
@@ -87,13 +88,14 @@ def render_surface(path: str | Path, vertices: np.ndarray, faces: np.ndarray, lo
 
 
 def render_comparison(path: str | Path, target: tuple, reconstruction: tuple, loops=(), title: str = "",
-                      views=DEFAULT_VIEWS, lim: float | None = None, size: float = 3.6) -> Path:
+                      views=DEFAULT_VIEWS, lim: float | None = None, size: float = 3.6,
+                      max_faces: int = MAX_RENDER_FACES, row_names=("target", "reconstruction")) -> Path:
     """A PNG with the target (top row) above a reconstruction (bottom row), one column per view.
 
     target, reconstruction: (vertices (V, 3), faces (F, 3)); both rows share the axis limits (framing the target,
     centred: parts of the reconstruction far outside the target are cut off by the frame) and Γ.
     """
-    rows = [("target", *target), ("reconstruction", *reconstruction)]
+    rows = [(row_names[0], *target), (row_names[1], *reconstruction)]
     rows = [(name, np.asarray(v, dtype=np.float64).reshape(-1, 3), np.asarray(f, dtype=np.int64).reshape(-1, 3))
             for name, v, f in rows]
     # Frame the target (and Γ): centre its bounding box, so that small shapes fill the panels.
@@ -109,5 +111,5 @@ def render_comparison(path: str | Path, target: tuple, reconstruction: tuple, lo
         for i, view in enumerate(views):
             ax = fig.add_subplot(2, len(views), r * len(views) + i + 1, projection="3d")
             label = f"{name} ({len(f)} faces)" if i == 0 else None
-            draw_surface(ax, v, f, loops, view, lim, label)
+            draw_surface(ax, v, f, loops, view, lim, label, max_faces)
     return save_figure(fig, path, title, 10)

@@ -45,6 +45,9 @@ def validate_run_config(cfg: DictConfig) -> None:
     """Every rule of `deepcurrents.validation` and the schedule's length: one line naming the first bad key."""
     validate_config(cfg)
     check_schedule_length(cfg)
+    init = cfg.get("init_from")
+    if init is not None and not (isinstance(init, str) and Path(init).is_file()):
+        raise ConfigError(f"init_from={init!r}: no such checkpoint file (give the path of a last.ckpt to start from)")
     resolution = (cfg.get("mesh") or {}).get("resolution")
     if resolution:  # the final extraction's grid, refused now rather than after training
         from deepcurrents.meshing import estimate_grid_bytes
@@ -94,13 +97,30 @@ def build(cfg: DictConfig):
 
 def check_weights_fit(ckpt: dict, module, path) -> None:
     """The saved tensors and this run's module's are the same names with the same shapes (else `CheckpointError`)."""
-    mine, saved = module.state_dict(), ckpt["state_dict"]
+    check_shapes_fit(module.state_dict(), ckpt["state_dict"], path)
+
+
+def check_shapes_fit(mine: dict, saved: dict, path) -> None:
+    """Two state dicts hold the same tensor names with the same shapes (else `CheckpointError` naming one)."""
     for k in sorted(set(mine) | set(saved)):
         have = tuple(mine[k].shape) if k in mine else "no such tensor"
         had = tuple(saved[k].shape) if k in saved else "no such tensor"
         if have != had:
             raise CheckpointError(f"{path}: its {k} has shape {had}, this run's network has {have}; a checkpoint "
                                   "resumes only the network it was trained with")
+
+
+def warm_start(module, path) -> None:
+    """Load the network weights of checkpoint `path` into `module.field` (its optimizer state, schedule and step
+    count are not used: training starts at step 0 from these weights). `CheckpointError` if they do not fit."""
+    from deepcurrents.checkpoint import load_checkpoint
+
+    ckpt = load_checkpoint(path)
+    mine = {k: v for k, v in module.state_dict().items() if k.startswith("field.")}
+    saved = {k: v for k, v in ckpt["state_dict"].items() if k.startswith("field.")}
+    check_shapes_fit(mine, saved, path)
+    module.field.load_state_dict({k[len("field."):]: v for k, v in saved.items()})
+    log.info("warm start: network weights from %s", path)
 
 
 def resume_checkpoint(cfg: DictConfig) -> str | None:
@@ -123,6 +143,11 @@ def train(cfg: DictConfig) -> dict:
     log.info("f_θ has %d trainable parameters; output in %s",
              sum(p.numel() for p in module.parameters() if p.requires_grad), out)
     ckpt_path = resume_checkpoint(cfg)
+    if cfg.get("init_from"):
+        if ckpt_path:
+            raise ConfigError(f"init_from={cfg.init_from} and a resumed checkpoint ({ckpt_path}): a run either "
+                              "resumes (ckpt_path, resume) or starts from other weights (init_from), not both")
+        warm_start(module, cfg.init_from)
     if ckpt_path:
         check_weights_fit(check_resume(ckpt_path, module.run_config, bool(cfg.get("resume_anyway"))), module,
                           ckpt_path)

@@ -267,3 +267,18 @@ class ReconstructionData(pl.LightningDataModule):
         stream = ReconstructionStream(self.target, start=start, **self.stream_kw)
         return DataLoader(stream, batch_size=None, num_workers=self.num_workers,
                           persistent_workers=self.num_workers > 0)
+
+
+class BodyPartData(ReconstructionData):
+    """One part of one prepared body (``python -m data_prep --config-name body``): mesh ``body`` of category
+    ``category`` (e.g. ``hands_L``) under ``root``; every other argument as `ReconstructionData`. ``index``, when
+    given, must equal ``body`` (it is the same number: the stitching sweep names it ``data.body``)."""
+
+    def __init__(self, body: int = 0, index: int | None = None, **kwargs):
+        if isinstance(body, bool) or not isinstance(body, int) or body < 0:
+            raise ReconstructionDataError(f"data.body={body!r}: a body is a mesh index, an integer >= 0")
+        if index is not None and index != body:
+            raise ReconstructionDataError(f"data.index={index} and data.body={body} name different bodies; set "
+                                          "data.body only")
+        self.body = body
+        super().__init__(index=body, **kwargs)

@@ -92,11 +92,14 @@ def find_seams(loops: dict[str, list[np.ndarray]]) -> list[Seam]:
     return seams
 
 
-# The body parts data_prep cuts (one side: the right arm), in the order their seams chain.
+# The body parts data_prep cuts by default (one side: the right arm), in the order their seams chain.
 PREPARED_PARTS = ("hands", "forearms", "arms", "torsos", "heads")
+# Every part of a whole body (python -m data_prep --config-name body -> data/body): both sides, legs included.
+BODY_PARTS = ("heads", "torsos", *(f"{part}_{side}" for part in ("arms", "forearms", "hands", "thighs", "shins", "feet")
+                                  for side in "RL"))
 
 
-def _body_parts(root, index: int, categories) -> dict[str, dict]:
+def read_body_parts(root, index: int, categories) -> dict[str, dict]:
     """Mesh `index` of each prepared category: its npz arrays (the source-vertex index and the frame too, which
     the category's items leave out) and its loops, each read once."""
     from deepcurrents.data.prepared import PreparedCategory, split_loops
@@ -106,7 +109,8 @@ def _body_parts(root, index: int, categories) -> dict[str, dict]:
         prepared = PreparedCategory(root, cat)
         with np.load(prepared.folder / f"{prepared.names[index]}.npz") as z:
             arrays = {k: np.asarray(z[k]) for k in ("vertices", "faces", "loop_vertices", "loop_offsets",
-                                                     "source_vertex_index", "scale", "rotation", "center")}
+                                                     "source_vertex_index", "scale", "rotation", "center",
+                                                     "harmonic_weights")}
         arrays["loops"] = split_loops(arrays["loop_vertices"], arrays["loop_offsets"])
         out[cat] = arrays
     return out
@@ -115,7 +119,7 @@ def _body_parts(root, index: int, categories) -> dict[str, dict]:
 def body_seams(root, index: int, categories=PREPARED_PARTS) -> tuple[dict[str, list[np.ndarray]], list[Seam]]:
     """The seam table of body `index` of the prepared categories under `root` (every category is cut from the
     same source bodies, mesh i of each from body i): ({category: its loops as source-vertex indices}, seams)."""
-    return _seams_of(_body_parts(root, index, categories))
+    return _seams_of(read_body_parts(root, index, categories))
 
 
 def _seams_of(body: dict[str, dict]) -> tuple[dict[str, list[np.ndarray]], list[Seam]]:
@@ -127,10 +131,20 @@ def prepared_body(root, index: int, categories=PREPARED_PARTS):
     """Body `index` of the prepared categories in its source frame: (parts {category: (vertices (V, 3) float64,
     faces (F, 3))}, seams, {seam name "<a>-<b>": (part a, part b, polyline (n, 3) of the shared loop in part a's
     order)}). A prepared mesh is scale · (source − center) @ rotationᵀ; this undoes it."""
-    body = _body_parts(root, index, categories)
+    body = read_body_parts(root, index, categories)
     _, seams = _seams_of(body)
-    parts = {cat: (a["vertices"].astype(np.float64) / float(a["scale"]) @ a["rotation"] + a["center"],
-                   a["faces"].astype(np.int64)) for cat, a in body.items()}
+    parts = {cat: (to_source_frame(a["vertices"], a), a["faces"].astype(np.int64)) for cat, a in body.items()}
     polylines = {f"{s.part_a}-{s.part_b}": (s.part_a, s.part_b, parts[s.part_a][0][body[s.part_a]["loops"][s.loop_a]])
                  for s in seams}
     return parts, seams, polylines
+
+
+def to_source_frame(vertices: np.ndarray, part: dict) -> np.ndarray:
+    """Points (n, 3) of a part's prepared frame (its box) in the source body's frame: the inverse of
+    prepared = scale · (source − center) @ rotationᵀ, with `part` the arrays `read_body_parts` gives."""
+    return np.asarray(vertices, dtype=np.float64) / float(part["scale"]) @ np.asarray(part["rotation"]) + part["center"]
+
+
+def to_prepared_frame(points: np.ndarray, part: dict) -> np.ndarray:
+    """Points (n, 3) of the source frame in a part's prepared frame (the inverse of `to_source_frame`)."""
+    return float(part["scale"]) * (np.asarray(points, dtype=np.float64) - part["center"]) @ np.asarray(part["rotation"]).T

@@ -218,3 +218,38 @@ def mesh_report(vertices: np.ndarray, faces: np.ndarray) -> dict:
     return {"watertight": bool(mesh.is_watertight), "winding_consistent": bool(mesh.is_winding_consistent),
             "edge_manifold": bool((counts <= 2).all()), "border_edges": int((counts == 1).sum()),
             "euler_characteristic": int(mesh.euler_number), "faces": len(faces), "vertices": len(vertices)}
+
+
+def largest_component(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """The largest edge-connected piece of a mesh, unreferenced vertices dropped: (vertices, faces, faces dropped).
+    Marching cubes leaves specks of level set around a part (pruned islands); they are no part of its surface."""
+    import trimesh
+
+    f = np.asarray(faces, dtype=np.int64)
+    if len(f) == 0:
+        return np.asarray(vertices), f, 0
+    mesh = trimesh.Trimesh(vertices, f, process=False)
+    pieces = trimesh.graph.connected_components(mesh.face_adjacency, nodes=np.arange(len(f)))
+    keep = max(pieces, key=len)
+    kept = f[np.sort(keep)]
+    used = np.unique(kept)
+    index = -np.ones(len(vertices), dtype=np.int64)
+    index[used] = np.arange(len(used))
+    return np.asarray(vertices)[used], index[kept], len(f) - len(kept)
+
+
+def fill_holes(vertices: np.ndarray, faces: np.ndarray, keep: set[int]) -> tuple[np.ndarray, np.ndarray, list[int]]:
+    """Close every border loop but those in `keep` (indices into `border_loops(faces)`) with a fan about its vertex
+    mean, oriented like the mesh (a border edge a → b gets the face b, a, centre). Returns (vertices, faces, the
+    sizes of the loops filled). For the small holes pruning leaves inside a part; a part's rims are kept."""
+    v, f = np.asarray(vertices, dtype=np.float64), np.asarray(faces, dtype=np.int64)
+    new_v, new_f, sizes = [v], [f], []
+    total = len(v)
+    for k, lp in enumerate(border_loops(f)):
+        if k in keep:
+            continue
+        new_v.append(v[lp].mean(0, keepdims=True))
+        new_f.append(np.stack([np.roll(lp, -1), lp, np.full(len(lp), total)], 1))
+        total += 1
+        sizes.append(len(lp))
+    return np.concatenate(new_v), np.concatenate(new_f), sizes

@@ -1,0 +1,14 @@
+# @package _global_
+# One part of a stitched body (issue 19): recon_hand_fast (a documented departure from §5.2: see that file) on a
+# part of data/body, trained for a time budget rather than the full 15k steps, so that the 14 parts of a body fit
+# one CPU session; sweeps/stitch_body.yaml runs every part. More time: budget.train_seconds=1200.
+defaults:
+  - recon_hand_fast
+  - override /data: body_part
+  - _self_
+task_name: stitch_part
+data:
+  category: torsos
+  index: ${data.body}           # recon_hand_fast sets index 0; a body part is named by data.body
+budget:
+  train_seconds: 150            # ~2.5 min of training per part: 14 parts ≈ 45 min with evaluation on 2 cores

@@ -1,0 +1,101 @@
+"""Seams as handles: an edit of one shared loop drives both parts that end on it.
+
+A part's current is ω = ∇f + α_Γ with Γ its loops in its prepared frame, and its surface ends exactly on Γ (α is
+singular there). A seam is one loop of two parts, so editing it means: transform the polyline once, in the body's
+frame, and hand each of the two parts its own copy in its own prepared frame and loop order (the seam's vertex
+correspondence). Both parts then end on the same edited curve, and welding joins them there again.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from deepcurrents.stitching.seams import Seam, to_prepared_frame
+
+
+def loop_frame(poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(centroid (3,), unit normal (3,)) of a closed polyline (n, 3): the vertex mean and the direction of its
+    vector area ½ Σ pᵢ × pᵢ₊₁ (about the centroid), right-handed with the loop's direction."""
+    c = poly.mean(0)
+    q = poly - c
+    area = 0.5 * np.cross(q, np.roll(q, -1, axis=0)).sum(0)
+    return c, area / max(float(np.linalg.norm(area)), 1e-300)
+
+
+def _axis_rotation(axis: np.ndarray, degrees: float) -> np.ndarray:
+    """(3, 3) rotation by `degrees` about unit `axis` (Rodrigues)."""
+    t = np.radians(degrees)
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + np.sin(t) * k + (1 - np.cos(t)) * k @ k
+
+
+def edit_loop(poly: np.ndarray, scale: float = 1.0, turn_degrees: float = 0.0, tilt_degrees: float = 0.0,
+              shift=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """An edited seam (n, 3): scaled about its centroid, turned about its normal (a neck turning, a wrist
+    twisting), tilted about the axis from its centroid to its first vertex, then shifted by `shift` (3,)."""
+    poly = np.asarray(poly, dtype=np.float64)
+    c, n = loop_frame(poly)
+    first = poly[0] - c
+    tilt_axis = first / max(float(np.linalg.norm(first)), 1e-300)
+    R = _axis_rotation(tilt_axis, tilt_degrees) @ _axis_rotation(n, turn_degrees)
+    return c + scale * (poly - c) @ R.T + np.asarray(shift, dtype=np.float64)
+
+
+def interpolate_loop(poly_a: np.ndarray, poly_b: np.ndarray, t: float) -> np.ndarray:
+    """The seam of one body moved a share t ∈ [0, 1] of the way to the same seam of another body, vertex by vertex
+    (every body is cut along the same source vertices: vertex i is the same anatomical point in both)."""
+    a, b = np.asarray(poly_a, dtype=np.float64), np.asarray(poly_b, dtype=np.float64)
+    if a.shape != b.shape:
+        raise ValueError(f"seams of {len(a)} and {len(b)} vertices are not the same seam of two bodies")
+    return (1 - t) * a + t * b
+
+
+def edited_part_loops(body: dict[str, dict], seam: Seam, polyline: np.ndarray) -> dict[str, list[np.ndarray]]:
+    """The loops of the seam's two parts with that seam replaced by `polyline` (n, 3), in each part's frame.
+
+    body: `read_body_parts` arrays of (at least) the two parts; polyline: the edited seam in the body's frame, in
+    part a's loop order (as `prepared_body` gives it). Returns {part: its loops as points (n_i, 3) in its prepared
+    frame}: part a's seam loop is the polyline in a's order, part b's the same points in b's order; every other
+    loop as prepared.
+    """
+    polyline = np.asarray(polyline, dtype=np.float64)
+    if polyline.shape != (len(seam.correspondence), 3):
+        raise ValueError(f"seam {seam.part_a}-{seam.part_b} has {len(seam.correspondence)} vertices; the edited "
+                         f"polyline has shape {polyline.shape}")
+    in_b_order = np.empty_like(polyline)
+    in_b_order[seam.correspondence[:, 1]] = polyline[seam.correspondence[:, 0]]
+    out = {}
+    for part, k, points in ((seam.part_a, seam.loop_a, polyline), (seam.part_b, seam.loop_b, in_b_order)):
+        arrays = body[part]
+        loops = [np.asarray(arrays["vertices"], dtype=np.float64)[lp] for lp in arrays["loops"]]
+        loops[k] = to_prepared_frame(points, arrays)
+        out[part] = loops
+    return out
+
+
+def mesh_part(field, loops: list[np.ndarray], mesh_bounds, mesh) -> tuple[np.ndarray, np.ndarray]:
+    """The surface of ω = ∇f + α_Γ for a part's loops (points (n_i, 3), prepared frame): (vertices (V, 3), faces
+    (F, 3)) oriented like the current (`orient_like_current`). mesh: `MeshSettings`; mesh_bounds: the meshing box
+    (lo, hi). Raises `MeshingError` when the current has no level set in the box."""
+    import torch
+
+    from deepcurrents.evaluation.reconstruction import orient_like_current
+    from deepcurrents.geometry.biot_savart import loops_to_segments
+    from deepcurrents.meshing import extract_surface
+
+    pts = [torch.as_tensor(lp, dtype=torch.float32) for lp in loops]
+    seg = loops_to_segments(pts)
+    surf = extract_surface(field, seg, mesh.resolution, tuple(mesh_bounds), mesh.prune_delta, mesh.trim_outside_boundary,
+                           boundary_vertices=torch.cat(pts), adaptive=mesh.adaptive)
+    v = np.asarray(surf.mesh.vertices, dtype=np.float64)
+    return v, orient_like_current(field, seg, v, np.asarray(surf.mesh.faces, dtype=np.int64))
+
+
+def deformed_part(arrays: dict, loops: list[np.ndarray]) -> np.ndarray:
+    """A part's mesh (V, 3), prepared frame, with its loops moved to `loops` (points (n_i, 3), its loop order) and
+    the rest following by its harmonic weights: V + W D, D the loops' displacements (W's rows at loop vertices
+    are the identity, so the deformed border is `loops` exactly; data_prep's augmentation moves shapes this way)."""
+    v = np.asarray(arrays["vertices"], dtype=np.float64)
+    moved = np.concatenate([np.asarray(lp, dtype=np.float64) for lp in loops])
+    d = moved - v[np.asarray(arrays["loop_vertices"])]
+    return v + np.asarray(arrays["harmonic_weights"], dtype=np.float64) @ d

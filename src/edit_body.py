@@ -1,0 +1,166 @@
+"""Edit one seam of a stitched body and let it drive both parts (issue 19):
+`python src/edit_body.py runs=multirun/stitch_body/body0 seam=forearms_R-hands_R scale=1.3`.
+
+The seam (a loop two parts share) is edited once in the body's frame: scaled about its centroid, turned about its
+normal, tilted, shifted. Each of its two parts gets the edited loop in its own frame and loop order, and its target
+follows it by the part's harmonic weights (the deformation the shape-space augmentation uses), so both targets end
+exactly on the edited loop. Each part's current is then refit from its reconstruction's weights (`init_from`, the
+same training as the part's run, for `seconds` of training), and the body is welded again with the edited seam.
+A reconstruction's f_θ is not conditioned on Γ: moving Γ alone would leave the surface where it was, hence the refit.
+
+Options (key=value): runs (required: the body's part runs, as for src/assemble.py), seam (required: "<part a>-<part
+b>", e.g. forearms_R-hands_R; a wrong name lists them), scale (1.0), turn (0: degrees about the seam's normal),
+tilt (0: degrees), shift (0,0,0: body units, metres for Anny), seconds (60: refit training per part), out (<first
+runs folder>/edit_<seam>), samples (100000: points per mesh for the body Chamfer).
+Writes <out>/<part>/ (each refit run), target_<part>.ply (the deformed targets), before_after.png (the two parts
+around the seam, before above after), body.ply and body.png (the edited body), report.json.
+"""
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives beside this script
+
+from deepcurrents.cli import parse_key_values, run_script
+
+KEYS = {"runs": "text", "seam": "text", "scale": "rate", "turn": "numbers", "tilt": "numbers", "shift": "numbers",
+        "seconds": "rate", "out": "text", "samples": "count"}
+DEFAULT_REFIT_SECONDS = 60.0
+# The before/after picture shows the body within this many seam radii of the seam's centroid.
+CROP_RADII = 5.0
+TRAIN = Path(__file__).resolve().parent / "train.py"
+
+
+def parse(argv: list[str]) -> dict:
+    from deepcurrents.errors import ConfigError
+
+    args = parse_key_values(argv, KEYS, ("runs", "seam"),
+                            "python src/edit_body.py runs=multirun/stitch_body/body0 seam=forearms_R-hands_R scale=1.3")
+    for key in ("turn", "tilt"):
+        if key in args and len(args[key]) != 1:
+            raise ConfigError(f"{key}={','.join(map(str, args[key]))}: one angle in degrees")
+    if "shift" in args and len(args["shift"]) != 3:
+        raise ConfigError(f"shift={','.join(map(str, args['shift']))}: three numbers x,y,z")
+    return args
+
+
+def refit(run, target_ply: Path, out: Path, seconds: float):
+    """Start a refit run of `run`'s part on `target_ply` from its weights; returns the Popen (one thread each)."""
+    import subprocess
+
+    from omegaconf import OmegaConf
+
+    overrides = [str(o) for o in OmegaConf.load(run.folder / ".hydra" / "overrides.yaml")] \
+        if (run.folder / ".hydra" / "overrides.yaml").is_file() else []
+    exp = [o for o in overrides if o.split("=")[0].lstrip("+") == "exp"] or ["exp=stitch_part"]
+    cmd = [sys.executable, str(TRAIN), *exp, f"data.category={run.category}", f"data.body={run.body}",
+           f"data.root={run.root}", f"data.mesh_path={target_ply}", f"init_from={run.folder / 'checkpoints' / 'last.ckpt'}",
+           f"budget.train_seconds={seconds}", f"hydra.run.dir={out}", "num_threads=1", "logger=csv",
+           "trainer.enable_progress_bar=false", f"task_name=edit_{run.category}"]
+    log = open(out.parent / f"{out.name}.log", "w")  # noqa: SIM115 - closed by the caller once the run ends
+    return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT), log
+
+
+def crop(vertices, faces, center, radius):
+    """The part of a mesh within `radius` of `center`: (vertices, faces) of the faces with every vertex inside."""
+    import numpy as np
+
+    inside = np.linalg.norm(vertices - center, axis=1) <= radius
+    kept = faces[inside[faces].all(1)]
+    used = np.unique(kept)
+    index = -np.ones(len(vertices), dtype=np.int64)
+    index[used] = np.arange(len(used))
+    return vertices[used], index[kept]
+
+
+def edit_body(argv: list[str]) -> dict:
+    import numpy as np
+    import trimesh
+
+    from assemble import write_assembly
+    from deepcurrents.errors import ConfigError
+    from deepcurrents.render import render_comparison
+    from deepcurrents.stitching.assembly import AssemblyError, assemble_body, find_part_runs, read_part_run
+    from deepcurrents.stitching.edit import deformed_part, edit_loop, edited_part_loops, loop_frame
+    from deepcurrents.stitching.seams import body_seams, read_body_parts
+    from deepcurrents.utils.atomic import export_mesh_atomic, write_metrics_json
+
+    args = parse(argv)
+    paths = [Path(p) for p in args["runs"].split(",") if p]
+    runs = find_part_runs(paths)
+    any_run = next(iter(runs.values()))
+    _, seams = body_seams(any_run.root, any_run.body, list(runs))
+    by_name = {f"{s.part_a}-{s.part_b}": s for s in seams}
+    name = args["seam"]
+    if name not in by_name:
+        raise ConfigError(f"seam={name}: not a seam of these parts; seams: {', '.join(by_name)}")
+    seam = by_name[name]
+    body = read_body_parts(any_run.root, any_run.body, [seam.part_a, seam.part_b])
+    from deepcurrents.stitching.seams import to_source_frame
+
+    a = body[seam.part_a]
+    before_poly = to_source_frame(a["vertices"][a["loops"][seam.loop_a]], a)
+    after_poly = edit_loop(before_poly, args.get("scale", 1.0), args.get("turn", [0.0])[0],
+                           args.get("tilt", [0.0])[0], args.get("shift", [0.0, 0.0, 0.0]))
+    loops = edited_part_loops(body, seam, after_poly)
+    targets = {p: deformed_part(body[p], loops[p]) for p in loops}
+    from deepcurrents.data.reconstruction import TARGET_HALF_EXTENT
+
+    for p, v in targets.items():
+        if np.abs(v).max() >= TARGET_HALF_EXTENT:
+            raise ConfigError(f"the edit moves {p} out of its box (|x| up to {np.abs(v).max():.3f}, the box ends at "
+                              f"{TARGET_HALF_EXTENT}): a smaller edit")
+    out = Path(args.get("out") or paths[0] / f"edit_{name}")
+    if out.exists() and any(out.iterdir()):
+        raise ConfigError(f"out={out} exists and is not empty: give another out= (nothing is overwritten)")
+    out.mkdir(parents=True, exist_ok=True)
+    seconds = args.get("seconds", DEFAULT_REFIT_SECONDS)
+    print(f"seam {name}: scale {args.get('scale', 1.0)}, turn {args.get('turn', [0])[0]}°, tilt "
+          f"{args.get('tilt', [0])[0]}°, shift {args.get('shift', [0, 0, 0])}; refitting {seam.part_a} and "
+          f"{seam.part_b} for {seconds:g} s each -> {out}")
+    jobs = {}
+    for p, v in targets.items():
+        ply = out / f"target_{p}.ply"
+        export_mesh_atomic(trimesh.Trimesh(v, body[p]["faces"], process=False), ply)
+        jobs[p] = refit(runs[p], ply, out / p, seconds)
+    failed = []
+    for p, (proc, log) in jobs.items():
+        proc.wait()
+        log.close()
+        if proc.returncode != 0:
+            failed.append(f"{p} (exit {proc.returncode}, see {out / (p + '.log')})")
+    if failed:
+        raise AssemblyError("refit failed: " + ", ".join(failed))
+    edited_runs = {**runs, **{p: read_part_run(out / p) for p in targets}}
+    samples = args.get("samples", 100_000)
+    before = assemble_body(runs, samples)
+    after = assemble_body(edited_runs, samples, edits={name: after_poly}, targets=targets)
+    r = write_assembly(after, out)
+    center, _ = loop_frame(before_poly)
+    radius = CROP_RADII * float(np.linalg.norm(before_poly - center, axis=1).mean())
+    gaps_after = after.report["seams"][name]["gap_before_welding"]
+    gaps_before = before.report["seams"][name]["gap_before_welding"]
+    caption = (f"seam {name}: scale {args.get('scale', 1.0):g}, turn {args.get('turn', [0])[0]:g}°; boundary gap to "
+               "the edited loop " + ", ".join(f"{p} {g * 1000:.2f} mm" for p, g in gaps_after.items()))
+    render_comparison(out / "before_after.png", crop(before.vertices, before.faces, center, radius),
+                      crop(after.vertices, after.faces, center, radius), [before_poly, after_poly], caption,
+                      views=((0, -90), (0, 0), (25, -60)), size=4.0, row_names=("before", "after"))
+    edit = {"seam": name, "scale": args.get("scale", 1.0), "turn_degrees": args.get("turn", [0.0])[0],
+            "tilt_degrees": args.get("tilt", [0.0])[0], "shift": args.get("shift", [0.0, 0.0, 0.0]),
+            "refit_seconds": seconds,
+            "boundary_gap_to_edited_loop": gaps_after, "boundary_gap_before_edit": gaps_before,
+            "loop_moved_by": float(np.abs(after_poly - before_poly).max()),
+            "parts": {p: {"before": before.report["part_metrics"][p], "after": after.report["part_metrics"][p]}
+                      for p in targets}}
+    r["edit"] = edit
+    write_metrics_json(out / "report.json", r)
+    print(f"  the loop moved by up to {edit['loop_moved_by'] * 1000:.1f} mm; each part's border to the edited loop: "
+          + ", ".join(f"{p} {g * 1000:.2f} mm (before the edit, to the old loop: {gaps_before[p] * 1000:.2f} mm)"
+                      for p, g in gaps_after.items()))
+    print(f"  welded: watertight {r['welded']['watertight']}, χ {r['welded']['euler_characteristic']}; wrote "
+          f"{out / 'before_after.png'}, {out / 'body.ply'}")
+    return r
+
+
+if __name__ == "__main__":
+    run_script(edit_body, sys.argv[1:], __doc__)
