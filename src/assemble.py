@@ -24,6 +24,7 @@ KEYS = {"runs": "text", "out": "text", "samples": "count"}
 BODY_VIEWS = ((0, -90), (0, 0))
 # The assembled body has ~10⁵ faces: drawn whole (matplotlib takes a minute), not thinned to speckle.
 BODY_RENDER_FACES = 400_000
+ROW_NAMES = ("the source body's parts, welded", "assembled from the part reconstructions")
 
 
 def parse(argv: list[str]) -> dict:
@@ -47,7 +48,7 @@ def write_assembly(assembly, out: Path) -> dict:
                f"assembled→source {ch['chamfer_recon_to_target'] * 1000:.1f} mm")
     render_comparison(out / "body.png", assembly.target, (assembly.vertices, assembly.faces),
                       [poly for _, _, poly in assembly.seams.values()], caption, views=BODY_VIEWS, size=5.0,
-                      max_faces=BODY_RENDER_FACES)
+                      max_faces=BODY_RENDER_FACES, row_names=ROW_NAMES)
     write_metrics_json(out / "report.json", r)
     return r
 

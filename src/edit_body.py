@@ -28,6 +28,8 @@ KEYS = {"runs": "text", "seam": "text", "scale": "rate", "turn": "numbers", "til
 DEFAULT_REFIT_SECONDS = 60.0
 # The before/after picture shows the body within this many seam radii of the seam's centroid.
 CROP_RADII = 5.0
+# The control assembly (unedited parts against the edited loop) only needs its seam gaps: a token Chamfer sample.
+CONTROL_SAMPLES = 1000
 TRAIN = Path(__file__).resolve().parent / "train.py"
 
 
@@ -140,23 +142,28 @@ def edit_body(argv: list[str]) -> dict:
     radius = CROP_RADII * float(np.linalg.norm(before_poly - center, axis=1).mean())
     gaps_after = after.report["seams"][name]["gap_before_welding"]
     gaps_before = before.report["seams"][name]["gap_before_welding"]
+    # the control: the unedited reconstructions against the edited loop (what moving α_Γ alone would leave)
+    unmoved = assemble_body(runs, CONTROL_SAMPLES, edits={name: after_poly}).report["seams"][name]["gap_before_welding"]
     caption = (f"seam {name}: scale {args.get('scale', 1.0):g}, turn {args.get('turn', [0])[0]:g}°; boundary gap to "
                "the edited loop " + ", ".join(f"{p} {g * 1000:.2f} mm" for p, g in gaps_after.items()))
     render_comparison(out / "before_after.png", crop(before.vertices, before.faces, center, radius),
-                      crop(after.vertices, after.faces, center, radius), [before_poly, after_poly], caption,
-                      views=((0, -90), (0, 0), (25, -60)), size=4.0, row_names=("before", "after"))
+                      crop(after.vertices, after.faces, center, radius), [before_poly], caption,
+                      views=((0, -90), (0, 0), (25, -60)), size=4.0, row_names=("before: the reconstructions",
+                                                                               "after: the edited seam, both parts refit"),
+                      bottom_loops=[after_poly])
     edit = {"seam": name, "scale": args.get("scale", 1.0), "turn_degrees": args.get("turn", [0.0])[0],
             "tilt_degrees": args.get("tilt", [0.0])[0], "shift": args.get("shift", [0.0, 0.0, 0.0]),
             "refit_seconds": seconds,
             "boundary_gap_to_edited_loop": gaps_after, "boundary_gap_before_edit": gaps_before,
+            "boundary_gap_to_edited_loop_without_refit": unmoved,
             "loop_moved_by": float(np.abs(after_poly - before_poly).max()),
             "parts": {p: {"before": before.report["part_metrics"][p], "after": after.report["part_metrics"][p]}
                       for p in targets}}
     r["edit"] = edit
     write_metrics_json(out / "report.json", r)
     print(f"  the loop moved by up to {edit['loop_moved_by'] * 1000:.1f} mm; each part's border to the edited loop: "
-          + ", ".join(f"{p} {g * 1000:.2f} mm (before the edit, to the old loop: {gaps_before[p] * 1000:.2f} mm)"
-                      for p, g in gaps_after.items()))
+          + ", ".join(f"{p} {g * 1000:.2f} mm (unrefit: {unmoved[p] * 1000:.2f} mm; before the edit, to the old loop: "
+                      f"{gaps_before[p] * 1000:.2f} mm)" for p, g in gaps_after.items()))
     print(f"  welded: watertight {r['welded']['watertight']}, χ {r['welded']['euler_characteristic']}; wrote "
           f"{out / 'before_after.png'}, {out / 'body.ply'}")
     return r

@@ -89,11 +89,13 @@ def render_surface(path: str | Path, vertices: np.ndarray, faces: np.ndarray, lo
 
 def render_comparison(path: str | Path, target: tuple, reconstruction: tuple, loops=(), title: str = "",
                       views=DEFAULT_VIEWS, lim: float | None = None, size: float = 3.6,
-                      max_faces: int = MAX_RENDER_FACES, row_names=("target", "reconstruction")) -> Path:
+                      max_faces: int = MAX_RENDER_FACES, row_names=("target", "reconstruction"),
+                      bottom_loops=None) -> Path:
     """A PNG with the target (top row) above a reconstruction (bottom row), one column per view.
 
     target, reconstruction: (vertices (V, 3), faces (F, 3)); both rows share the axis limits (framing the target,
-    centred: parts of the reconstruction far outside the target are cut off by the frame) and Γ.
+    centred: parts of the reconstruction far outside the target are cut off by the frame) and Γ (`loops`), unless
+    `bottom_loops` gives the bottom row curves of its own (a before/after edit of Γ).
     """
     rows = [(row_names[0], *target), (row_names[1], *reconstruction)]
     rows = [(name, np.asarray(v, dtype=np.float64).reshape(-1, 3), np.asarray(f, dtype=np.int64).reshape(-1, 3))
@@ -105,11 +107,12 @@ def render_comparison(path: str | Path, target: tuple, reconstruction: tuple, lo
     if lim is None:
         lim = 0.5 * float((ref.max(0) - ref.min(0)).max()) * 1.1 + 1e-3
     rows = [(name, v - centre, f) for name, v, f in rows]
-    loops = [np.asarray(lp, dtype=np.float64) - centre for lp in loops]
+    row_loops = [[np.asarray(lp, dtype=np.float64) - centre for lp in group]
+                 for group in (loops, loops if bottom_loops is None else bottom_loops)]
     fig = plt.figure(figsize=(size * len(views), 2 * size + 0.6), dpi=110)
     for r, (name, v, f) in enumerate(rows):
         for i, view in enumerate(views):
             ax = fig.add_subplot(2, len(views), r * len(views) + i + 1, projection="3d")
             label = f"{name} ({len(f)} faces)" if i == 0 else None
-            draw_surface(ax, v, f, loops, view, lim, label, max_faces)
+            draw_surface(ax, v, f, row_loops[r], view, lim, label, max_faces)
     return save_figure(fig, path, title, 10)

@@ -144,16 +144,15 @@ def seam_normal_angles(parts: dict, seams: dict, radius: dict) -> dict:
 
 def clean_part(vertices: np.ndarray, faces: np.ndarray, loops: list[np.ndarray]) -> tuple[tuple, dict]:
     """A part reconstruction ready to weld: its largest piece, with every border closed but its rims (the border
-    nearest each of its loops Γ_i, by mean vertex distance). Returns ((vertices, faces), what was done)."""
-    from deepcurrents.stitching.weld import border_loops, fill_holes, largest_component
+    that runs along each of its loops Γ_i, `nearest_border`). Returns ((vertices, faces), what was done)."""
+    from deepcurrents.stitching.weld import border_loops, fill_holes, largest_component, nearest_border
 
     v, f, dropped = largest_component(vertices, faces)
     borders = border_loops(f)
     rims = set()
     for lp in loops:
         if borders:
-            rims.add(int(np.argmin([float(np.linalg.norm(v[b][:, None] - lp[None], axis=2).min(1).mean())
-                                    for b in borders])))
+            rims.add(nearest_border([np.linalg.norm(v[b][:, None] - lp[None], axis=2) for b in borders]))
     v, f, filled = fill_holes(v, f, rims)
     return (v, f), {"faces_dropped": int(dropped), "holes_filled": len(filled),
                     "largest_hole_vertices": int(max(filled, default=0))}

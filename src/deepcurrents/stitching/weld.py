@@ -135,14 +135,21 @@ def _same_points(d: np.ndarray, nearest: np.ndarray, poly: np.ndarray) -> np.nda
     return nearest
 
 
+def nearest_border(distances: list[np.ndarray]) -> int:
+    """Which border runs along a polyline, from each border's vertex distances to the polyline's vertices (m_k, n):
+    the one with the smallest mean distance both ways (border → polyline and polyline → border), so that a speck
+    of a border lying near a stretch of the polyline does not beat the rim that follows all of it."""
+    return int(np.argmin([float(d.min(1).mean() + d.min(0).mean()) for d in distances]))
+
+
 def weld_parts(parts: dict[str, tuple[np.ndarray, np.ndarray]], seams: dict[str, tuple[str, str, np.ndarray]]
                ) -> WeldedMesh:
     """One mesh from part meshes and the closed polylines they share.
 
     Args:
         parts: {name: (vertices (V_k, 3), faces (F_k, 3))}, each consistently oriented.
-        seams: {seam name: (part a, part b, polyline (n, 3))}; for each, the border loop of each part nearest the
-            polyline (mean distance) is zipped onto it.
+        seams: {seam name: (part a, part b, polyline (n, 3))}; for each, the border loop of each part that runs
+            along the polyline (`nearest_border`) is zipped onto it.
     Returns:
         a `WeldedMesh`: the parts' vertices, then every seam's polyline vertices once; the parts' faces and the
         zip strips (a rim that is the polyline, vertex for vertex, is merged into it instead). Its remaining
@@ -175,9 +182,8 @@ def weld_parts(parts: dict[str, tuple[np.ndarray, np.ndarray]], seams: dict[str,
             v = part_vertices[part]
             if not borders[part]:
                 raise WeldError(f"seam {seam}: part {part} has no border to weld")
-            # vertex distances of each border to the polyline (m_k, n); the nearest border on average is the rim
-            dists = [np.linalg.norm(v[lp][:, None] - poly[None], axis=2) for lp in borders[part]]
-            k = int(np.argmin([float(d.min(1).mean()) for d in dists]))
+            dists = [np.linalg.norm(v[lp][:, None] - poly[None], axis=2) for lp in borders[part]]  # (m_k, n)
+            k = nearest_border(dists)
             if (part, k) in used:
                 raise WeldError(f"seams {used[part, k]} and {seam} both claim border {k} of part {part}")
             used[part, k] = seam
@@ -209,14 +215,22 @@ def weld_parts(parts: dict[str, tuple[np.ndarray, np.ndarray]], seams: dict[str,
 
 
 def mesh_report(vertices: np.ndarray, faces: np.ndarray) -> dict:
-    """Whether a mesh is one closed, manifold, consistently oriented surface: trimesh's checks and χ."""
+    """Whether a mesh is one closed, manifold, consistently oriented surface: trimesh's checks (watertight, winding),
+    libigl's (edge- and vertex-manifold: a vertex whose faces form one fan) and χ."""
+    import igl
     import trimesh
 
     mesh = trimesh.Trimesh(vertices, faces, process=False)
     edges = np.sort(mesh.edges, axis=1)
     _, counts = np.unique(edges, axis=0, return_counts=True)
+    f = np.asarray(faces, dtype=np.int64)
+    igl_edge = igl.is_edge_manifold(f)  # libigl 2.6: (bool, per-face-edge flags, ...)
+    igl_vertex = igl.is_vertex_manifold(f)  # per-vertex flags
     return {"watertight": bool(mesh.is_watertight), "winding_consistent": bool(mesh.is_winding_consistent),
-            "edge_manifold": bool((counts <= 2).all()), "border_edges": int((counts == 1).sum()),
+            "edge_manifold": bool((counts <= 2).all()),
+            "igl_edge_manifold": bool(igl_edge[0] if isinstance(igl_edge, tuple) else igl_edge),
+            "igl_vertex_manifold": bool(np.all(igl_vertex[0] if isinstance(igl_vertex, tuple) else igl_vertex)),
+            "border_edges": int((counts == 1).sum()),
             "euler_characteristic": int(mesh.euler_number), "faces": len(faces), "vertices": len(vertices)}
 
 
