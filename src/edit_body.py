@@ -10,8 +10,10 @@ A reconstruction's f_θ is not conditioned on Γ: moving Γ alone would leave th
 
 Options (key=value): runs (required: the body's part runs, as for src/assemble.py), seam (required: "<part a>-<part
 b>", e.g. forearms_R-hands_R; a wrong name lists them), scale (1.0), turn (0: degrees about the seam's normal),
-tilt (0: degrees), shift (0,0,0: body units, metres for Anny), seconds (60: refit training per part), out (<first
-runs folder>/edit_<seam>), samples (100000: points per mesh for the body Chamfer).
+tilt (0: degrees), shift (0,0,0: body units, metres for Anny), towards (another body of the same prepared root: the
+seam first takes a share t of the shape of that body's same seam, aligned rigidly onto this one), t (1.0, with
+towards), seconds (60: refit training per part), out (<first runs folder>/edit_<seam>), samples (100000: points per
+mesh for the body Chamfer).
 Writes <out>/<part>/ (each refit run), target_<part>.ply (the deformed targets), before_after.png (the two parts
 around the seam, before above after), body.ply and body.png (the edited body), report.json.
 """
@@ -24,7 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives be
 from deepcurrents.cli import parse_key_values, run_script
 
 KEYS = {"runs": "text", "seam": "text", "scale": "rate", "turn": "numbers", "tilt": "numbers", "shift": "numbers",
-        "seconds": "rate", "out": "text", "samples": "count"}
+        "towards": "index", "t": "length", "seconds": "rate", "out": "text", "samples": "count"}
 DEFAULT_REFIT_SECONDS = 60.0
 # The before/after picture shows the body within this many seam radii of the seam's centroid.
 CROP_RADII = 5.0
@@ -43,6 +45,8 @@ def parse(argv: list[str]) -> dict:
             raise ConfigError(f"{key}={','.join(map(str, args[key]))}: one angle in degrees")
     if "shift" in args and len(args["shift"]) != 3:
         raise ConfigError(f"shift={','.join(map(str, args['shift']))}: three numbers x,y,z")
+    if "t" in args and "towards" not in args:
+        raise ConfigError(f"t={args['t']:g}: a share of the way towards another body; give towards=<body> too")
     return args
 
 
@@ -61,6 +65,20 @@ def refit(run, target_ply: Path, out: Path, seconds: float):
            "trainer.enable_progress_bar=false", f"task_name=edit_{run.category}"]
     log = open(out.parent / f"{out.name}.log", "w")  # noqa: SIM115 - closed by the caller once the run ends
     return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT), log
+
+
+def other_body_seam(run, seam, index: int):
+    """The same seam on body `index` of the runs' prepared root (body frame, in part a's loop order)."""
+    from deepcurrents.data.prepared import PreparedCategory
+    from deepcurrents.errors import ConfigError
+    from deepcurrents.stitching.seams import read_body_parts, to_source_frame
+
+    count = len(PreparedCategory(run.root, seam.part_a))
+    if index >= count or index == run.body:
+        raise ConfigError(f"towards={index}: {run.root} has bodies 0..{count - 1}, and these runs are body {run.body}; "
+                          "name another one")
+    a = read_body_parts(run.root, index, [seam.part_a])[seam.part_a]
+    return to_source_frame(a["vertices"][a["loops"][seam.loop_a]], a)
 
 
 def crop(vertices, faces, center, radius):
@@ -83,7 +101,13 @@ def edit_body(argv: list[str]) -> dict:
     from deepcurrents.errors import ConfigError
     from deepcurrents.render import render_comparison
     from deepcurrents.stitching.assembly import AssemblyError, assemble_body, find_part_runs, read_part_run
-    from deepcurrents.stitching.edit import deformed_part, edit_loop, edited_part_loops, loop_frame
+    from deepcurrents.stitching.edit import (
+        deformed_part,
+        edit_loop,
+        edited_part_loops,
+        interpolate_loop,
+        loop_frame,
+    )
     from deepcurrents.stitching.seams import body_seams, read_body_parts
     from deepcurrents.utils.atomic import export_mesh_atomic, write_metrics_json
 
@@ -102,7 +126,10 @@ def edit_body(argv: list[str]) -> dict:
 
     a = body[seam.part_a]
     before_poly = to_source_frame(a["vertices"][a["loops"][seam.loop_a]], a)
-    after_poly = edit_loop(before_poly, args.get("scale", 1.0), args.get("turn", [0.0])[0],
+    start = before_poly
+    if "towards" in args:
+        start = interpolate_loop(before_poly, other_body_seam(any_run, seam, args["towards"]), args.get("t", 1.0))
+    after_poly = edit_loop(start, args.get("scale", 1.0), args.get("turn", [0.0])[0],
                            args.get("tilt", [0.0])[0], args.get("shift", [0.0, 0.0, 0.0]))
     loops = edited_part_loops(body, seam, after_poly)
     targets = {p: deformed_part(body[p], loops[p]) for p in loops}
@@ -117,7 +144,8 @@ def edit_body(argv: list[str]) -> dict:
         raise ConfigError(f"out={out} exists and is not empty: give another out= (nothing is overwritten)")
     out.mkdir(parents=True, exist_ok=True)
     seconds = args.get("seconds", DEFAULT_REFIT_SECONDS)
-    print(f"seam {name}: scale {args.get('scale', 1.0)}, turn {args.get('turn', [0])[0]}°, tilt "
+    towards = f"{args.get('t', 1.0):g} of the way to body {args['towards']}'s, " if "towards" in args else ""
+    print(f"seam {name}: {towards}scale {args.get('scale', 1.0)}, turn {args.get('turn', [0])[0]}°, tilt "
           f"{args.get('tilt', [0])[0]}°, shift {args.get('shift', [0, 0, 0])}; refitting {seam.part_a} and "
           f"{seam.part_b} for {seconds:g} s each -> {out}")
     jobs = {}
@@ -144,14 +172,15 @@ def edit_body(argv: list[str]) -> dict:
     gaps_before = before.report["seams"][name]["gap_before_welding"]
     # the control: the unedited reconstructions against the edited loop (what moving α_Γ alone would leave)
     unmoved = assemble_body(runs, CONTROL_SAMPLES, edits={name: after_poly}).report["seams"][name]["gap_before_welding"]
-    caption = (f"seam {name}: scale {args.get('scale', 1.0):g}, turn {args.get('turn', [0])[0]:g}°; boundary gap to "
-               "the edited loop " + ", ".join(f"{p} {g * 1000:.2f} mm" for p, g in gaps_after.items()))
+    caption = (f"seam {name}: {towards}scale {args.get('scale', 1.0):g}, turn {args.get('turn', [0])[0]:g}°; boundary "
+               "gap to the edited loop " + ", ".join(f"{p} {g * 1000:.2f} mm" for p, g in gaps_after.items()))
     render_comparison(out / "before_after.png", crop(before.vertices, before.faces, center, radius),
                       crop(after.vertices, after.faces, center, radius), [before_poly], caption,
                       views=((0, -90), (0, 0), (25, -60)), size=4.0, row_names=("before: the reconstructions",
                                                                                "after: the edited seam, both parts refit"),
                       bottom_loops=[after_poly])
-    edit = {"seam": name, "scale": args.get("scale", 1.0), "turn_degrees": args.get("turn", [0.0])[0],
+    edit = {"seam": name, "towards_body": args.get("towards"), "t": args.get("t", 1.0) if "towards" in args else None,
+            "scale": args.get("scale", 1.0), "turn_degrees": args.get("turn", [0.0])[0],
             "tilt_degrees": args.get("tilt", [0.0])[0], "shift": args.get("shift", [0.0, 0.0, 0.0]),
             "refit_seconds": seconds,
             "boundary_gap_to_edited_loop": gaps_after, "boundary_gap_before_edit": gaps_before,

@@ -255,3 +255,21 @@ def test_a_part_is_cleaned_to_its_largest_piece_with_only_its_rims_open():
     assert rep["winding_consistent"] and rep["edge_manifold"] and rep["euler_characteristic"] == 1
     (rim,) = border_loops(cf)
     assert np.allclose(np.linalg.norm(cv[rim][:, :2], axis=1), math.sin(math.pi / 2 - 0.05))  # the cap's last ring
+
+
+def test_a_seam_interpolated_towards_another_body_takes_its_shape_not_its_pose():
+    """Body b's seam is body a's ring scaled 1.2×, rotated and moved elsewhere: interpolating a towards b keeps a's
+    centroid and orientation and scales the ring by 1 + 0.2 t (t = 0: a itself; t = 1: b's shape on a's place)."""
+    from scipy.spatial.transform import Rotation
+
+    from deepcurrents.stitching.edit import interpolate_loop
+
+    a = circle(24, 0.3, radius=0.5)
+    b = 1.2 * (a - a.mean(0)) @ Rotation.from_euler("xyz", [40, -20, 70], degrees=True).as_matrix().T + [3.0, 1, -2]
+    assert np.abs(interpolate_loop(a, b, 0.0) - a).max() < 1e-12
+    for t in (0.5, 1.0):
+        c = interpolate_loop(a, b, t)
+        assert np.allclose(c.mean(0), a.mean(0)) and np.allclose(c[:, 2], 0.3)
+        assert np.allclose(c - a.mean(0), (1 + 0.2 * t) * (a - a.mean(0)))
+    with pytest.raises(ValueError, match="not the same seam"):
+        interpolate_loop(a, b[:-1], 0.5)

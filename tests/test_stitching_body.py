@@ -114,6 +114,8 @@ def test_assemble_and_edit_body_scripts_refuse_bad_arguments_in_one_line(body_ro
         (["src/edit_body.py", f"runs={tmp_path / 'runs'}", "seam=forearms_R-hands_R", "scale=-1"], "scale='-1'"),
         (["src/edit_body.py", f"runs={tmp_path / 'runs'}", "seam=forearms_R-hands_R", "shift=1,2"], "three numbers"),
         (["src/edit_body.py", f"runs={tmp_path / 'runs'}", "seam=forearms_R-hands_R", "scale=3"], "out of its box"),
+        (["src/edit_body.py", f"runs={tmp_path / 'runs'}", "seam=forearms_R-hands_R", "t=0.5"], "give towards="),
+        (["src/edit_body.py", f"runs={tmp_path / 'runs'}", "seam=forearms_R-hands_R", "towards=0"], "bodies 0..0"),
     ]
     for argv, expected in cases:
         done = subprocess.run([sys.executable, *argv], cwd=ROOT, capture_output=True, text=True, timeout=300, check=False)

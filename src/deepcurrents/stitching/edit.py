@@ -42,12 +42,18 @@ def edit_loop(poly: np.ndarray, scale: float = 1.0, turn_degrees: float = 0.0, t
 
 
 def interpolate_loop(poly_a: np.ndarray, poly_b: np.ndarray, t: float) -> np.ndarray:
-    """The seam of one body moved a share t ∈ [0, 1] of the way to the same seam of another body, vertex by vertex
-    (every body is cut along the same source vertices: vertex i is the same anatomical point in both)."""
+    """The seam of body a moved a share t of the way to the shape of the same seam of body b, vertex by vertex
+    (every body is cut along the same source vertices: vertex i is the same anatomical point in both). Body b's
+    seam is first moved rigidly onto a's (centroids, then the rotation that best aligns them), so that t changes
+    the seam's shape and size, not where a's limb is posed: t = 1 is b's wrist on a's arm."""
+    from deepcurrents.geometry.rigid import kabsch_rotation
+
     a, b = np.asarray(poly_a, dtype=np.float64), np.asarray(poly_b, dtype=np.float64)
     if a.shape != b.shape:
         raise ValueError(f"seams of {len(a)} and {len(b)} vertices are not the same seam of two bodies")
-    return (1 - t) * a + t * b
+    ca, cb = a.mean(0), b.mean(0)
+    aligned = (b - cb) @ kabsch_rotation(b - cb, a - ca).T + ca
+    return (1 - t) * a + t * aligned
 
 
 def edited_part_loops(body: dict[str, dict], seam: Seam, polyline: np.ndarray) -> dict[str, list[np.ndarray]]:
