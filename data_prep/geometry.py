@@ -10,7 +10,7 @@ import igl
 import numpy as np
 
 from data_prep.errors import DataPrepError
-from deepcurrents.geometry.mesh_ops import face_normals  # noqa: F401 (re-exported: one home for mesh ops)
+from deepcurrents.geometry.mesh_ops import compact, face_components, face_normals  # noqa: F401 (re-exported: one home for mesh ops)
 from deepcurrents.geometry.rigid import kabsch_rotation  # noqa: F401 (re-exported: one home for the fit)
 
 # Coordinates are rounded to this many decimals before they decide an order (loop order, loop start,
@@ -78,12 +78,6 @@ def check_manifold(F: np.ndarray, where: str) -> None:
             )
 
 
-def face_components(F: np.ndarray) -> np.ndarray:
-    """Per-face component id (faces connected through shared edges)."""
-    _, labels = igl.facet_components(np.ascontiguousarray(F, dtype=np.int64))
-    return np.asarray(labels, dtype=np.int64)
-
-
 def order_components(V: np.ndarray, F: np.ndarray, labels: np.ndarray) -> list[np.ndarray]:
     """Face masks of the components, largest first; ties by centroid x, then y, then z (rounded)."""
     keys, masks = [], []
@@ -93,12 +87,6 @@ def order_components(V: np.ndarray, F: np.ndarray, labels: np.ndarray) -> list[n
         keys.append((-int(mask.sum()), *centroid.tolist()))
         masks.append(mask)
     return [masks[i] for i in sorted(range(len(masks)), key=lambda i: keys[i])]
-
-
-def compact(F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Drop unreferenced vertices. Returns (new faces, kept original vertex indices in increasing order)."""
-    kept, inverse = np.unique(F, return_inverse=True)
-    return inverse.reshape(F.shape).astype(np.int64), kept.astype(np.int64)
 
 
 def boundary_loops(V: np.ndarray, F: np.ndarray, where: str) -> list[np.ndarray]:

@@ -13,8 +13,6 @@ import os
 import time
 from pathlib import Path
 
-import numpy as np
-
 from data_prep.errors import DataPrepError
 
 SEAMS_DIR = "seams"
@@ -26,15 +24,15 @@ def seam_table(root: Path, index: int, categories: list[str]) -> dict:
     Each seam: part_a, loop_a, part_b, loop_b (loop indices into each part's loop list), source_vertices (n,) in
     loop a's order, correspondence (n, 2) positions along loop a and loop b of each shared vertex, and
     length (the seam's length in the source frame: the body's own units)."""
-    from deepcurrents.stitching.seams import SeamError, prepared_body
+    from deepcurrents.stitching.seams import SeamError, body_in_source_frame, read_body_parts
+    from deepcurrents.stitching.weld import segment_lengths
 
     try:
-        _, seams, polylines = prepared_body(root, index, categories)
+        body = read_body_parts(root, index, categories)
+        _, seams, polylines = body_in_source_frame(body)
     except SeamError as err:
         raise DataPrepError(str(root), f"body {index}: {err}") from None
-    from deepcurrents.data.prepared import PreparedCategory
-
-    sizes = {c: PreparedCategory(root, c).loop_sizes for c in categories}
+    sizes = {c: [len(lp) for lp in body[c]["loops"]] for c in categories}
     paired = {(s.part_a, s.loop_a) for s in seams} | {(s.part_b, s.loop_b) for s in seams}
     rows = []
     for s in seams:
@@ -43,7 +41,7 @@ def seam_table(root: Path, index: int, categories: list[str]) -> dict:
             "name": f"{s.part_a}-{s.part_b}", "part_a": s.part_a, "loop_a": s.loop_a, "part_b": s.part_b,
             "loop_b": s.loop_b, "source_vertices": s.source_vertices.tolist(),
             "correspondence": s.correspondence.tolist(),
-            "length": float(np.linalg.norm(np.roll(poly, -1, axis=0) - poly, axis=1).sum()),
+            "length": float(segment_lengths(poly).sum()),
         })
     return {
         "body": index,

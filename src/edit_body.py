@@ -30,8 +30,9 @@ KEYS = {"runs": "text", "seam": "text", "scale": "rate", "turn": "numbers", "til
 DEFAULT_REFIT_SECONDS = 60.0
 # The before/after picture shows the body within this many seam radii of the seam's centroid.
 CROP_RADII = 5.0
-# The control assembly (unedited parts against the edited loop) only needs its seam gaps: a token Chamfer sample.
-CONTROL_SAMPLES = 1000
+# The assemblies whose body Chamfer is not reported (the unedited body, the control) only need their seam gaps and
+# meshes: a token Chamfer sample.
+GAPS_ONLY_SAMPLES = 1000
 TRAIN = Path(__file__).resolve().parent / "train.py"
 
 
@@ -47,7 +48,17 @@ def parse(argv: list[str]) -> dict:
         raise ConfigError(f"shift={','.join(map(str, args['shift']))}: three numbers x,y,z")
     if "t" in args and "towards" not in args:
         raise ConfigError(f"t={args['t']:g}: a share of the way towards another body; give towards=<body> too")
+    args["edit"] = {"towards_body": args.get("towards"), "t": args.get("t", 1.0) if "towards" in args else None,
+                    "scale": args.get("scale", 1.0), "turn_degrees": args.get("turn", [0.0])[0],
+                    "tilt_degrees": args.get("tilt", [0.0])[0], "shift": args.get("shift", [0.0, 0.0, 0.0])}
     return args
+
+
+def describe(edit: dict) -> str:
+    """The edit in words, for the log line and the picture's caption."""
+    towards = f"{edit['t']:g} of the way to body {edit['towards_body']}'s, " if edit["towards_body"] is not None else ""
+    return (f"{towards}scale {edit['scale']:g}, turn {edit['turn_degrees']:g}°, tilt {edit['tilt_degrees']:g}°, "
+            f"shift {edit['shift']}")
 
 
 def refit(run, target_ply: Path, out: Path, seconds: float):
@@ -85,12 +96,11 @@ def crop(vertices, faces, center, radius):
     """The part of a mesh within `radius` of `center`: (vertices, faces) of the faces with every vertex inside."""
     import numpy as np
 
+    from deepcurrents.geometry.mesh_ops import compact
+
     inside = np.linalg.norm(vertices - center, axis=1) <= radius
-    kept = faces[inside[faces].all(1)]
-    used = np.unique(kept)
-    index = -np.ones(len(vertices), dtype=np.int64)
-    index[used] = np.arange(len(used))
-    return vertices[used], index[kept]
+    kept, used = compact(faces[inside[faces].all(1)])
+    return vertices[used], kept
 
 
 def edit_body(argv: list[str]) -> dict:
@@ -98,6 +108,7 @@ def edit_body(argv: list[str]) -> dict:
     import trimesh
 
     from assemble import write_assembly
+    from deepcurrents.data.reconstruction import TARGET_HALF_EXTENT
     from deepcurrents.errors import ConfigError
     from deepcurrents.render import render_comparison
     from deepcurrents.stitching.assembly import AssemblyError, assemble_body, find_part_runs, read_part_run
@@ -108,33 +119,29 @@ def edit_body(argv: list[str]) -> dict:
         interpolate_loop,
         loop_frame,
     )
-    from deepcurrents.stitching.seams import body_seams, read_body_parts
-    from deepcurrents.utils.atomic import export_mesh_atomic, write_metrics_json
+    from deepcurrents.stitching.seams import read_body_parts, seams_of, to_source_frame
+    from deepcurrents.utils.atomic import export_mesh_atomic
 
     args = parse(argv)
+    edit = args["edit"]
     paths = [Path(p) for p in args["runs"].split(",") if p]
     runs = find_part_runs(paths)
     any_run = next(iter(runs.values()))
-    _, seams = body_seams(any_run.root, any_run.body, list(runs))
+    body = read_body_parts(any_run.root, any_run.body, list(runs))
+    _, seams = seams_of(body)
     by_name = {f"{s.part_a}-{s.part_b}": s for s in seams}
     name = args["seam"]
     if name not in by_name:
         raise ConfigError(f"seam={name}: not a seam of these parts; seams: {', '.join(by_name)}")
     seam = by_name[name]
-    body = read_body_parts(any_run.root, any_run.body, [seam.part_a, seam.part_b])
-    from deepcurrents.stitching.seams import to_source_frame
-
     a = body[seam.part_a]
     before_poly = to_source_frame(a["vertices"][a["loops"][seam.loop_a]], a)
     start = before_poly
-    if "towards" in args:
-        start = interpolate_loop(before_poly, other_body_seam(any_run, seam, args["towards"]), args.get("t", 1.0))
-    after_poly = edit_loop(start, args.get("scale", 1.0), args.get("turn", [0.0])[0],
-                           args.get("tilt", [0.0])[0], args.get("shift", [0.0, 0.0, 0.0]))
+    if edit["towards_body"] is not None:
+        start = interpolate_loop(before_poly, other_body_seam(any_run, seam, edit["towards_body"]), edit["t"])
+    after_poly = edit_loop(start, edit["scale"], edit["turn_degrees"], edit["tilt_degrees"], edit["shift"])
     loops = edited_part_loops(body, seam, after_poly)
     targets = {p: deformed_part(body[p], loops[p]) for p in loops}
-    from deepcurrents.data.reconstruction import TARGET_HALF_EXTENT
-
     for p, v in targets.items():
         if np.abs(v).max() >= TARGET_HALF_EXTENT:
             raise ConfigError(f"the edit moves {p} out of its box (|x| up to {np.abs(v).max():.3f}, the box ends at "
@@ -144,10 +151,7 @@ def edit_body(argv: list[str]) -> dict:
         raise ConfigError(f"out={out} exists and is not empty: give another out= (nothing is overwritten)")
     out.mkdir(parents=True, exist_ok=True)
     seconds = args.get("seconds", DEFAULT_REFIT_SECONDS)
-    towards = f"{args.get('t', 1.0):g} of the way to body {args['towards']}'s, " if "towards" in args else ""
-    print(f"seam {name}: {towards}scale {args.get('scale', 1.0)}, turn {args.get('turn', [0])[0]}°, tilt "
-          f"{args.get('tilt', [0])[0]}°, shift {args.get('shift', [0, 0, 0])}; refitting {seam.part_a} and "
-          f"{seam.part_b} for {seconds:g} s each -> {out}")
+    print(f"seam {name}: {describe(edit)}; refitting {seam.part_a} and {seam.part_b} for {seconds:g} s each -> {out}")
     jobs = {}
     for p, v in targets.items():
         ply = out / f"target_{p}.ply"
@@ -162,34 +166,29 @@ def edit_body(argv: list[str]) -> dict:
     if failed:
         raise AssemblyError("refit failed: " + ", ".join(failed))
     edited_runs = {**runs, **{p: read_part_run(out / p) for p in targets}}
-    samples = args.get("samples", 100_000)
-    before = assemble_body(runs, samples)
-    after = assemble_body(edited_runs, samples, edits={name: after_poly}, targets=targets)
-    r = write_assembly(after, out)
-    center, _ = loop_frame(before_poly)
-    radius = CROP_RADII * float(np.linalg.norm(before_poly - center, axis=1).mean())
+    after = assemble_body(edited_runs, args.get("samples", 100_000), edits={name: after_poly}, targets=targets)
+    before = assemble_body(runs, GAPS_ONLY_SAMPLES)
+    # the control: the unedited reconstructions against the edited loop (what moving α_Γ alone would leave)
+    unmoved = assemble_body(runs, GAPS_ONLY_SAMPLES, edits={name: after_poly}).report["seams"][name]["gap_before_welding"]
     gaps_after = after.report["seams"][name]["gap_before_welding"]
     gaps_before = before.report["seams"][name]["gap_before_welding"]
-    # the control: the unedited reconstructions against the edited loop (what moving α_Γ alone would leave)
-    unmoved = assemble_body(runs, CONTROL_SAMPLES, edits={name: after_poly}).report["seams"][name]["gap_before_welding"]
-    caption = (f"seam {name}: {towards}scale {args.get('scale', 1.0):g}, turn {args.get('turn', [0])[0]:g}°; boundary "
-               "gap to the edited loop " + ", ".join(f"{p} {g * 1000:.2f} mm" for p, g in gaps_after.items()))
-    render_comparison(out / "before_after.png", crop(before.vertices, before.faces, center, radius),
-                      crop(after.vertices, after.faces, center, radius), [before_poly], caption,
-                      views=((0, -90), (0, 0), (25, -60)), size=4.0, row_names=("before: the reconstructions",
-                                                                               "after: the edited seam, both parts refit"),
-                      bottom_loops=[after_poly])
-    edit = {"seam": name, "towards_body": args.get("towards"), "t": args.get("t", 1.0) if "towards" in args else None,
-            "scale": args.get("scale", 1.0), "turn_degrees": args.get("turn", [0.0])[0],
-            "tilt_degrees": args.get("tilt", [0.0])[0], "shift": args.get("shift", [0.0, 0.0, 0.0]),
-            "refit_seconds": seconds,
+    edit = {"seam": name, **edit, "refit_seconds": seconds,
             "boundary_gap_to_edited_loop": gaps_after, "boundary_gap_before_edit": gaps_before,
             "boundary_gap_to_edited_loop_without_refit": unmoved,
             "loop_moved_by": float(np.abs(after_poly - before_poly).max()),
             "parts": {p: {"before": before.report["part_metrics"][p], "after": after.report["part_metrics"][p]}
                       for p in targets}}
-    r["edit"] = edit
-    write_metrics_json(out / "report.json", r)
+    after.report["edit"] = edit
+    r = write_assembly(after, out)
+    center, _ = loop_frame(before_poly)
+    radius = CROP_RADII * float(np.linalg.norm(before_poly - center, axis=1).mean())
+    caption = (f"seam {name}: {describe(args['edit'])}; boundary gap to the edited loop "
+               + ", ".join(f"{p} {g * 1000:.2f} mm" for p, g in gaps_after.items()))
+    render_comparison(out / "before_after.png", crop(before.vertices, before.faces, center, radius),
+                      crop(after.vertices, after.faces, center, radius), [before_poly], caption,
+                      views=((0, -90), (0, 0), (25, -60)), size=4.0, row_names=("before: the reconstructions",
+                                                                               "after: the edited seam, both parts refit"),
+                      bottom_loops=[after_poly])
     print(f"  the loop moved by up to {edit['loop_moved_by'] * 1000:.1f} mm; each part's border to the edited loop: "
           + ", ".join(f"{p} {g * 1000:.2f} mm (unrefit: {unmoved[p] * 1000:.2f} mm; before the edit, to the old loop: "
                       f"{gaps_before[p] * 1000:.2f} mm)" for p, g in gaps_after.items()))

@@ -184,17 +184,25 @@ def build_model():
         return anny.create_fullbody_model(triangulate_faces=True)
 
 
-def category_names(categories: list[str], side: str) -> list[str]:
-    """The categories a source config prepares: with ``side: both`` each sided category c is c_R and c_L
-    (unsided ones, heads and torsos, stay one); with R or L the names as given."""
+def _check(categories: list[str], side: str) -> None:
+    """The side and the (unsided) category names a source config may give, else `DataPrepError`."""
     if side not in SIDES:
         raise DataPrepError("anny", f"side must be 'R', 'L' or 'both', got {side!r}")
     unknown = [c for c in categories if c not in CATEGORY_LABELS]
     if unknown:
         raise DataPrepError("anny", f"unknown categories {unknown}; known: {sorted(CATEGORY_LABELS)}")
+
+
+def category_names(categories: list[str], side: str) -> list[str]:
+    """The categories a source config prepares: with ``side: both`` each sided category c is c_R and c_L
+    (unsided ones, heads and torsos, stay one); with R or L the names as given."""
+    _check(categories, side)
     if side != "both":
         return list(categories)
-    return [f"{c}_{s}" if _is_sided(c) else c for c in categories for s in (SIDES[side] if _is_sided(c) else ("",))]
+    names = []
+    for c in categories:
+        names += [f"{c}_{s}" for s in SIDES[side]] if _is_sided(c) else [c]
+    return names
 
 
 def _is_sided(category: str) -> bool:
@@ -220,12 +228,8 @@ def load_anny(
 ) -> list[RawCategory]:
     """Sample, pose and label ``n_meshes`` bodies; one RawCategory per requested category (names as
     :func:`category_names` gives them: ``hands_L`` with ``side: both``)."""
-    if side not in SIDES:
-        raise DataPrepError("anny", f"side must be 'R', 'L' or 'both', got {side!r}")
     split = [_split_name(c, side) for c in categories]
-    unknown = [c for c, _ in split if c not in CATEGORY_LABELS]
-    if unknown:
-        raise DataPrepError("anny", f"unknown categories {unknown}; known: {sorted(CATEGORY_LABELS)}")
+    _check([c for c, _ in split], side)
     model = build_model()
     phenotypes, rotations = sample_parameters(n_meshes, seed, side, phenotype_ranges, pose_scale)
     bad = [b for b in rotations if b not in model.bone_labels]

@@ -14,6 +14,20 @@ import numpy as np
 NORMAL_EPS = 1e-300
 
 
+def compact(F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Drop unreferenced vertices. Returns (new faces, kept original vertex indices in increasing order)."""
+    kept, inverse = np.unique(F, return_inverse=True)
+    return inverse.reshape(F.shape).astype(np.int64), kept.astype(np.int64)
+
+
+def face_components(F: np.ndarray) -> np.ndarray:
+    """Per-face component id (faces connected through shared edges, libigl's facet_components)."""
+    import igl
+
+    _, labels = igl.facet_components(np.ascontiguousarray(F, dtype=np.int64))
+    return np.asarray(labels, dtype=np.int64)
+
+
 def face_cross(vertices: np.ndarray, faces: np.ndarray, dtype=np.float64) -> np.ndarray:
     """(b − a) × (c − a) per face (F, 3): the normal scaled by twice the face's area."""
     tri = np.asarray(vertices, dtype=dtype)[np.asarray(faces)]

@@ -4,5 +4,8 @@ joined along those seams into one surface.
 - `seams.find_seams`: which loop of which part is which loop of another part (shared source vertices), with the
   vertex correspondence and the check that the two parts run along it in opposite directions;
 - `weld.weld_parts`: each part mesh's border zipped onto its seams' shared polylines, so that adjacent parts
-  share the polyline's vertices and the assembled mesh has no gap and no crack along a seam.
+  share the polyline's vertices and the assembled mesh has no gap and no crack along a seam;
+- `assembly.assemble_body`: part runs of one body cleaned, taken to the body's frame, welded and measured;
+- `edit`: one seam edited in the body's frame and handed to both its parts (loops and harmonically deformed
+  targets).
 """

@@ -23,6 +23,8 @@ PART_METRICS = Path("surface") / "metrics.json"
 NORMAL_RADIUS_CELLS = 2.0
 # Points per mesh for the body Chamfer (as the part evaluations' data.eval_samples default).
 BODY_EVAL_SAMPLES = 100_000
+# The body F-score's threshold, in the body's units: 1 cm on Anny (metres).
+BODY_FSCORE_TAU = 0.01
 
 
 class AssemblyError(DeepCurrentsError, ValueError):
@@ -177,11 +179,12 @@ def assemble_body(runs: dict[str, PartRun], eval_samples: int = BODY_EVAL_SAMPLE
     welded mesh's checks (`mesh_report`); the body Chamfer to the source body's same parts, both directions; per
     part, its run's own metrics (prepared units, as its surface/metrics.json) and its scale.
     """
+    from deepcurrents.geometry.mesh_ops import mesh_area
     from deepcurrents.mesh_comparison import compare_meshes
     from deepcurrents.stitching.seams import (
         BODY_PARTS,
         SeamError,
-        prepared_body,
+        body_in_source_frame,
         read_body_parts,
         to_source_frame,
     )
@@ -192,7 +195,7 @@ def assemble_body(runs: dict[str, PartRun], eval_samples: int = BODY_EVAL_SAMPLE
     names = list(runs)
     try:
         arrays = read_body_parts(root, body, names)
-        target_parts, _, seams = prepared_body(root, body, names)
+        target_parts, _, seams = body_in_source_frame(arrays)
         for seam, poly in (edits or {}).items():
             if seam not in seams:
                 raise AssemblyError(f"no seam {seam!r} among these parts; seams: {', '.join(seams)}")
@@ -229,14 +232,13 @@ def assemble_body(runs: dict[str, PartRun], eval_samples: int = BODY_EVAL_SAMPLE
             "normal_angle": angle_summary(recon_angles[seam]),
             "normal_angle_source_body": angle_summary(target_angles[seam]),
         }
-    from deepcurrents.geometry.mesh_ops import mesh_area
     welded_check = mesh_report(welded.vertices, welded.faces)
     report = {
         "body": body, "root": str(root), "parts": names,
         "missing_parts": [c for c in BODY_PARTS if c not in names and (root / c).is_dir()],
         "welded": welded_check, "source_body": mesh_report(*target),
         "body_chamfer": compare_meshes(target[0], target[1], welded.vertices, welded.faces, eval_samples,
-                                       tau=0.01),
+                                       tau=BODY_FSCORE_TAU),
         "seams": seam_rows,
         "cleaning": cleaning,
         "genus": (2 - welded_check["euler_characteristic"]) // 2 if welded_check["watertight"] else None,

@@ -79,24 +79,6 @@ def edited_part_loops(body: dict[str, dict], seam: Seam, polyline: np.ndarray) -
     return out
 
 
-def mesh_part(field, loops: list[np.ndarray], mesh_bounds, mesh) -> tuple[np.ndarray, np.ndarray]:
-    """The surface of ω = ∇f + α_Γ for a part's loops (points (n_i, 3), prepared frame): (vertices (V, 3), faces
-    (F, 3)) oriented like the current (`orient_like_current`). mesh: `MeshSettings`; mesh_bounds: the meshing box
-    (lo, hi). Raises `MeshingError` when the current has no level set in the box."""
-    import torch
-
-    from deepcurrents.evaluation.reconstruction import orient_like_current
-    from deepcurrents.geometry.biot_savart import loops_to_segments
-    from deepcurrents.meshing import extract_surface
-
-    pts = [torch.as_tensor(lp, dtype=torch.float32) for lp in loops]
-    seg = loops_to_segments(pts)
-    surf = extract_surface(field, seg, mesh.resolution, tuple(mesh_bounds), mesh.prune_delta, mesh.trim_outside_boundary,
-                           boundary_vertices=torch.cat(pts), adaptive=mesh.adaptive)
-    v = np.asarray(surf.mesh.vertices, dtype=np.float64)
-    return v, orient_like_current(field, seg, v, np.asarray(surf.mesh.faces, dtype=np.int64))
-
-
 def deformed_part(arrays: dict, loops: list[np.ndarray]) -> np.ndarray:
     """A part's mesh (V, 3), prepared frame, with its loops moved to `loops` (points (n_i, 3), its loop order) and
     the rest following by its harmonic weights: V + W D, D the loops' displacements (W's rows at loop vertices

@@ -119,10 +119,11 @@ def read_body_parts(root, index: int, categories) -> dict[str, dict]:
 def body_seams(root, index: int, categories=PREPARED_PARTS) -> tuple[dict[str, list[np.ndarray]], list[Seam]]:
     """The seam table of body `index` of the prepared categories under `root` (every category is cut from the
     same source bodies, mesh i of each from body i): ({category: its loops as source-vertex indices}, seams)."""
-    return _seams_of(read_body_parts(root, index, categories))
+    return seams_of(read_body_parts(root, index, categories))
 
 
-def _seams_of(body: dict[str, dict]) -> tuple[dict[str, list[np.ndarray]], list[Seam]]:
+def seams_of(body: dict[str, dict]) -> tuple[dict[str, list[np.ndarray]], list[Seam]]:
+    """`body_seams` of parts already read (`read_body_parts`)."""
     loops = {cat: [a["source_vertex_index"][lp] for lp in a["loops"]] for cat, a in body.items()}
     return loops, find_seams(loops)
 
@@ -131,8 +132,12 @@ def prepared_body(root, index: int, categories=PREPARED_PARTS):
     """Body `index` of the prepared categories in its source frame: (parts {category: (vertices (V, 3) float64,
     faces (F, 3))}, seams, {seam name "<a>-<b>": (part a, part b, polyline (n, 3) of the shared loop in part a's
     order)}). A prepared mesh is scale · (source − center) @ rotationᵀ; this undoes it."""
-    body = read_body_parts(root, index, categories)
-    _, seams = _seams_of(body)
+    return body_in_source_frame(read_body_parts(root, index, categories))
+
+
+def body_in_source_frame(body: dict[str, dict]):
+    """`prepared_body` of parts already read (`read_body_parts`)."""
+    _, seams = seams_of(body)
     parts = {cat: (to_source_frame(a["vertices"], a), a["faces"].astype(np.int64)) for cat, a in body.items()}
     polylines = {f"{s.part_a}-{s.part_b}": (s.part_a, s.part_b, parts[s.part_a][0][body[s.part_a]["loops"][s.loop_a]])
                  for s in seams}

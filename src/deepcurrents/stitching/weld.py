@@ -46,9 +46,14 @@ def border_loops(faces: np.ndarray) -> list[np.ndarray]:
     return loops
 
 
+def segment_lengths(points: np.ndarray) -> np.ndarray:
+    """Lengths (n,) of the segments of a closed polyline (n, 3), segment i from vertex i to vertex i + 1."""
+    return np.linalg.norm(np.roll(points, -1, axis=0) - points, axis=1)
+
+
 def _arc_parameter(points: np.ndarray) -> np.ndarray:
     """Normalised cumulative arc length at each vertex of a closed polyline (n,) in [0, 1), starting at 0."""
-    seg = np.linalg.norm(np.roll(points, -1, axis=0) - points, axis=1)
+    seg = segment_lengths(points)
     t = np.concatenate([[0.0], np.cumsum(seg)[:-1]])
     return t / max(float(seg.sum()), 1e-300)
 
@@ -129,7 +134,7 @@ def _same_points(d: np.ndarray, nearest: np.ndarray, poly: np.ndarray) -> np.nda
     m, n = d.shape
     if m != n:
         return None
-    tol = SAME_POINT_TOL * float(np.linalg.norm(np.roll(poly, -1, axis=0) - poly, axis=1).sum())
+    tol = SAME_POINT_TOL * float(segment_lengths(poly).sum())
     if d[np.arange(m), nearest].max() > tol or len(np.unique(nearest)) != m:
         return None
     return nearest
@@ -207,11 +212,10 @@ def weld_parts(parts: dict[str, tuple[np.ndarray, np.ndarray]], seams: dict[str,
         if directions[0] == directions[1]:
             raise WeldError(f"seam {seam}: parts {pa} and {pb} run along it in the same direction (one of them is "
                             "inside out); they cannot join into one oriented surface")
-    v_all, f_all = np.concatenate(verts), remap[np.concatenate(faces)]
-    used_v = np.unique(f_all)  # drop the merged rim vertices
-    index = -np.ones(len(v_all), dtype=np.int64)
-    index[used_v] = np.arange(len(used_v))
-    return WeldedMesh(v_all[used_v], index[f_all], gaps)
+    from deepcurrents.geometry.mesh_ops import compact
+
+    f_all, used = compact(remap[np.concatenate(faces)])  # drop the merged rim vertices
+    return WeldedMesh(np.concatenate(verts)[used], f_all, gaps)
 
 
 def mesh_report(vertices: np.ndarray, faces: np.ndarray) -> dict:
@@ -237,19 +241,15 @@ def mesh_report(vertices: np.ndarray, faces: np.ndarray) -> dict:
 def largest_component(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
     """The largest edge-connected piece of a mesh, unreferenced vertices dropped: (vertices, faces, faces dropped).
     Marching cubes leaves specks of level set around a part (pruned islands); they are no part of its surface."""
-    import trimesh
+    from deepcurrents.geometry.mesh_ops import compact, face_components
 
     f = np.asarray(faces, dtype=np.int64)
     if len(f) == 0:
         return np.asarray(vertices), f, 0
-    mesh = trimesh.Trimesh(vertices, f, process=False)
-    pieces = trimesh.graph.connected_components(mesh.face_adjacency, nodes=np.arange(len(f)))
-    keep = max(pieces, key=len)
-    kept = f[np.sort(keep)]
-    used = np.unique(kept)
-    index = -np.ones(len(vertices), dtype=np.int64)
-    index[used] = np.arange(len(used))
-    return np.asarray(vertices)[used], index[kept], len(f) - len(kept)
+    labels = face_components(f)
+    keep = labels == np.bincount(labels).argmax()
+    kept, used = compact(f[keep])
+    return np.asarray(vertices)[used], kept, int(len(f) - keep.sum())
 
 
 def fill_holes(vertices: np.ndarray, faces: np.ndarray, keep: set[int]) -> tuple[np.ndarray, np.ndarray, list[int]]:
