@@ -541,3 +541,13 @@ def test_surface_hinge_passes_nan_on_and_accepts_no_points():
     assert torch.isfinite(torch.cat([hinge[0, :7], hinge[0, 8:]])).all()
     empty = surface_hinge(field, pts[:, :0], nrm[:, :0], eps[:, :0], margin)
     assert empty.shape == (1, 0)
+
+
+def test_a_prepared_mesh_index_out_of_range_is_one_error_naming_the_range():
+    prepared_or_skip("hands")
+    from deepcurrents.data.prepared import PreparedCategory
+
+    n = len(PreparedCategory(REPO / "data" / "prepared", "hands"))
+    for index in (n, -1):
+        with pytest.raises(ReconstructionDataError, match=rf"data.index={index}: hands under .* has meshes 0..{n - 1}"):
+            load_target(REPO / "data" / "prepared", "hands", index)

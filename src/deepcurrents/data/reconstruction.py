@@ -151,7 +151,10 @@ def load_target(root: str | Path = "data/prepared", category: str | None = "hand
     else:
         from deepcurrents.data.prepared import PreparedCategory
 
-        item = PreparedCategory(root, category)[index]
+        prepared = PreparedCategory(root, category)
+        if not 0 <= index < len(prepared):
+            raise ReconstructionDataError(f"data.index={index}: {category} under {root} has meshes 0..{len(prepared) - 1}")
+        item = prepared[index]
         v, f = item["vertices"].double().numpy(), item["faces"].numpy()
         fn = item["face_normals"].double().numpy()
         loops = [lp.numpy() for lp in item["loops"]]
