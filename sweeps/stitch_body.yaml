@@ -2,9 +2,9 @@
 # (exp stitch_part: recon_hand_fast for a 150 s budget per part), one job per part, then joined by src/assemble.py:
 #   make prep-body
 #   python src/train.py -m --config-dir sweeps --config-name stitch_body data.body=0
-#   python src/assemble.py multirun/stitch_body/body0
+#   python src/assemble.py runs=multirun/stitch_body/body0
 # The jobs run one after another (Hydra's basic launcher); to use both cores, two sweeps over half the parts each
-# with num_threads=1 (hydra.sweeper.params.data.category=heads,torsos,... and a hydra.sweep.subdir per part keeps
+# with num_threads=1 (data.category=heads,torsos,... on the command line overrides the list; the subdir per part keeps
 # them in one folder). Longer parts: budget.train_seconds=1200.
 defaults:
   - train

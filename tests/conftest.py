@@ -5,6 +5,7 @@ from pathlib import Path
 import pytest
 from hydra import compose, initialize_config_dir
 
+import deepcurrents.resolvers  # noqa: F401  (the configs' ${run_group:...} and ${loops_of:...})
 from deepcurrents.cli import canonical_overrides
 
 CONF_DIR = str(Path(__file__).resolve().parents[1] / "conf")

@@ -250,11 +250,37 @@ def test_a_part_is_cleaned_to_its_largest_piece_with_only_its_rims_open():
     f2 = np.concatenate([holed, [[len(v), len(v) + 1, len(v) + 2]]])
     assert len(border_loops(f2)) == 3
     (cv, cf), done = clean_part(v2, f2, [circle(50, 0.0)])
-    assert done == {"faces_dropped": 1, "holes_filled": 1, "largest_hole_vertices": 3}
+    assert done == {"faces_dropped": 1, "holes_filled": 1, "largest_hole_vertices": 3, "flipped_to_follow_loops": False}
     rep = mesh_report(cv, cf)
     assert rep["winding_consistent"] and rep["edge_manifold"] and rep["euler_characteristic"] == 1
     (rim,) = border_loops(cf)
     assert np.allclose(np.linalg.norm(cv[rim][:, :2], axis=1), math.sin(math.pi / 2 - 0.05))  # the cap's last ring
+
+
+def test_a_part_extracted_inside_out_is_turned_over_so_that_its_rim_runs_along_its_loop():
+    """∂Σ = Γ fixes a part's orientation: each cap's loop is the equator run the way its outward rim runs; handed
+    the cap inside out, clean_part turns it back (and leaves the right way round alone), and the two cleaned caps
+    weld into the outward sphere."""
+    from deepcurrents.stitching.assembly import clean_part
+    from deepcurrents.stitching.weld import along
+
+    halves = sphere_halves()
+    equator = circle(50, 0.0)
+    cleaned = {}
+    for name, (v, f) in halves.items():
+        (rim,) = border_loops(f)
+        near = np.linalg.norm(v[rim][:, None] - equator[None], axis=2).argmin(1)
+        loop = equator if along(v[rim], equator, near) > 0 else equator[::-1].copy()
+        for faces, flips in ((f, False), (f[:, ::-1].copy(), True)):
+            (cv, cf), done = clean_part(v, faces, [loop])
+            assert done["flipped_to_follow_loops"] is flips
+            assert {tuple(t) for t in cf.tolist()} == {tuple(t) for t in f.tolist()}  # the outward cap, face by face
+        cleaned[name] = (cv, cf)
+    welded = weld_parts(cleaned, {"equator": ("north", "south", equator)})
+    import trimesh
+
+    assert mesh_report(welded.vertices, welded.faces)["watertight"]
+    assert trimesh.Trimesh(welded.vertices, welded.faces, process=False).volume > 0
 
 
 def test_a_seam_interpolated_towards_another_body_takes_its_shape_not_its_pose():

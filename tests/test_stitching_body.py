@@ -1,6 +1,7 @@
 """A whole prepared body (issue 19): data_prep's body config cuts 14 parts of one Anny body whose 13 seams close it up
 (the seam table per body), and assembling perfect part "reconstructions" (the prepared parts themselves, as runs)
-gives back the body: one closed, manifold, outward surface with χ = 2, no seam gaps and zero Chamfer."""
+gives back the body: one closed, manifold, outward surface with χ = 2, no seam gaps and zero Chamfer. Two bodies
+are prepared, for the stitched shape space: blending them part by part keeps every seam one curve."""
 
 import json
 import subprocess
@@ -13,12 +14,15 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 # A body's parts and the seams that join them: neck, 2 shoulders, 2 elbows, 2 wrists, 2 hips, 2 knees, 2 ankles.
 N_PARTS, N_SEAMS = 14, 13
+# Prepared parts are stored in float32 in frames of their own: taken back to the body's frame (metres), the same
+# source vertex agrees between two parts to about this.
+F32_ROUND_TRIP = 1e-6
 
 
 @pytest.fixture(scope="module")
 def body_root(tmp_path_factory):
     out = tmp_path_factory.mktemp("body")
-    done = subprocess.run([sys.executable, "-m", "data_prep", "--config-name", "body", "source.n_meshes=1",
+    done = subprocess.run([sys.executable, "-m", "data_prep", "--config-name", "body", "source.n_meshes=2",
                            f"out_dir={out}", "progress=false", "contact_sheet_meshes=1"], cwd=ROOT,
                           capture_output=True, text=True, timeout=600, check=False)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
@@ -94,7 +98,7 @@ def test_assembly_refuses_what_it_cannot_assemble_in_one_line(body_root, tmp_pat
         find_part_runs([tmp_path / "empty"])
     fake_runs(body_root, tmp_path / "a", ["heads"])
     fake_runs(body_root, tmp_path / "b", ["heads"])
-    with pytest.raises(AssemblyError, match="two runs of heads"):
+    with pytest.raises(AssemblyError, match="two part runs of heads"):
         find_part_runs([tmp_path / "a", tmp_path / "b"])
     (tmp_path / "a" / "heads" / "surface" / "mesh.ply").unlink()
     with pytest.raises(AssemblyError, match="did not finish"):
@@ -115,10 +119,121 @@ def test_assemble_and_edit_body_scripts_refuse_bad_arguments_in_one_line(body_ro
         (["src/edit_body.py", f"runs={tmp_path / 'runs'}", "seam=forearms_R-hands_R", "shift=1,2"], "three numbers"),
         (["src/edit_body.py", f"runs={tmp_path / 'runs'}", "seam=forearms_R-hands_R", "scale=3"], "out of its box"),
         (["src/edit_body.py", f"runs={tmp_path / 'runs'}", "seam=forearms_R-hands_R", "t=0.5"], "give towards="),
-        (["src/edit_body.py", f"runs={tmp_path / 'runs'}", "seam=forearms_R-hands_R", "towards=0"], "bodies 0..0"),
+        (["src/edit_body.py", f"runs={tmp_path / 'runs'}", "seam=forearms_R-hands_R", "towards=0"], "bodies 0..1"),
     ]
     for argv, expected in cases:
         done = subprocess.run([sys.executable, *argv], cwd=ROOT, capture_output=True, text=True, timeout=300, check=False)
         assert done.returncode != 0 and expected in done.stderr, (argv, done.stderr[-800:])
         assert "Traceback" not in done.stderr and len(done.stderr.strip().splitlines()) == 1, (argv, done.stderr)
     assert not (tmp_path / "runs" / "edit_forearms_R-hands_R").exists()  # nothing written by a refused edit
+
+
+def test_two_bodies_blend_part_by_part_into_frames_and_seams_both_parts_agree_on(body_root):
+    from deepcurrents.stitching.seams import BODY_PARTS, read_body_parts, seams_of, to_prepared_frame
+    from deepcurrents.stitching.space import blended_frame, blended_loops
+
+    A, B = read_body_parts(body_root, 0, BODY_PARTS), read_body_parts(body_root, 1, BODY_PARTS)
+    _, seams = seams_of(A)
+    for name in BODY_PARTS:
+        for t, own in ((0.0, A[name]), (1.0, B[name])):  # the ends are the bodies themselves, in their own frames
+            frame = blended_frame(A[name], B[name], t)
+            for lp, idx in zip(blended_loops(A[name], B[name], t), own["loops"]):
+                assert np.abs(to_prepared_frame(lp, frame) - own["vertices"][idx]).max() < 1e-9
+        half = blended_frame(A[name], B[name], 0.5)
+        R = half["rotation"]
+        assert np.abs(R @ R.T - np.eye(3)).max() < 1e-12 and np.linalg.det(R) > 0  # still a rotation
+        # the geodesic midpoint: as far (in angle) from either end
+        ang = [np.degrees(np.arccos(np.clip((np.trace(R @ np.asarray(E["rotation"]).T) - 1) / 2, -1, 1)))
+               for E in (A[name], B[name])]
+        assert abs(ang[0] - ang[1]) < 1e-6
+    for t in (0.3, 0.5):  # a seam is one curve in both its parts, vertex for vertex (to the parts' float32), at every t
+        loops = {n: blended_loops(A[n], B[n], t) for n in BODY_PARTS}
+        for s in seams:
+            a, b = loops[s.part_a][s.loop_a], loops[s.part_b][s.loop_b]
+            assert np.abs(a[s.correspondence[:, 0]] - b[s.correspondence[:, 1]]).max() < F32_ROUND_TRIP
+        moved = np.abs(loops["hands_R"][0] - blended_loops(A["hands_R"], B["hands_R"], 0.0)[0]).max()
+        assert moved > 1e-3  # the bodies differ: the blend moves the seam
+
+
+TINY_SPACE = ["exp=stitch_space", "debug=tiny", "mesh.resolution=24", "trainer.max_steps=200", "data.num_shapes=2",
+              "data.eval_shapes=[0]", "data.code_usage_pairs=[]", "model.width=32"]
+
+
+@pytest.fixture(scope="module")
+def tiny_spaces(body_root, tmp_path_factory):
+    """Shape spaces of the right wrist's two parts over the two prepared bodies, trained for 200 steps (seconds)."""
+    import torch
+    from conftest import compose_config
+
+    from deepcurrents.training import train
+
+    sweep = tmp_path_factory.mktemp("stitch_space")
+    n = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        for part in ("forearms_R", "hands_R"):
+            train(compose_config([*TINY_SPACE, f"data.root={body_root}", f"data.category={part}"], sweep / part))
+    finally:
+        torch.set_num_threads(n)
+    return sweep
+
+
+def test_a_part_shape_space_takes_its_loop_count_from_the_category(body_root, tmp_path):
+    from conftest import compose_config
+
+    for part, loops in (("hands_R", 1), ("forearms_R", 2), ("torsos", 5)):
+        cfg = compose_config(["exp=stitch_space", f"data.root={body_root}", f"data.category={part}"], tmp_path)
+        assert cfg.data.num_loops == loops and cfg.model.num_loops == loops
+
+
+def test_a_seam_edit_and_a_blend_decode_both_parts_at_the_new_seam(tiny_spaces, tmp_path):
+    from deepcurrents.stitching.space import find_part_spaces
+
+    spaces = find_part_spaces([tiny_spaces])
+    assert sorted(spaces) == ["forearms_R", "hands_R"] and all(s.num_shapes == 2 for s in spaces.values())
+    out = tmp_path / "edit"
+    done = subprocess.run([sys.executable, "src/edit_body.py", f"spaces={tiny_spaces}", "seam=forearms_R-hands_R",
+                           "scale=1.1", "resolution=32", "samples=2000", f"out={out}"], cwd=ROOT,
+                          capture_output=True, text=True, timeout=600, check=False)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    r = json.loads((out / "report.json").read_text())
+    e = r["edit"]
+    assert e["parts_from"] == "shape spaces" and e["refit_seconds"] is None
+    assert set(e["boundary_gap_to_edited_loop"]) == {"forearms_R", "hands_R"}
+    assert e["loop_moved_by"] > 1e-3 and (out / "before_after.png").is_file() and (out / "body.ply").is_file()
+    out = tmp_path / "blend"
+    done = subprocess.run([sys.executable, "src/blend_bodies.py", f"spaces={tiny_spaces}", "steps=3", "resolution=32",
+                           "samples=2000", f"out={out}"], cwd=ROOT, capture_output=True, text=True, timeout=600,
+                          check=False)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    r = json.loads((out / "report.json").read_text())
+    assert [row["t"] for row in r["steps"]] == [0.0, 0.5, 1.0]
+    assert "chamfer_to_source_body" in r["steps"][0] and "chamfer_to_source_body" not in r["steps"][1]
+    assert all(list(row["seams"]) == ["forearms_R-hands_R"] for row in r["steps"])
+    assert (out / "blend.png").is_file() and len(list(out.glob("body_t*.ply"))) == 3
+
+
+def test_the_stitched_space_scripts_refuse_bad_arguments_in_one_line(tiny_spaces, tmp_path):
+    (tmp_path / "taken").mkdir()
+    (tmp_path / "taken" / "x").write_text("keep me")
+    sp = f"spaces={tiny_spaces}"
+    cases = [
+        (["src/edit_body.py", "seam=forearms_R-hands_R"], "runs=<part reconstructions> (refit after the edit) or spaces="),
+        (["src/edit_body.py", sp, f"runs={tiny_spaces}", "seam=forearms_R-hands_R"], "one of the two"),
+        (["src/edit_body.py", sp, "seam=forearms_R-hands_R", "body=2"], "codes for bodies 0..1"),
+        (["src/edit_body.py", sp, "seam=forearms_R-hands_R", "seconds=30"], "not refit"),
+        (["src/edit_body.py", sp, "seam=forearms_R-hands_R", f"out={tmp_path / 'taken'}"], "not empty"),
+        (["src/edit_body.py", f"spaces={tmp_path / 'nowhere'}", "seam=forearms_R-hands_R"], "no such folder"),
+        (["src/edit_body.py", f"spaces={tmp_path}", "seam=forearms_R-hands_R"], "no part shape spaces"),
+        (["src/blend_bodies.py"], "missing spaces"),
+        (["src/blend_bodies.py", sp, "a=1", "b=1"], "two different bodies"),
+        (["src/blend_bodies.py", sp, "steps=1"], "at least 2"),
+        (["src/blend_bodies.py", sp, "b=5"], "b=5: the part shape spaces have codes for bodies 0..1"),
+        (["src/blend_bodies.py", sp, "resolution=-3"], "resolution"),
+        (["src/blend_bodies.py", sp, f"out={tmp_path / 'taken'}"], "not empty"),
+    ]
+    for argv, expected in cases:
+        done = subprocess.run([sys.executable, *argv], cwd=ROOT, capture_output=True, text=True, timeout=300, check=False)
+        assert done.returncode != 0 and expected in done.stderr, (argv, done.stderr[-800:])
+        assert "Traceback" not in done.stderr and len(done.stderr.strip().splitlines()) == 1, (argv, done.stderr)
+    assert (tmp_path / "taken" / "x").read_text() == "keep me"

@@ -10,7 +10,7 @@ import pytorch_lightning as pl
 import torch
 from omegaconf import DictConfig, OmegaConf
 
-import deepcurrents.resolvers  # noqa: F401  (registers ${run_group:...} used by conf/logger/wandb.yaml)
+import deepcurrents.resolvers  # noqa: F401  (registers ${run_group:...} of conf/logger/wandb.yaml, ${loops_of:...})
 from deepcurrents.checkpoint import CheckpointError, check_resume
 from deepcurrents.errors import ConfigError
 from deepcurrents.systems.current_module import CurrentModule

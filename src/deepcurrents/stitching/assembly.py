@@ -77,22 +77,31 @@ def read_part_run(folder: Path) -> PartRun:
                    np.asarray(mesh.faces, dtype=np.int64), (bounds[1] - bounds[0]) / (resolution - 1), metrics)
 
 
-def find_part_runs(paths) -> dict[str, PartRun]:
-    """{part: its run} from run folders or folders of run folders (a multirun's sweep folder), for one body."""
+def read_parts(paths, what: str, make: str, read) -> dict:
+    """{part: read(folder)} for the run folders (with config.yaml) among `paths` or inside them (a multirun's sweep
+    folder), one per part (`read(folder).category`). `AssemblyError` names a missing folder, a part twice, or says
+    that no folder holds a run of `what` and how to `make` them."""
     folders = []
     for p in map(Path, paths):
         if not p.is_dir():
             raise AssemblyError(f"{p}: no such folder")
         folders += [p] if _is_run(p) else sorted(q for q in p.iterdir() if q.is_dir() and _is_run(q))
     if not folders:
-        raise AssemblyError(f"no part runs (folders with config.yaml) in {', '.join(map(str, paths))}; make them "
-                            "with python src/train.py -m --config-dir sweeps --config-name stitch_body data.body=0")
-    runs: dict[str, PartRun] = {}
+        raise AssemblyError(f"no {what} (folders with config.yaml) in {', '.join(map(str, paths))}; make them "
+                            f"with {make}")
+    parts: dict = {}
     for folder in folders:
-        run = read_part_run(folder)
-        if run.category in runs:
-            raise AssemblyError(f"two runs of {run.category}: {runs[run.category].folder} and {folder}; pass one")
-        runs[run.category] = run
+        run = read(folder)
+        if run.category in parts:
+            raise AssemblyError(f"two {what} of {run.category}: {parts[run.category].folder} and {folder}; pass one")
+        parts[run.category] = run
+    return parts
+
+
+def find_part_runs(paths) -> dict[str, PartRun]:
+    """{part: its run} from run folders or folders of run folders (a multirun's sweep folder), for one body."""
+    runs = read_parts(paths, "part runs", "python src/train.py -m --config-dir sweeps --config-name stitch_body "
+                      "data.body=0", read_part_run)
     bodies = {(r.root.resolve(), r.body) for r in runs.values()}
     if len(bodies) > 1:
         raise AssemblyError("the runs fit parts of different bodies: " + ", ".join(
@@ -145,25 +154,63 @@ def seam_normal_angles(parts: dict, seams: dict, radius: dict) -> dict:
 
 
 def clean_part(vertices: np.ndarray, faces: np.ndarray, loops: list[np.ndarray]) -> tuple[tuple, dict]:
-    """A part reconstruction ready to weld: its largest piece, with every border closed but its rims (the border
-    that runs along each of its loops Γ_i, `nearest_border`). Returns ((vertices, faces), what was done)."""
-    from deepcurrents.stitching.weld import border_loops, fill_holes, largest_component, nearest_border
+    """A part reconstruction ready to weld: its largest piece, oriented so that its rims run along its loops, with
+    every border closed but its rims (the border that runs along each of its loops Γ_i, `nearest_border`).
+    Returns ((vertices, faces), what was done)."""
+    from deepcurrents.stitching.weld import along, border_loops, fill_holes, largest_component, nearest_border
 
     v, f, dropped = largest_component(vertices, faces)
     borders = border_loops(f)
-    rims = set()
+    rims, follows = set(), 0.0
     for lp in loops:
         if borders:
-            rims.add(nearest_border([np.linalg.norm(v[b][:, None] - lp[None], axis=2) for b in borders]))
+            dists = [np.linalg.norm(v[b][:, None] - lp[None], axis=2) for b in borders]
+            k = nearest_border(dists)
+            rims.add(k)
+            follows += along(v[borders[k]], lp, dists[k].argmin(1))
+    flipped = follows < 0
+    if flipped:  # ∂Σ = Γ: a part's rims run along its loops (as every prepared part's do); an extraction the other
+        f = f[:, ::-1].copy()  # way round was oriented by a current too weak to tell (a short run): turn it over
     v, f, filled = fill_holes(v, f, rims)
     return (v, f), {"faces_dropped": int(dropped), "holes_filled": len(filled),
-                    "largest_hole_vertices": int(max(filled, default=0))}
+                    "largest_hole_vertices": int(max(filled, default=0)), "flipped_to_follow_loops": bool(flipped)}
 
 
 def angle_summary(angles: np.ndarray) -> dict:
     """Median, 90th percentile and largest of a seam's angles (degrees)."""
     return {"median_deg": float(np.median(angles)), "p90_deg": float(np.percentile(angles, 90)),
             "max_deg": float(angles.max())}
+
+
+def join_parts(parts: dict, loops: dict, seams: dict, spacing: dict):
+    """Clean every part (`clean_part`), weld them along the seams and measure each seam before welding.
+
+    parts: {part: (vertices, faces)} in the source frame; loops: {part: its loops (n_i, 3), source frame};
+    seams: {seam: (part a, part b, polyline (n, 3))}; spacing: {part: its extraction's grid spacing, source units}.
+    Returns (the `WeldedMesh`, {part: its cleaning}, {seam: its parts, gaps before welding beside the grid
+    spacing, and the normal angles across it}).
+    """
+    from deepcurrents.stitching.weld import WeldError, weld_parts
+
+    recon, cleaning = {}, {}
+    for n, (v, f) in parts.items():
+        recon[n], cleaning[n] = clean_part(v, f, loops[n])
+    try:
+        welded = weld_parts(recon, seams)
+    except WeldError as err:
+        raise AssemblyError(str(err)) from None
+    angles = seam_normal_angles(recon, seams, {n: NORMAL_RADIUS_CELLS * s for n, s in spacing.items()})
+    rows = {}
+    for seam, (pa, pb, poly) in seams.items():
+        gaps = welded.seam_gaps[seam]
+        rows[seam] = {
+            "parts": [pa, pb], "vertices": len(poly),
+            "gap_before_welding": {p: gaps[p] for p in (pa, pb)},
+            "grid_spacing": {p: spacing[p] for p in (pa, pb)},
+            "gap_within_grid_spacing": bool(all(gaps[p] <= spacing[p] for p in (pa, pb))),
+            "normal_angle": angle_summary(angles[seam]),
+        }
+    return welded, cleaning, rows
 
 
 def assemble_body(runs: dict[str, PartRun], eval_samples: int = BODY_EVAL_SAMPLES, edits: dict | None = None,
@@ -207,31 +254,20 @@ def assemble_body(runs: dict[str, PartRun], eval_samples: int = BODY_EVAL_SAMPLE
                             "python -m data_prep --config-name body") from None
     except SeamError as err:
         raise AssemblyError(f"{root}: body {body}: {err}") from None
-    recon, cleaning = {}, {}
+    recon, loops = {}, {}
     for n, r in runs.items():
-        v = to_source_frame(r.vertices, arrays[n])
-        loops = [to_source_frame(arrays[n]["vertices"][lp], arrays[n]) for lp in arrays[n]["loops"]]
-        recon[n], cleaning[n] = clean_part(v, r.faces, loops)
+        recon[n] = (to_source_frame(r.vertices, arrays[n]), r.faces)
+        loops[n] = [to_source_frame(arrays[n]["vertices"][lp], arrays[n]) for lp in arrays[n]["loops"]]
     spacing = {n: r.grid_spacing / float(arrays[n]["scale"]) for n, r in runs.items()}
+    welded, cleaning, seam_rows = join_parts(recon, loops, seams, spacing)
     try:
-        welded = weld_parts(recon, seams)
         target_welded = weld_parts(target_parts, seams)
         target = (target_welded.vertices, target_welded.faces)
     except WeldError as err:
         raise AssemblyError(str(err)) from None
-    recon_angles = seam_normal_angles(recon, seams, {n: NORMAL_RADIUS_CELLS * s for n, s in spacing.items()})
     target_angles = seam_normal_angles(target_parts, seams, {n: NORMAL_RADIUS_CELLS * s for n, s in spacing.items()})
-    seam_rows = {}
-    for seam, (pa, pb, poly) in seams.items():
-        gaps = welded.seam_gaps[seam]
-        seam_rows[seam] = {
-            "parts": [pa, pb], "vertices": len(poly),
-            "gap_before_welding": {p: gaps[p] for p in (pa, pb)},
-            "grid_spacing": {p: spacing[p] for p in (pa, pb)},
-            "gap_within_grid_spacing": bool(all(gaps[p] <= spacing[p] for p in (pa, pb))),
-            "normal_angle": angle_summary(recon_angles[seam]),
-            "normal_angle_source_body": angle_summary(target_angles[seam]),
-        }
+    for seam, row in seam_rows.items():
+        row["normal_angle_source_body"] = angle_summary(target_angles[seam])
     welded_check = mesh_report(welded.vertices, welded.faces)
     report = {
         "body": body, "root": str(root), "parts": names,

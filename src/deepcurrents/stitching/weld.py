@@ -140,6 +140,14 @@ def _same_points(d: np.ndarray, nearest: np.ndarray, poly: np.ndarray) -> np.nda
     return nearest
 
 
+def along(rim_points: np.ndarray, polyline: np.ndarray, near: np.ndarray) -> float:
+    """How much a rim (m, 3) runs like a closed polyline (n, 3): Σ over rim edges of the rim's tangent · the
+    polyline's tangent at the rim vertex's nearest polyline vertex `near` (m,); > 0 the same way, < 0 against."""
+    tangent_r = np.roll(rim_points, -1, axis=0) - rim_points
+    tangent_p = np.roll(polyline, -1, axis=0)[near] - polyline[near]
+    return float((tangent_r * tangent_p).sum())
+
+
 def nearest_border(distances: list[np.ndarray]) -> int:
     """Which border runs along a polyline, from each border's vertex distances to the polyline's vertices (m_k, n):
     the one with the smallest mean distance both ways (border → polyline and polyline → border), so that a speck
@@ -194,11 +202,8 @@ def weld_parts(parts: dict[str, tuple[np.ndarray, np.ndarray]], seams: dict[str,
             used[part, k] = seam
             rim = borders[part][k]
             rim_pts = v[rim]
-            # does the polyline run like the rim? compare their tangents at the rim's nearest polyline points
             near = dists[k].argmin(1)
-            tangent_r = np.roll(rim_pts, -1, axis=0) - rim_pts
-            tangent_p = np.roll(poly, -1, axis=0)[near] - poly[near]
-            forward = float((tangent_r * tangent_p).sum()) >= 0
+            forward = along(rim_pts, poly, near) >= 0
             directions.append(forward)
             order = np.arange(len(poly)) if forward else np.arange(len(poly))[::-1]
             gaps[seam][part] = loop_gap(rim_pts, poly)
