@@ -12,7 +12,9 @@ a (0), b (1): the two bodies, steps (5: values of t, both ends included), resolu
 axis), out (<first spaces folder>/blend_<a>_<b>), samples (100000: points per mesh for the end bodies' Chamfer).
 Writes blend.png (one column per t, front above side), body_t<t>.ply for every t and report.json: per t the
 welded mesh's checks and per seam the gaps before welding beside the grid spacing and the normal angles; at
-t = 0 and 1 the Chamfer to the source bodies a and b.
+t = 0 and 1 the Chamfer to the source bodies a and b. A t whose parts cannot be welded (a part decoded too coarsely,
+e.g. two of its openings run together) is said in the report and the log, its parts written unwelded as
+parts_t<t>.ply and drawn as decoded; the other steps go on.
 """
 
 import sys
@@ -40,6 +42,15 @@ def parse(argv: list[str]) -> dict:
     if args.get("steps", DEFAULT_STEPS) < 2:
         raise ConfigError(f"steps={args['steps']}: at least 2 (both ends)")
     return args
+
+
+def unwelded(parts: dict) -> tuple:
+    """The parts {name: (vertices, faces)} as one mesh, side by side and not joined: (vertices, faces)."""
+    import numpy as np
+
+    offsets = np.cumsum([0] + [len(v) for v, _ in parts.values()])
+    return (np.concatenate([v for v, _ in parts.values()]),
+            np.concatenate([f + o for (_, f), o in zip(parts.values(), offsets)]))
 
 
 def render_strip(path: Path, bodies: list, seams: list, titles: list[str], caption: str) -> Path:
@@ -70,7 +81,7 @@ def blend(argv: list[str]) -> dict:
 
     from deepcurrents.errors import ConfigError
     from deepcurrents.mesh_comparison import compare_meshes
-    from deepcurrents.stitching.assembly import BODY_FSCORE_TAU, join_parts
+    from deepcurrents.stitching.assembly import BODY_FSCORE_TAU, AssemblyError, join_parts
     from deepcurrents.stitching.seams import prepared_body
     from deepcurrents.stitching.space import (
         DEFAULT_DECODE_RESOLUTION,
@@ -104,7 +115,17 @@ def blend(argv: list[str]) -> dict:
     for t in np.linspace(0.0, 1.0, steps):
         t = float(t)
         parts, loops, polylines, spacing = blended_body(spaces, a, b, t, resolution)
-        welded, cleaning, seam_rows = join_parts(parts, loops, polylines, spacing)
+        try:
+            welded, cleaning, seam_rows = join_parts(parts, loops, polylines, spacing)
+        except AssemblyError as err:  # a part too coarse to weld (two openings run together): said, drawn unwelded
+            v, f = unwelded(parts)
+            rows.append({"t": t, "welded": None, "error": str(err)})
+            bodies.append((v, f))
+            seam_polys.append([poly for _, _, poly in polylines.values()])
+            titles.append(f"t = {t:.2f}: not welded")
+            export_mesh_atomic(trimesh.Trimesh(v, f, process=False), out / f"parts_t{t:.2f}.ply")
+            print(f"  t={t:.2f}: not welded ({err}); its parts drawn as decoded")
+            continue
         check = mesh_report(welded.vertices, welded.faces)
         row = {"t": t, "welded": check, "seams": seam_rows, "cleaning": cleaning,
                "worst_gap_to_grid": max(max(s["gap_before_welding"][p] / s["grid_spacing"][p] for p in s["parts"])
@@ -124,7 +145,9 @@ def blend(argv: list[str]) -> dict:
               + (f"; Chamfer to body {end} {row['chamfer_to_source_body']['chamfer_target_to_recon'] * 1000:.1f} / "
                  f"{row['chamfer_to_source_body']['chamfer_recon_to_target'] * 1000:.1f} mm"
                  if "chamfer_to_source_body" in row else ""))
+    failed = [row["t"] for row in rows if row["welded"] is None]
     report = {"a": a, "b": b, "root": str(root), "parts": list(spaces), "resolution": resolution,
+              "not_welded_at": failed,
               "spaces": {n: str(s.folder) for n, s in spaces.items()}, "steps": rows}
     render_strip(out / "blend.png", bodies, seam_polys, titles,
                  f"bodies {a} → {b} part by part: codes and seams blended, {len(spaces)} part shape spaces, no refit")

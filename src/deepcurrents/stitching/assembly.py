@@ -78,8 +78,8 @@ def read_part_run(folder: Path) -> PartRun:
 
 
 def read_parts(paths, what: str, make: str, read) -> dict:
-    """{part: read(folder)} for the run folders (with config.yaml) among `paths` or inside them (a multirun's sweep
-    folder), one per part (`read(folder).category`). `AssemblyError` names a missing folder, a part twice, or says
+    """{part: read(folder)}, by part name, for the run folders (with config.yaml) among `paths` or inside them (a
+    multirun's sweep folder), one per part (`read(folder).category`). `AssemblyError` names a missing folder, a part twice, or says
     that no folder holds a run of `what` and how to `make` them."""
     folders = []
     for p in map(Path, paths):
@@ -95,7 +95,7 @@ def read_parts(paths, what: str, make: str, read) -> dict:
         if run.category in parts:
             raise AssemblyError(f"two {what} of {run.category}: {parts[run.category].folder} and {folder}; pass one")
         parts[run.category] = run
-    return parts
+    return dict(sorted(parts.items()))  # one order whatever order the folders came in: seams are named alike
 
 
 def find_part_runs(paths) -> dict[str, PartRun]:
