@@ -119,32 +119,31 @@ def blend(argv: list[str]) -> dict:
             welded, cleaning, seam_rows = join_parts(parts, loops, polylines, spacing)
         except AssemblyError as err:  # a part too coarse to weld (two openings run together): said, drawn unwelded
             v, f = unwelded(parts)
-            rows.append({"t": t, "welded": None, "error": str(err)})
-            bodies.append((v, f))
-            seam_polys.append([poly for _, _, poly in polylines.values()])
-            titles.append(f"t = {t:.2f}: not welded")
-            export_mesh_atomic(trimesh.Trimesh(v, f, process=False), out / f"parts_t{t:.2f}.ply")
-            print(f"  t={t:.2f}: not welded ({err}); its parts drawn as decoded")
-            continue
-        check = mesh_report(welded.vertices, welded.faces)
-        row = {"t": t, "welded": check, "seams": seam_rows, "cleaning": cleaning,
-               "worst_gap_to_grid": max(max(s["gap_before_welding"][p] / s["grid_spacing"][p] for p in s["parts"])
-                                        for s in seam_rows.values())}
-        if t in (0.0, 1.0):
-            end = a if t == 0.0 else b
-            row["chamfer_to_source_body"] = compare_meshes(*sources[end], welded.vertices, welded.faces,
-                                                           args.get("samples", 100_000), tau=BODY_FSCORE_TAU)
-        export_mesh_atomic(trimesh.Trimesh(welded.vertices, welded.faces, process=False), out / f"body_t{t:.2f}.ply")
+            row, title, ply = {"t": t, "welded": None, "error": str(err)}, f"t = {t:.2f}: not welded", "parts"
+            line = f"not welded ({err}); its parts drawn as decoded"
+        else:
+            v, f = welded.vertices, welded.faces
+            check = mesh_report(v, f)
+            row = {"t": t, "welded": check, "seams": seam_rows, "cleaning": cleaning,
+                   "worst_gap_to_grid": max(max(s["gap_before_welding"][p] / s["grid_spacing"][p] for p in s["parts"])
+                                            for s in seam_rows.values())}
+            title = (f"t = {t:.2f}: {'watertight' if check['watertight'] else 'open'}, χ = "
+                     f"{check['euler_characteristic']}")
+            ply = "body"
+            line = (f"{check['faces']} faces, watertight {check['watertight']}, χ {check['euler_characteristic']}; "
+                    f"worst seam gap {row['worst_gap_to_grid']:.2f} grid spacings")
+            if t in (0.0, 1.0):
+                end = a if t == 0.0 else b
+                ch = compare_meshes(*sources[end], v, f, args.get("samples", 100_000), tau=BODY_FSCORE_TAU)
+                row["chamfer_to_source_body"] = ch
+                line += (f"; Chamfer to body {end} {ch['chamfer_target_to_recon'] * 1000:.1f} / "
+                         f"{ch['chamfer_recon_to_target'] * 1000:.1f} mm")
+        export_mesh_atomic(trimesh.Trimesh(v, f, process=False), out / f"{ply}_t{t:.2f}.ply")
         rows.append(row)
-        bodies.append((welded.vertices, welded.faces))
+        bodies.append((v, f))
         seam_polys.append([poly for _, _, poly in polylines.values()])
-        titles.append(f"t = {t:.2f}: {'watertight' if check['watertight'] else 'open'}, χ = "
-                      f"{check['euler_characteristic']}")
-        print(f"  t={t:.2f}: {check['faces']} faces, watertight {check['watertight']}, χ {check['euler_characteristic']}"
-              f"; worst seam gap {row['worst_gap_to_grid']:.2f} grid spacings"
-              + (f"; Chamfer to body {end} {row['chamfer_to_source_body']['chamfer_target_to_recon'] * 1000:.1f} / "
-                 f"{row['chamfer_to_source_body']['chamfer_recon_to_target'] * 1000:.1f} mm"
-                 if "chamfer_to_source_body" in row else ""))
+        titles.append(title)
+        print(f"  t={t:.2f}: {line}")
     failed = [row["t"] for row in rows if row["welded"] is None]
     report = {"a": a, "b": b, "root": str(root), "parts": list(spaces), "resolution": resolution,
               "not_welded_at": failed,

@@ -13,12 +13,12 @@ their encoders read the loops, so body `body` is decoded from its codes at the e
 (`deepcurrents.stitching.space`).
 
 Options (key=value): runs (the body's part runs, as for src/assemble.py) or spaces (the part shape spaces, a
-folder of runs; then body (0) names the body and resolution (96) the decoding grid), seam (required: "<part a>-<part
+folder of runs; then body (0) names the body and resolution (128) the decoding grid), seam (required: "<part a>-<part
 b>", e.g. forearms_R-hands_R; a wrong name lists them), scale (1.0), turn (0: degrees about the seam's normal),
 tilt (0: degrees), shift (0,0,0: body units, metres for Anny), towards (another body of the same prepared root: the
 seam first takes a share t of the shape of that body's same seam, aligned rigidly onto this one), t (1.0, with
-towards), seconds (60: refit training per part), out (<first runs folder>/edit_<seam>), samples (100000: points per
-mesh for the body Chamfer).
+towards), seconds (60: refit training per part, runs= only), out (<first runs folder>/edit_<seam>, or <first spaces
+folder>/edit_body<body>_<seam>), samples (100000: points per mesh for the body Chamfer).
 Writes <out>/<part>/ (each refit run), target_<part>.ply (the deformed targets), before_after.png (the two parts
 around the seam, before above after), body.ply and body.png (the edited body), report.json.
 """
@@ -30,8 +30,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives be
 
 from deepcurrents.cli import parse_key_values, run_script
 
-KEYS = {"runs": "text", "spaces": "text", "body": "index", "resolution": "resolution", "seam": "text", "scale": "rate", "turn": "numbers", "tilt": "numbers", "shift": "numbers",
-        "towards": "index", "t": "length", "seconds": "rate", "out": "text", "samples": "count"}
+KEYS = {"runs": "text", "spaces": "text", "body": "index", "resolution": "resolution", "seam": "text", "scale": "rate",
+        "turn": "numbers", "tilt": "numbers", "shift": "numbers", "towards": "index", "t": "length", "seconds": "rate",
+        "out": "text", "samples": "count"}
 DEFAULT_REFIT_SECONDS = 60.0
 # The before/after picture shows the body within this many seam radii of the seam's centroid.
 CROP_RADII = 5.0
@@ -202,15 +203,14 @@ def edit_body(argv: list[str]) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     for p, v in targets.items():
         export_mesh_atomic(trimesh.Trimesh(v, body[p]["faces"], process=False), out / f"target_{p}.ply")
-    if spaces is not None:
-        print(f"decoding body {index} from {len(spaces)} part shape spaces at {resolution}³")
-        runs = decoded_runs(spaces, index, resolution=resolution)
     if spaces is None:
         seconds = args.get("seconds", DEFAULT_REFIT_SECONDS)
         print(f"seam {name}: {describe(edit)}; refitting {seam.part_a} and {seam.part_b} for {seconds:g} s each -> {out}")
         edited_runs = {**runs, **refit_parts(runs, targets, out, seconds)}
     else:
         seconds = None
+        print(f"decoding body {index} from {len(spaces)} part shape spaces at {resolution}³")
+        runs = decoded_runs(spaces, index, resolution=resolution)
         print(f"seam {name}: {describe(edit)}; decoding {seam.part_a} and {seam.part_b} at the edited seam -> {out}")
         edited_runs = {**runs, **decoded_runs({p: spaces[p] for p in targets}, index, loops, resolution)}
     after = assemble_body(edited_runs, args.get("samples", 100_000), edits={name: after_poly}, targets=targets)

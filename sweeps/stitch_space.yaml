@@ -3,7 +3,7 @@
 # loops, which are the seams. Then decode bodies from it with no refit:
 #   make prep-body
 #   python src/train.py -m --config-dir sweeps --config-name stitch_space
-#   python src/edit_body.py spaces=multirun/stitch_space seam=forearms_R-hands_R scale=1.3
+#   python src/edit_body.py spaces=multirun/stitch_space seam=forearms_R-hands_R scale=1.25
 #   python src/blend_bodies.py spaces=multirun/stitch_space a=0 b=1
 # The jobs run one after another (Hydra's basic launcher), one thread each; to use both cores run two sweeps over
 # half the parts each (data.category=heads,torsos,... on the command line; the subdir per part keeps them in one

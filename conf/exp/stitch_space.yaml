@@ -3,8 +3,8 @@
 # that file) over the same part of every prepared body in data/body (make prep-body), its boundary encoders reading
 # the part's loops, which are the seams it shares with its neighbours. One code per body, no held-out shapes. The
 # loop count comes from the category's manifest, so one sweep runs parts with 1, 2 and 5 loops
-# (sweeps/stitch_space.yaml). Then src/stitch_space.py edits a seam or interpolates two bodies part by part,
-# decoding each part at the new loops with no refit.
+# (sweeps/stitch_space.yaml). Then src/edit_body.py spaces=... edits a seam and src/blend_bodies.py interpolates two
+# bodies part by part, decoding each part at the new loops with no refit.
 defaults:
   - hands_fast
   - _self_

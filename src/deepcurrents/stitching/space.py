@@ -109,19 +109,24 @@ def blended_loops(a: dict, b: dict, t: float) -> list[np.ndarray]:
     return out
 
 
-def decode_part(space: PartSpace, code, loops: list[np.ndarray], resolution: int) -> tuple[np.ndarray, np.ndarray]:
-    """The part decoded from `code` (latent_dim,) at `loops` [(n_i, 3), prepared frame]: (vertices, faces) in the
-    prepared frame, oriented along −ω; empty arrays when the current has no surface in the box."""
+def decode_part(space: PartSpace, code, loops: list[np.ndarray], resolution: int, what: str
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """The part decoded from `code` (latent_dim,) at `loops` [(n_i, 3), prepared frame], meshed with the run's own
+    `mesh:` settings at `resolution`: (vertices, faces) in the prepared frame, oriented along −ω. `AssemblyError`
+    when the current has no surface in the box (`what` says which code and loops, e.g. "for body 0")."""
     import torch
 
+    from deepcurrents.evaluation.settings import MeshSettings
     from deepcurrents.evaluation.shape_space import decode_surface
-    from deepcurrents.meshing import PAPER_PRUNE_DELTA
 
     cfg = space.cfg
-    prune = float(cfg.get("mesh", {}).get("prune_delta", PAPER_PRUNE_DELTA))
+    mesh = MeshSettings.from_config(cfg.get("mesh"))
     with torch.no_grad():
         v, f, _, _ = decode_surface(space.field, torch.as_tensor(code), [torch.as_tensor(lp) for lp in loops],
-                                    list(cfg.data.mesh_bounds), resolution, prune)
+                                    list(cfg.data.mesh_bounds), resolution, mesh.prune_delta,
+                                    mesh.trim_outside_boundary, mesh.adaptive)
+    if not len(f):
+        raise AssemblyError(f"{space.category}: its shape space decodes no surface {what}; train it longer")
     return np.asarray(v, np.float64), np.asarray(f, np.int64)
 
 
@@ -149,9 +154,7 @@ def decoded_runs(spaces: dict[str, PartSpace], body: int, part_loops: dict[str, 
     for name, space in spaces.items():
         a = arrays[name]
         loops = (part_loops or {}).get(name) or [np.asarray(a["vertices"], np.float64)[lp] for lp in a["loops"]]
-        v, f = decode_part(space, code_of(space, body), loops, resolution)
-        if not len(f):
-            raise AssemblyError(f"{name}: its shape space decodes no surface for body {body}; train it longer")
+        v, f = decode_part(space, code_of(space, body), loops, resolution, f"for body {body}")
         runs[name] = PartRun(space.folder, name, body, root, v, f, grid_spacing(space, resolution))
     return runs
 
@@ -173,10 +176,7 @@ def blended_body(spaces: dict[str, PartSpace], body_a: int, body_b: int, t: floa
         source_loops[name] = blended_loops(A[name], B[name], t)
         loops = [to_prepared_frame(lp, frame) for lp in source_loops[name]]
         code = (1 - t) * code_of(space, body_a) + t * code_of(space, body_b)
-        v, f = decode_part(space, code, loops, resolution)
-        if not len(f):
-            raise AssemblyError(f"{name}: its shape space decodes no surface between bodies {body_a} and {body_b} "
-                                f"at t={t:g}; train it longer")
+        v, f = decode_part(space, code, loops, resolution, f"between bodies {body_a} and {body_b} at t={t:g}")
         parts[name] = (to_source_frame(v, frame), f)
         spacing[name] = grid_spacing(space, resolution) / frame["scale"]
     _, seams = seams_of(A)
