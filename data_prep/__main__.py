@@ -52,6 +52,8 @@ def category_configs(cfg: DictConfig) -> dict[str, dict]:
             raise DataPrepError(f"source {src['name']}", f"unknown categories {unknown}; it has {names}")
         names = [c for c in names if c in cfg.categories]
     common = {k: v for k, v in src.items() if k not in ("categories", "components")}
+    if common.get("seam_cut") == "quads":
+        del common["seam_cut"]  # the default, as before the option existed: outputs prepared then stay up to date
     common["fit_half_extent"] = FIT_HALF_EXTENT
     common["contact_sheet_meshes"] = int(cfg.contact_sheet_meshes)
     common["laplacian"] = str(cfg.laplacian)
@@ -96,6 +98,7 @@ def load_source(cfg: DictConfig, names: list[str]):
                 pose_scale=float(src.pose_scale),
                 batch_size=int(src.batch_size),
                 progress=bar.update,
+                seam_cut=str(src.get("seam_cut", "quads")),
             )
         log.info("anny: %d bodies in %.1f s", int(src.n_meshes), time.time() - t)
         return raws

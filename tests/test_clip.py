@@ -1,9 +1,9 @@
-"""Clipping a mesh by a scalar field: exact areas on a plane, orientation and connectivity kept."""
+"""Clipping and splitting a mesh by a scalar field: exact areas on a plane, orientation and connectivity kept."""
 
 import numpy as np
 import trimesh
 
-from deepcurrents.geometry.clip import clip_mesh
+from deepcurrents.geometry.clip import clip_mesh, split_mesh
 
 
 def _grid(n=40):
@@ -94,3 +94,40 @@ def test_adaptive_grid_equals_the_dense_grid_near_the_level_and_gives_the_same_m
     va, fa, _, _ = marching_cubes(adaptive, level)
     np.testing.assert_allclose(va, vd, atol=1e-5)
     np.testing.assert_array_equal(fa, fd)
+
+
+def _is_conforming(f):
+    """Every undirected edge of the (open, planar) mesh is used by at most two faces, once in each direction when
+    by two: no T-junction or crack along a cut."""
+    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    directed = {tuple(x) for x in e.tolist()}
+    und, counts = np.unique(np.sort(e, 1), axis=0, return_counts=True)
+    interior = und[counts == 2]
+    return counts.max() <= 2 and all((i, j) in directed and (j, i) in directed for i, j in interior.tolist())
+
+
+def test_split_keeps_both_sides_exactly_and_conforming_through_a_vertex_on_the_cut():
+    v, f = _grid(11)  # spacing 0.2: the line x = 0.2 passes through grid vertices, x + 0.3 y = 0.05 crosses edges
+    cases = [(lambda p: p[:, 0] - 0.2, 0.8 * 2), (lambda p: p[:, 0] + 0.3 * p[:, 1] - 0.05, 2 * (1 - 0.05))]
+    for field, area_pos in cases:  # area_pos: the area of {g > 0} in [-1, 1]²
+        g = field(v)
+        g[np.abs(g) < 1e-12] = 0.0  # grid vertices on x = 0.2 up to rounding: on the cut (split_mesh's contract)
+        sv, sf, parent, side, _ = split_mesh(v, f, g)
+        mesh = trimesh.Trimesh(sv, sf, process=False)
+        assert np.array_equal(sv[: len(v)], v) and np.allclose(field(sv[len(v):]), 0, atol=1e-12)  # cuts on g = 0
+        assert abs(mesh.area_faces.sum() - 4.0) < 1e-12  # the same surface, cut up
+        assert abs(mesh.area_faces[side > 0].sum() - area_pos) < 1e-12
+        assert (np.sign(field(mesh.triangles_center)) == side).all()  # every face lies on the side it says
+        assert (mesh.face_normals[:, 2] > 0).all() and mesh.area_faces.min() > 1e-6  # oriented, no degenerate face
+        assert _is_conforming(sf)
+        assert parent.min() >= 0 and parent.max() < len(f)
+
+
+def test_split_cuts_several_meshes_that_share_faces_at_the_same_edge_parameters():
+    v, f = _grid(7)
+    g = v[:, 0] - 0.13 * v[:, 1] + 0.01
+    A = np.array([[1.5, 0.2, 0.0], [-0.1, 0.8, 0.3], [0.0, 0.4, 1.1]])
+    stacked = np.stack([v, v @ A.T + [1.0, -2.0, 0.5]])  # a second mesh: an affine image of the first
+    sv, _, _, _, _ = split_mesh(stacked, f, g, vertex_axis=1)
+    assert sv.shape[:2] == (2, len(sv[0])) and sv.shape[1] > len(v)
+    assert np.allclose(sv[1], sv[0] @ A.T + [1.0, -2.0, 0.5], atol=1e-12)  # interpolation commutes with affine maps

@@ -17,6 +17,9 @@ N_PARTS, N_SEAMS = 14, 13
 # Prepared parts are stored in float32 in frames of their own: taken back to the body's frame (metres), the same
 # source vertex agrees between two parts to about this.
 F32_ROUND_TRIP = 1e-6
+# The mean edge length around Anny's bone seams is 12-24 mm (hips the longest): a snapped vertex is within
+# SNAP of that from the plane.
+ANNY_SEAM_EDGE = 0.025
 
 
 @pytest.fixture(scope="module")
@@ -51,6 +54,18 @@ def test_a_body_is_fourteen_parts_joined_by_thirteen_seams_that_close_it(body_ro
     import trimesh
 
     assert trimesh.Trimesh(welded.vertices, welded.faces, process=False).volume > 0  # outward
+
+
+def test_the_bone_seams_are_cut_along_planes_not_along_the_quads(body_root):
+    """Shoulders, elbows, hips and knees (seam_cut: plane): on Anny's rest body each border is shorter than the quad
+    staircase it replaces (which is 14-24 % longer than its plane's section) and within a snap of its plane."""
+    from data_prep.seam_cut import SNAP
+
+    cuts = json.loads((body_root / "torsos" / "manifest.json").read_text())["source_info"]["seam_cuts"]
+    assert len(cuts) == 8  # 4 bone seams per side
+    for c in cuts:
+        assert c["new_length"] < 0.9 * c["old_length"], c
+        assert c["new_off_plane"] < c["old_off_plane"] / 3 and c["new_off_plane"] < SNAP * ANNY_SEAM_EDGE, c
 
 
 def fake_runs(root: Path, runs_dir: Path, parts) -> None:

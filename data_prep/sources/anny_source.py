@@ -48,6 +48,11 @@ BONE_GROUPS = [
     ("shin.{s}", r"(lowerleg0\d|foot)\.{s}"),
 ]
 
+# Borders between bone groups (the only labels that follow the quads; texture labels meet in planar loops):
+# ``seam_cut: plane`` cuts each along its plane (data_prep.seam_cut). "{s}": every prepared side.
+BONE_SEAMS = [("torso", "arm.{s}"), ("arm.{s}", "forearm.{s}"), ("torso", "thigh.{s}"), ("thigh.{s}", "shin.{s}")]
+SEAM_CUTS = ("quads", "plane")
+
 # Contact sheet view direction per category (Anny's front faces -y; None: the part's thinnest side).
 CATEGORY_VIEWS = {"heads": (0.6, 1.0, 0.0), "torsos": (0.0, 1.0, 0.0)}
 
@@ -225,11 +230,17 @@ def load_anny(
     pose_scale: float,
     batch_size: int,
     progress=None,
+    seam_cut: str = "quads",
 ) -> list[RawCategory]:
     """Sample, pose and label ``n_meshes`` bodies; one RawCategory per requested category (names as
-    :func:`category_names` gives them: ``hands_L`` with ``side: both``)."""
+    :func:`category_names` gives them: ``hands_L`` with ``side: both``).
+
+    ``seam_cut``: ``quads`` keeps the bone-group borders on Anny's quad edges; ``plane`` cuts each along the
+    plane fit to it on the rest body (data_prep.seam_cut), the same cut on every body."""
     split = [_split_name(c, side) for c in categories]
     _check([c for c, _ in split], side)
+    if seam_cut not in SEAM_CUTS:
+        raise DataPrepError("anny", f"seam_cut must be one of {list(SEAM_CUTS)}, got {seam_cut!r}")
     model = build_model()
     phenotypes, rotations = sample_parameters(n_meshes, seed, side, phenotype_ranges, pose_scale)
     bad = [b for b in rotations if b not in model.bone_labels]
@@ -251,6 +262,14 @@ def load_anny(
     vertices = np.concatenate(vertices)
     F = model.faces.cpu().numpy().astype(np.int64)
     labels = face_labels(model, side)
+    info = {}
+    if seam_cut == "plane":
+        from data_prep.seam_cut import cut_seams_along_planes
+
+        with torch.no_grad():
+            template = model()["vertices"][0].cpu().numpy().astype(np.float64)
+        seams = [(a.format(s=t), b.format(s=t)) for t in SIDES[side] for a, b in BONE_SEAMS]
+        vertices, F, labels, info["seam_cuts"] = cut_seams_along_planes(template, vertices, F, labels, seams)
     meshes = [SourceMesh(f"anny_{i:04d}", vertices[i], f"anny body {i} (seed {seed})") for i in range(n_meshes)]
     per_mesh = [{k: round(float(v[i]), 6) for k, v in phenotypes.items()} for i in range(n_meshes)]
     return [
@@ -263,7 +282,7 @@ def load_anny(
             component=0,
             up=(0.0, 0.0, 1.0),  # Anny is z-up
             view=CATEGORY_VIEWS.get(c),
-            info={"phenotypes": per_mesh},
+            info={"phenotypes": per_mesh, **info},
         )
         for name, (c, s) in zip(categories, split)
     ]

@@ -1,0 +1,92 @@
+"""Seams cut along planes (data_prep.seam_cut) on a constructed cylinder whose two labels meet in a staircase of
+quad edges, as Anny's bone groups do: the cut border is one loop in the plane fit to the staircase, as long as that
+plane's section of the cylinder, on every "body" the same cut; too narrow a band or labels that do not meet are
+refused with the seam named."""
+
+import numpy as np
+import pytest
+import trimesh
+
+from data_prep.errors import DataPrepError
+from data_prep.seam_cut import SNAP, border_edges, cut_seam_along_plane, fit_plane, is_one_loop
+
+# The cylinder: radius 1, N_AROUND quads around, N_ROWS rows of height ROW over z in [0, N_ROWS * ROW].
+N_AROUND, N_ROWS, ROW = 32, 16, 0.25
+TILT = 0.3  # the staircase follows z = MID + TILT x, so its plane is tilted and the cut crosses edges
+# Columns where the staircase stands TOOTH_ROWS higher, on opposite sides so its plane stays level between the
+# teeth and the rest: every part of the staircase is about 1.5 rows off the plane (one ring of faces is too few).
+TEETH, TOOTH_ROWS = np.r_[4:12, 20:28], 3
+
+
+def cylinder():
+    """Vertices (V, 3), quad-pair faces (F, 3) outward, and labels (F,): 'a' above the staircase, 'b' below."""
+    theta = 2 * np.pi * np.arange(N_AROUND) / N_AROUND
+    z = ROW * np.arange(N_ROWS + 1)
+    V = np.stack([np.tile(np.cos(theta), len(z)), np.tile(np.sin(theta), len(z)), np.repeat(z, N_AROUND)], 1)
+    idx = np.arange(len(V)).reshape(len(z), N_AROUND)
+    nxt = np.roll(idx, -1, axis=1)
+    p, q, r, s = idx[:-1], nxt[:-1], nxt[1:], idx[1:]  # quad corners, counter-clockwise seen from outside
+    F = np.stack([np.stack([p, q, r], -1), np.stack([p, r, s], -1)], 2).reshape(-1, 3)  # quad i = faces 2i, 2i+1
+    row = np.repeat(np.arange(N_ROWS), N_AROUND)
+    x = np.cos(theta + np.pi / N_AROUND)  # quad centre's x
+    step = np.round((N_ROWS * ROW / 2 + TILT * x) / ROW)  # the first row of 'a' in each column
+    step[TEETH] += TOOTH_ROWS
+    step = np.tile(step, N_ROWS)
+    labels = np.where(row >= step, "a", "b").repeat(2)
+    return V, F, labels
+
+
+def test_the_staircase_becomes_its_planes_section_on_every_body():
+    V, F, labels = cylinder()
+    old = border_edges(F, labels, "a", "b")
+    assert is_one_loop(old)
+    centre, normal = fit_plane(V[np.unique(old)])
+    A = np.array([[1.2, 0.1, 0.0], [0.0, 0.9, 0.2], [0.1, 0.0, 1.4]])
+    bodies = np.stack([V @ A.T + [0.5, 0.0, -1.0], V * 2.0])  # two "bodies" sharing the faces
+    tV, tB, tF, tL, report = cut_seam_along_plane(V, bodies, F, labels, "a", "b")
+    new = border_edges(tF, tL, "a", "b")
+    assert is_one_loop(new)
+    # every border vertex is on the plane, or (a vertex it was snapped to) within SNAP of an edge from it
+    edge = np.linalg.norm(V[F[:, 0]] - V[F[:, 1]], axis=1).max()
+    off = np.abs((tV[np.unique(new)] - centre) @ normal)
+    added = np.unique(new)[np.unique(new) >= len(V)]
+    assert len(added) > 0 and np.abs((tV[added] - centre) @ normal).max() < 1e-12
+    assert off.max() <= SNAP * edge
+    # as long as the plane's section of the (polygonal) cylinder, up to the snapped vertices; the staircase wasn't
+    section = trimesh.Trimesh(V, F, process=False).section(normal, centre)
+    assert abs(report["new_length"] / section.length - 1) < 0.02
+    assert report["old_length"] > 1.3 * section.length  # teeth
+    # the same surface, cut up, oriented outward; each label one piece on its side of the plane
+    mesh = trimesh.Trimesh(tV, tF, process=False)
+    assert abs(mesh.area - trimesh.Trimesh(V, F, process=False).area) < 1e-9
+    radial = mesh.triangles_center[:, :2]
+    assert (np.einsum("ij,ij->i", mesh.face_normals[:, :2], radial) > 0).all()
+    side = (mesh.triangles_center - centre) @ normal
+    assert ((side > 0) == (tL == "a")).all()
+    for lab in "ab":
+        part = trimesh.Trimesh(tV, tF[tL == lab], process=False)
+        assert len(trimesh.graph.connected_components(part.face_adjacency, nodes=np.arange(len(part.faces)))) == 1
+    # the other bodies: the same cut, at the same edge parameters (affine images stay affine images)
+    assert tB.shape == (2, len(tV), 3)
+    assert np.allclose(tB[0], tV @ A.T + [0.5, 0.0, -1.0], atol=1e-12) and np.allclose(tB[1], 2.0 * tV, atol=1e-12)
+
+
+def test_a_band_too_narrow_for_the_staircase_is_refused_naming_the_seam():
+    V, F, labels = cylinder()
+    with pytest.raises(DataPrepError, match=r"seam a \| b.*rings"):
+        cut_seam_along_plane(V, V[None], F, labels, "a", "b", rings=1)
+
+
+def test_labels_that_do_not_meet_in_one_loop_are_refused():
+    V, F, labels = cylinder()
+    labels = labels.copy()
+    labels[labels == "b"] = "c"
+    with pytest.raises(DataPrepError, match=r"seam a \| b.*do not meet in one closed loop"):
+        cut_seam_along_plane(V, V[None], F, labels, "a", "b")
+
+
+def test_an_unknown_seam_cut_is_one_clear_error():
+    from data_prep.sources.anny_source import load_anny
+
+    with pytest.raises(DataPrepError, match="seam_cut must be one of"):
+        load_anny(["arms"], 1, 0, "R", {}, 1.0, 1, seam_cut="planes")
