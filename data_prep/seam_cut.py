@@ -143,8 +143,8 @@ def _off_plane(V: np.ndarray, edges: np.ndarray, centre: np.ndarray, normal: np.
 def cut_seams_along_planes(template: np.ndarray, bodies: np.ndarray, faces: np.ndarray, labels: np.ndarray,
                            seams: list[tuple[str, str]]) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict]]:
     """Every seam (a, b) in turn (:func:`cut_seam_along_plane`). Returns bodies (n, V', 3), faces (F', 3),
-    labels (F',) and one report per seam. Unused vertices are kept (no face refers to them), so source vertex
-    indices stay the template's for every vertex that was there."""
+    labels (F',) and one report per seam. Cuts only add vertices (after the old ones), so a source vertex index below
+    the template's vertex count still names that template vertex."""
     reports = []
     for a, b in seams:
         template, bodies, faces, labels, report = cut_seam_along_plane(template, bodies, faces, labels, a, b)
