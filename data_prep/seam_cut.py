@@ -33,11 +33,16 @@ def _edges(faces: np.ndarray) -> np.ndarray:
     return np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
 
 
+def shared_edges(faces_x: np.ndarray, faces_y: np.ndarray) -> np.ndarray:
+    """(k, 2) sorted edges that a face of ``faces_x`` and a face of ``faces_y`` have in common."""
+    ex = {tuple(e) for e in _edges(faces_x).tolist()}
+    ey = {tuple(e) for e in _edges(faces_y).tolist()}
+    return np.array(sorted(ex & ey), dtype=np.int64).reshape(-1, 2)
+
+
 def border_edges(faces: np.ndarray, labels: np.ndarray, a: str, b: str) -> np.ndarray:
     """(k, 2) edges with a face labelled ``a`` on one side and one labelled ``b`` on the other."""
-    ea = {tuple(e) for e in _edges(faces[labels == a]).tolist()}
-    eb = {tuple(e) for e in _edges(faces[labels == b]).tolist()}
-    return np.array(sorted(ea & eb), dtype=np.int64).reshape(-1, 2)
+    return shared_edges(faces[labels == a], faces[labels == b])
 
 
 def fit_plane(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -108,8 +113,7 @@ def cut_seam_along_plane(template: np.ndarray, bodies: np.ndarray, faces: np.nda
     edge = float(np.linalg.norm(template[band_edges[:, 0]] - template[band_edges[:, 1]], axis=1).mean())
     g[np.abs(g) < SNAP * edge] = 0.0
     # only the band is split, so the plane must not cross an edge the band shares with the faces outside it
-    outer = np.array(sorted({tuple(e) for e in band_edges.tolist()} & {tuple(e) for e in _edges(faces[~band]).tolist()}),
-                     dtype=np.int64).reshape(-1, 2)
+    outer = shared_edges(faces[band], faces[~band])
     if len(outer) and (g[outer[:, 0]] * g[outer[:, 1]] < 0).any():
         raise DataPrepError(name, f"the plane fit to the border leaves the {rings} rings of faces around it; "
                                   "prepare with source.seam_cut=quads")
