@@ -3,10 +3,16 @@
 Where a part's label comes from the bone that skins a face most (Anny's trunk and limbs), the border between two
 labels follows the mesh's quads: on Anny's coarse limbs that is a staircase whose loop is 14–24 % longer than the
 planar curve it stands for and leaves that curve's plane by up to 18 mm at the shoulder. A current has to end
-exactly on its loop, so every tooth is something the field must learn. :func:`cut_seams_along_planes` replaces
+exactly on its loop, so every tooth is something the field must learn. :func:`cut_seam_along_plane` replaces
 each such border by the section of the surface with the plane fit to it, within a band of faces around it: the
 faces the plane crosses are split (new vertices on the crossed edges, at the same edge parameter on every body,
 so all bodies keep one face array), and every face of the band takes the label of its side of the plane.
+
+Where a limb leaves the trunk the bone-group border is also oblique: Anny's shoulder01 bone gives the deltoid cap
+to the arm, so the arm's opening at the shoulder is a long slit along the arm (0.49 m on the rest body, against
+0.29 m round the arm), and a reconstruction hangs sheets past it. :func:`cut_seam_across_bone` cuts such a seam
+with the plane perpendicular to the limb's bone instead, just past the old border's most distal vertex (the
+armpit, the groin): the limb becomes a tube with a round opening, and what it loses goes to the trunk.
 
 Shapes: template (V, 3) — the rest body that decides the planes and the cut; bodies (n, V, 3); faces (F, 3) int64;
 labels (F,) str.
@@ -26,6 +32,10 @@ BAND_RINGS = 3
 # A vertex closer to the plane than this share of the band's mean edge length is put on it, so no cut leaves a
 # sliver (edge parameters stay in [SNAP, 1 - SNAP] or the cut passes through the vertex).
 SNAP = 0.2
+# How far (in edges of the old border) the across-the-bone plane stands past the old border's most distal vertex.
+# At that vertex (the armpit) the plane's section still runs into the trunk's flank and the limb's and the
+# flank's sections join into one long loop; one edge further they are apart (Anny, rest body: 0.29 m round the arm).
+ACROSS_CLEARANCE = 1.0
 
 
 def _edges(faces: np.ndarray) -> np.ndarray:
@@ -82,6 +92,42 @@ def is_one_loop(edges: np.ndarray) -> bool:
     return len(reached) == len(verts)
 
 
+def _old_border(faces: np.ndarray, labels: np.ndarray, a: str, b: str, name: str) -> np.ndarray:
+    """(k, 2) border edges of labels a and b, else DataPrepError naming the seam: they must meet in one loop."""
+    old = border_edges(faces, labels, a, b)
+    if not is_one_loop(old):
+        raise DataPrepError(name, f"the faces labelled {a!r} and {b!r} do not meet in one closed loop "
+                                  f"({len(old)} shared edges)")
+    return old
+
+
+def _crosses_outside(faces: np.ndarray, band: np.ndarray, g: np.ndarray) -> bool:
+    """True if g = 0 crosses an edge the band's faces share with the faces outside it (only the band is split)."""
+    outer = shared_edges(faces[band], faces[~band])
+    return bool(len(outer) and (g[outer[:, 0]] * g[outer[:, 1]] < 0).any())
+
+
+def _report(kind: str, a: str, b: str, old_v: np.ndarray, old: np.ndarray, new_v: np.ndarray, new: np.ndarray,
+            centre: np.ndarray, normal: np.ndarray) -> dict:
+    """The old and new border's vertex count, length and largest distance from the cut's plane (template)."""
+    return {"seam": f"{a}|{b}", "cut": kind, "old_vertices": len(np.unique(old)), "new_vertices": len(np.unique(new)),
+            "old_length": _length(old_v, old), "new_length": _length(new_v, new),
+            "old_off_plane": _off_plane(old_v, old, centre, normal),
+            "new_off_plane": _off_plane(new_v, new, centre, normal)}
+
+
+def _check_cut(name: str, how: str, fallback: str, faces, labels, new_faces, new_labels, a: str, b: str) -> None:
+    """DataPrepError naming the seam unless a and b meet in one loop after the cut and each is as connected as
+    before; ``how`` says what was cut (for the message), ``fallback`` the seam_cut to prepare with instead."""
+    if not is_one_loop(border_edges(new_faces, new_labels, a, b)):
+        raise DataPrepError(name, f"{how} does not leave {a!r} and {b!r} meeting in one loop; prepare with "
+                                  f"source.seam_cut={fallback}")
+    for lab in (a, b):
+        if _components(new_faces, new_labels, lab) != _components(faces, labels, lab):
+            raise DataPrepError(name, f"{how} splits the {lab!r} faces into pieces; prepare with "
+                                      f"source.seam_cut={fallback}")
+
+
 def _components(faces: np.ndarray, labels: np.ndarray, label: str) -> int:
     mask = labels == label
     return int(np.unique(face_components(faces[mask])).size) if mask.any() else 0
@@ -97,10 +143,7 @@ def cut_seam_along_plane(template: np.ndarray, bodies: np.ndarray, faces: np.nda
     naming the seam when the labels do not meet in one loop, or the cut would not leave one loop and the two
     regions as connected as they were."""
     name = f"seam {a} | {b}"
-    old = border_edges(faces, labels, a, b)
-    if not is_one_loop(old):
-        raise DataPrepError(name, f"the faces labelled {a!r} and {b!r} do not meet in one closed loop "
-                                  f"({len(old)} shared edges)")
+    old = _old_border(faces, labels, a, b, name)
     seam_vertices = np.unique(old)
     centre, normal = fit_plane(template[seam_vertices])
     band = face_rings(faces, seam_vertices, rings) & np.isin(labels, [a, b])
@@ -112,27 +155,17 @@ def cut_seam_along_plane(template: np.ndarray, bodies: np.ndarray, faces: np.nda
     band_edges = _edges(faces[band])
     edge = float(np.linalg.norm(template[band_edges[:, 0]] - template[band_edges[:, 1]], axis=1).mean())
     g[np.abs(g) < SNAP * edge] = 0.0
-    # only the band is split, so the plane must not cross an edge the band shares with the faces outside it
-    outer = shared_edges(faces[band], faces[~band])
-    if len(outer) and (g[outer[:, 0]] * g[outer[:, 1]] < 0).any():
+    if _crosses_outside(faces, band, g):
         raise DataPrepError(name, f"the plane fit to the border leaves the {rings} rings of faces around it; "
                                   "prepare with source.seam_cut=quads")
     stacked = np.concatenate([template[None], bodies])
     new_v, band_faces, _, side, _ = split_mesh(stacked, faces[band], g, vertex_axis=1)
     new_faces = np.concatenate([faces[~band], band_faces])
     new_labels = np.concatenate([labels[~band], np.where(side > 0, a, b)]).astype(labels.dtype)
-    new = border_edges(new_faces, new_labels, a, b)
-    report = {"seam": f"{a}|{b}", "old_vertices": len(seam_vertices), "new_vertices": len(np.unique(new)),
-              "old_length": _length(template, old), "new_length": _length(new_v[0], new),
-              "old_off_plane": _off_plane(template, old, centre, normal),
-              "new_off_plane": _off_plane(new_v[0], new, centre, normal)}
-    if not is_one_loop(new):
-        raise DataPrepError(name, f"the plane fit to the border does not cut the {rings} rings of faces around it "
-                                  "in one loop; prepare with source.seam_cut=quads")
-    for lab in (a, b):
-        if _components(new_faces, new_labels, lab) != _components(faces, labels, lab):
-            raise DataPrepError(name, f"cutting along the plane splits the {lab!r} faces into pieces; prepare with "
-                                      "source.seam_cut=quads")
+    _check_cut(name, f"cutting the {rings} rings of faces round the border along its plane", "quads",
+               faces, labels, new_faces, new_labels, a, b)
+    report = _report("plane", a, b, template, old, new_v[0], border_edges(new_faces, new_labels, a, b), centre,
+                     normal)
     return new_v[0], new_v[1:], new_faces, new_labels, report
 
 
@@ -144,13 +177,91 @@ def _off_plane(V: np.ndarray, edges: np.ndarray, centre: np.ndarray, normal: np.
     return float(np.abs((V[np.unique(edges)] - centre) @ normal).max())
 
 
-def cut_seams_along_planes(template: np.ndarray, bodies: np.ndarray, faces: np.ndarray, labels: np.ndarray,
-                           seams: list[tuple[str, str]]) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict]]:
-    """Every seam (a, b) in turn (:func:`cut_seam_along_plane`). Returns bodies (n, V', 3), faces (F', 3),
-    labels (F',) and one report per seam. Cuts only add vertices (after the old ones), so a source vertex index below
-    the template's vertex count still names that template vertex."""
+def cut_seam_across_bone(template: np.ndarray, bodies: np.ndarray, faces: np.ndarray, labels: np.ndarray,
+                         trunk: str, limb: str, joint: np.ndarray, tip: np.ndarray,
+                         clearance: float = ACROSS_CLEARANCE
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
+    """Move the border of ``trunk`` and ``limb`` onto the plane perpendicular to the limb's bone (module docstring).
+
+    The bone runs from ``joint`` (3,) (the shoulder or hip, on the template) to ``tip`` (3,) (the elbow or knee).
+    The plane stands ``clearance`` mean edges of the old border past its most distal vertex along the bone. Of the
+    plane's sections of the trunk and limb faces, the one nearest the bone is cut (its faces split as in
+    :func:`cut_seam_along_plane`); the limb is then what that loop separates on the tip's side, the rest is trunk.
+    Returns the template (V', 3), bodies (n, V', 3), faces (F', 3), labels (F',) and a report as
+    :func:`cut_seam_along_plane` gives. Raises DataPrepError naming the seam when the section nearest the bone does
+    not stay on the two parts, or the cut would not leave one loop, the two parts in one piece each, and the limb
+    with the neighbours it had."""
+    name = f"seam {trunk} | {limb}"
+    old = _old_border(faces, labels, trunk, limb, name)
+    axis = np.asarray(tip, dtype=np.float64) - joint
+    if not np.linalg.norm(axis) > 0:
+        raise DataPrepError(name, "the bone to cut across has zero length")
+    normal = axis / np.linalg.norm(axis)  # into the limb
+    edge = float(np.linalg.norm(template[old[:, 0]] - template[old[:, 1]], axis=1).mean())
+    offset = float(((template[np.unique(old)] - joint) @ normal).max()) + clearance * edge
+    centre = joint + offset * normal
+    g = (template - centre) @ normal
+    g[np.abs(g) < SNAP * edge] = 0.0
+    region = np.isin(labels, [trunk, limb])
+    sign = np.sign(g)[faces]
+    touched = np.nonzero(region & (((sign > 0).any(1) & (sign < 0).any(1)) | (sign == 0).any(1)))[0]
+    if len(touched) == 0:
+        raise DataPrepError(name, "the plane across the bone misses the two parts")
+    # one section per component of the faces it touches: take the one nearest the bone's axis
+    comp = face_components(faces[touched])
+    centroids = template[faces[touched]].mean(axis=1)
+    radial = centroids - centre - np.outer((centroids - centre) @ normal, normal)
+    spread = np.bincount(comp, np.linalg.norm(radial, axis=1)) / np.bincount(comp)
+    band = np.zeros(len(faces), dtype=bool)
+    band[touched[comp == np.argmin(spread)]] = True
+    if _crosses_outside(faces, band, g):
+        raise DataPrepError(name, f"the plane across the bone leaves the {trunk!r} and {limb!r} faces")
+    stacked = np.concatenate([template[None], bodies])
+    new_v, band_faces, parent, side, _ = split_mesh(stacked, faces[band], g, vertex_axis=1)
+    new_faces = np.concatenate([faces[~band], band_faces])
+    cut_labels = np.concatenate([labels[~band], labels[band][parent]])
+    new_region = np.concatenate([region[~band], np.ones(len(band_faces), dtype=bool)])
+    new_side = np.concatenate([np.sign(g[faces[~band]].sum(axis=1)), side])
+    # the limb: the faces on the tip's side that reach its most distal face without crossing the plane
+    ahead = np.nonzero(new_region & (new_side > 0))[0]
+    limb_faces = np.nonzero(cut_labels == limb)[0]
+    seed = limb_faces[np.argmax((new_v[0][new_faces[limb_faces]].mean(axis=1) - centre) @ normal)]
+    if new_side[seed] <= 0:
+        raise DataPrepError(name, f"the plane across the bone lies past the whole {limb!r}")
+    pieces = face_components(new_faces[ahead])
+    new_labels = np.where(new_region, trunk, cut_labels).astype(labels.dtype)
+    new_labels[ahead[pieces == pieces[np.searchsorted(ahead, seed)]]] = limb
+    _check_cut(name, "cutting across the bone", "plane", faces, labels, new_faces, new_labels, trunk, limb)
+    if _neighbours(new_faces, new_labels, limb) != _neighbours(faces, labels, limb):
+        raise DataPrepError(name, f"cut across the bone, {limb!r} would reach other parts than before; prepare with "
+                                  "source.seam_cut=plane")
+    report = _report("across", trunk, limb, template, old, new_v[0], border_edges(new_faces, new_labels, trunk, limb),
+                     centre, normal)
+    return new_v[0], new_v[1:], new_faces, new_labels, report
+
+
+def _neighbours(faces: np.ndarray, labels: np.ndarray, label: str) -> set[str]:
+    """The labels of the faces that share an edge with a face labelled ``label``."""
+    mine = {tuple(e) for e in _edges(faces[labels == label]).tolist()}
+    others = labels != label
+    edges = _edges(faces[others])
+    owner = np.tile(labels[others], 3)
+    return {str(owner[i]) for i, e in enumerate(edges.tolist()) if tuple(e) in mine}
+
+
+def cut_seams(template: np.ndarray, bodies: np.ndarray, faces: np.ndarray, labels: np.ndarray,
+              seams: list[tuple[str, str, tuple[np.ndarray, np.ndarray] | None]]
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict]]:
+    """Every seam (a, b, bone) in turn: along its plane (:func:`cut_seam_along_plane`) when bone is None, else
+    across the bone (joint (3,), tip (3,)) with a the trunk and b the limb (:func:`cut_seam_across_bone`). Returns
+    bodies (n, V', 3), faces (F', 3), labels (F',) and one report per seam. Cuts only add vertices (after the old
+    ones), so a source vertex index below the template's vertex count still names that template vertex."""
     reports = []
-    for a, b in seams:
-        template, bodies, faces, labels, report = cut_seam_along_plane(template, bodies, faces, labels, a, b)
+    for a, b, bone in seams:
+        if bone is None:
+            template, bodies, faces, labels, report = cut_seam_along_plane(template, bodies, faces, labels, a, b)
+        else:
+            template, bodies, faces, labels, report = cut_seam_across_bone(template, bodies, faces, labels, a, b,
+                                                                           *bone)
         reports.append(report)
     return bodies, faces, labels, reports

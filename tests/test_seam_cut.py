@@ -1,14 +1,23 @@
 """Seams cut along planes (data_prep.seam_cut) on a constructed cylinder whose two labels meet in a staircase of
 quad edges, as Anny's bone groups do: the cut border is one loop in the plane fit to the staircase, as long as that
 plane's section of the cylinder, on every "body" the same cut; too narrow a band or labels that do not meet are
-refused with the seam named."""
+refused with the seam named. Cut across a bone, the limb's border is the section of the plane perpendicular to the
+bone, and of two sections of the trunk only the one round the bone is cut."""
 
 import numpy as np
 import pytest
 import trimesh
 
 from data_prep.errors import DataPrepError
-from data_prep.seam_cut import SNAP, border_edges, cut_seam_along_plane, fit_plane, is_one_loop
+from data_prep.seam_cut import (
+    ACROSS_CLEARANCE,
+    SNAP,
+    border_edges,
+    cut_seam_across_bone,
+    cut_seam_along_plane,
+    fit_plane,
+    is_one_loop,
+)
 
 # The cylinder: radius 1, N_AROUND quads around, N_ROWS rows of height ROW over z in [0, N_ROWS * ROW].
 N_AROUND, N_ROWS, ROW = 32, 16, 0.25
@@ -83,6 +92,60 @@ def test_labels_that_do_not_meet_in_one_loop_are_refused():
     labels[labels == "b"] = "c"
     with pytest.raises(DataPrepError, match=r"seam a \| b.*do not meet in one closed loop"):
         cut_seam_along_plane(V, V[None], F, labels, "a", "b")
+
+
+# The bone of the across-the-bone tests: up the cylinder's axis, tilted so that the plane crosses edges at angles.
+JOINT, TIP = np.array([0.0, 0.0, 0.0]), np.array([0.4, 0.0, 4.0])
+
+
+def with_far_tube(V, F, labels, shift=(6.0, 0.0, 0.0)):
+    """The cylinder and a copy of it moved by ``shift``, all labelled 'b' (the trunk): a trunk the plane also cuts
+    far from the bone."""
+    return (np.concatenate([V, V + shift]), np.concatenate([F, F + len(V)]),
+            np.concatenate([labels, np.full(len(labels), "b")]))
+
+
+def test_across_the_bone_the_limb_ends_on_the_planes_section_round_the_bone():
+    V, F, labels = with_far_tube(*cylinder())
+    n_near = len(F) // 2
+    old = border_edges(F, labels, "b", "a")
+    bodies = np.stack([V * 1.5 + [0.0, 1.0, 0.0]])
+    tV, tB, tF, tL, report = cut_seam_across_bone(V, bodies, F, labels, "b", "a", JOINT, TIP)
+    normal = (TIP - JOINT) / np.linalg.norm(TIP - JOINT)
+    edge = np.linalg.norm(V[old[:, 0]] - V[old[:, 1]], axis=1).mean()
+    offset = ((V[np.unique(old)] - JOINT) @ normal).max() + ACROSS_CLEARANCE * edge
+    new = border_edges(tF, tL, "b", "a")
+    assert is_one_loop(new)
+    g = (tV - JOINT) @ normal - offset
+    added = np.unique(new)[np.unique(new) >= len(V)]
+    assert len(added) > 0 and np.abs(g[added]).max() < 1e-12
+    assert np.abs(g[np.unique(new)]).max() <= SNAP * edge
+    # the limb is what lies past the plane on the near tube; the far tube is not cut and stays trunk
+    mesh = trimesh.Trimesh(tV, tF, process=False)
+    side = (mesh.triangles_center - JOINT) @ normal - offset
+    near = mesh.triangles_center[:, 0] < 3.0
+    assert ((tL == "a") == (near & (side > 0))).all()
+    assert (tF >= len(V)).any() and len(tF) - np.count_nonzero(near) == len(F) - n_near  # far tube: faces as before
+    section = trimesh.Trimesh(V[: len(V) // 2], F[:n_near], process=False).section(normal, JOINT + offset * normal)
+    assert abs(report["new_length"] / section.length - 1) < 0.02
+    assert report["old_length"] > 1.3 * report["new_length"]
+    assert abs(mesh.area - trimesh.Trimesh(V, F, process=False).area) < 1e-9
+    assert np.allclose(tB[0], tV * 1.5 + [0.0, 1.0, 0.0], atol=1e-12)
+
+
+def test_a_plane_past_the_whole_limb_is_refused_naming_the_seam():
+    V, F, labels = cylinder()
+    with pytest.raises(DataPrepError, match=r"seam b \| a.*misses the two parts"):
+        cut_seam_across_bone(V, V[None], F, labels, "b", "a", JOINT, TIP, clearance=40.0)
+    V, F, labels = with_far_tube(V, F, labels, shift=(6.0, 0.0, 4.0))  # trunk that reaches past the limb's end
+    with pytest.raises(DataPrepError, match=r"seam b \| a.*past the whole 'a'"):
+        cut_seam_across_bone(V, V[None], F, labels, "b", "a", JOINT, TIP, clearance=10.0)
+
+
+def test_a_bone_of_zero_length_is_refused():
+    V, F, labels = cylinder()
+    with pytest.raises(DataPrepError, match="zero length"):
+        cut_seam_across_bone(V, V[None], F, labels, "b", "a", JOINT, JOINT)
 
 
 def test_an_unknown_seam_cut_is_one_clear_error():

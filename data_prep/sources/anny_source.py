@@ -51,7 +51,11 @@ BONE_GROUPS = [
 # Borders between bone groups (the only labels that follow the quads; texture labels meet in planar loops):
 # ``seam_cut: plane`` cuts each along its plane (data_prep.seam_cut). "{s}": every prepared side.
 BONE_SEAMS = [("torso", "arm.{s}"), ("arm.{s}", "forearm.{s}"), ("torso", "thigh.{s}"), ("thigh.{s}", "shin.{s}")]
-SEAM_CUTS = ("quads", "plane")
+# ``seam_cut: across`` cuts these seams across their limb's bone instead (data_prep.seam_cut.cut_seam_across_bone):
+# the bone runs from the first bone's head (shoulder, hip) to the second's tail (elbow, knee), on the rest body.
+ACROSS_BONES = {("torso", "arm.{s}"): ("upperarm01.{s}", "upperarm02.{s}"),
+                ("torso", "thigh.{s}"): ("upperleg01.{s}", "upperleg02.{s}")}
+SEAM_CUTS = ("quads", "plane", "across")
 
 # Contact sheet view direction per category (Anny's front faces -y; None: the part's thinnest side).
 CATEGORY_VIEWS = {"heads": (0.6, 1.0, 0.0), "torsos": (0.0, 1.0, 0.0)}
@@ -236,7 +240,8 @@ def load_anny(
     :func:`category_names` gives them: ``hands_L`` with ``side: both``).
 
     ``seam_cut``: ``quads`` keeps the bone-group borders on Anny's quad edges; ``plane`` cuts each along the
-    plane fit to it on the rest body (data_prep.seam_cut), the same cut on every body."""
+    plane fit to it on the rest body (data_prep.seam_cut), the same cut on every body; ``across`` cuts the
+    shoulders and hips across the limb's bone instead (ACROSS_BONES), the elbows and knees as ``plane``."""
     split = [_split_name(c, side) for c in categories]
     _check([c for c, _ in split], side)
     if seam_cut not in SEAM_CUTS:
@@ -263,13 +268,23 @@ def load_anny(
     F = model.faces.cpu().numpy().astype(np.int64)
     labels = face_labels(model, side)
     info = {}
-    if seam_cut == "plane":
-        from data_prep.seam_cut import cut_seams_along_planes
+    if seam_cut != "quads":
+        from data_prep.seam_cut import cut_seams
 
         with torch.no_grad():
-            template = model()["vertices"][0].cpu().numpy().astype(np.float64)
-        seams = [(a.format(s=t), b.format(s=t)) for t in SIDES[side] for a, b in BONE_SEAMS]
-        vertices, F, labels, info["seam_cuts"] = cut_seams_along_planes(template, vertices, F, labels, seams)
+            rest = model()
+        template = rest["vertices"][0].cpu().numpy().astype(np.float64)
+        heads, tails = (rest[k][0].cpu().numpy().astype(np.float64) for k in ("rest_bone_heads", "rest_bone_tails"))
+        bones = list(model.bone_labels)
+
+        def bone(seam, t):
+            if seam_cut != "across" or seam not in ACROSS_BONES:
+                return None
+            first, second = (name.format(s=t) for name in ACROSS_BONES[seam])
+            return heads[bones.index(first)], tails[bones.index(second)]
+
+        seams = [(a.format(s=t), b.format(s=t), bone((a, b), t)) for t in SIDES[side] for a, b in BONE_SEAMS]
+        vertices, F, labels, info["seam_cuts"] = cut_seams(template, vertices, F, labels, seams)
     meshes = [SourceMesh(f"anny_{i:04d}", vertices[i], f"anny body {i} (seed {seed})") for i in range(n_meshes)]
     per_mesh = [{k: round(float(v[i]), 6) for k, v in phenotypes.items()} for i in range(n_meshes)]
     return [
