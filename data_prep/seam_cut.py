@@ -107,6 +107,15 @@ def _crosses_outside(faces: np.ndarray, band: np.ndarray, g: np.ndarray) -> bool
     return bool(len(outer) and (g[outer[:, 0]] * g[outer[:, 1]] < 0).any())
 
 
+def _split_band(template: np.ndarray, bodies: np.ndarray, faces: np.ndarray, band: np.ndarray, g: np.ndarray):
+    """Split the band's faces along g = 0 on the template and every body at once (same edge parameters). Returns
+    the vertices (1 + n, V', 3), template first; faces (F', 3), the faces outside the band first, then the band's
+    pieces; and per piece its band face (index into faces[band]) and side (+1 / -1)."""
+    stacked = np.concatenate([template[None], bodies])
+    new_v, band_faces, parent, side, _ = split_mesh(stacked, faces[band], g, vertex_axis=1)
+    return new_v, np.concatenate([faces[~band], band_faces]), parent, side
+
+
 def _report(kind: str, a: str, b: str, old_v: np.ndarray, old: np.ndarray, new_v: np.ndarray, new: np.ndarray,
             centre: np.ndarray, normal: np.ndarray) -> dict:
     """The old and new border's vertex count, length and largest distance from the cut's plane (template)."""
@@ -158,9 +167,7 @@ def cut_seam_along_plane(template: np.ndarray, bodies: np.ndarray, faces: np.nda
     if _crosses_outside(faces, band, g):
         raise DataPrepError(name, f"the plane fit to the border leaves the {rings} rings of faces around it; "
                                   "prepare with source.seam_cut=quads")
-    stacked = np.concatenate([template[None], bodies])
-    new_v, band_faces, _, side, _ = split_mesh(stacked, faces[band], g, vertex_axis=1)
-    new_faces = np.concatenate([faces[~band], band_faces])
+    new_v, new_faces, _, side = _split_band(template, bodies, faces, band, g)
     new_labels = np.concatenate([labels[~band], np.where(side > 0, a, b)]).astype(labels.dtype)
     _check_cut(name, f"cutting the {rings} rings of faces round the border along its plane", "quads",
                faces, labels, new_faces, new_labels, a, b)
@@ -216,11 +223,9 @@ def cut_seam_across_bone(template: np.ndarray, bodies: np.ndarray, faces: np.nda
     band[touched[comp == np.argmin(spread)]] = True
     if _crosses_outside(faces, band, g):
         raise DataPrepError(name, f"the plane across the bone leaves the {trunk!r} and {limb!r} faces")
-    stacked = np.concatenate([template[None], bodies])
-    new_v, band_faces, parent, side, _ = split_mesh(stacked, faces[band], g, vertex_axis=1)
-    new_faces = np.concatenate([faces[~band], band_faces])
+    new_v, new_faces, parent, side = _split_band(template, bodies, faces, band, g)
     cut_labels = np.concatenate([labels[~band], labels[band][parent]])
-    new_region = np.concatenate([region[~band], np.ones(len(band_faces), dtype=bool)])
+    new_region = np.concatenate([region[~band], np.ones(len(parent), dtype=bool)])
     new_side = np.concatenate([np.sign(g[faces[~band]].sum(axis=1)), side])
     # the limb: the faces on the tip's side that reach its most distal face without crossing the plane
     ahead = np.nonzero(new_region & (new_side > 0))[0]
