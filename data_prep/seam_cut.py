@@ -12,7 +12,9 @@ Where a limb leaves the trunk the bone-group border is also oblique: Anny's shou
 to the arm, so the arm's opening at the shoulder is a long slit along the arm (0.49 m on the rest body, against
 0.29 m round the arm), and a reconstruction hangs sheets past it. :func:`cut_seam_across_bone` cuts such a seam
 with the plane perpendicular to the limb's bone instead, just past the old border's most distal vertex (the
-armpit, the groin): the limb becomes a tube with a round opening, and what it loses goes to the trunk.
+armpit, the groin): the limb becomes a tube with a round opening, and what it loses goes to the trunk. A bent joint
+(Anny's elbow, 43° at rest) has no bone to cut across that suits both parts: :func:`cut_seam_at_mitre` cuts it with
+the plane through the joint at the bisector of the two bones, which meets each at half the bend.
 
 Shapes: template (V, 3) — the rest body that decides the planes and the cut; bodies (n, V, 3); faces (F, 3) int64;
 labels (F,) str.
@@ -200,20 +202,62 @@ def cut_seam_across_bone(template: np.ndarray, bodies: np.ndarray, faces: np.nda
     with the neighbours it had."""
     name = f"seam {trunk} | {limb}"
     old = _old_border(faces, labels, trunk, limb, name)
-    axis = np.asarray(tip, dtype=np.float64) - joint
-    if not np.linalg.norm(axis) > 0:
-        raise DataPrepError(name, "the bone to cut across has zero length")
-    normal = axis / np.linalg.norm(axis)  # into the limb
-    edge = float(np.linalg.norm(template[old[:, 0]] - template[old[:, 1]], axis=1).mean())
-    offset = float(((template[np.unique(old)] - joint) @ normal).max()) + clearance * edge
-    centre = joint + offset * normal
+    normal = _unit(np.asarray(tip, dtype=np.float64) - joint, name, "the bone to cut across")  # into the limb
+    offset = float(((template[np.unique(old)] - joint) @ normal).max()) + clearance * _mean_edge(template, old)
+    return _cut_nearest_section(template, bodies, faces, labels, trunk, limb, old, joint + offset * normal, normal,
+                                "across", "the plane across the bone")
+
+
+def cut_seam_at_mitre(template: np.ndarray, bodies: np.ndarray, faces: np.ndarray, labels: np.ndarray,
+                      upper: str, lower: str, head: np.ndarray, joint: np.ndarray, tip: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
+    """Move the border of ``upper`` and ``lower`` onto the mitre plane of a bent joint (module docstring).
+
+    The upper bone runs from ``head`` (3,) to ``joint`` (3,) (shoulder to elbow, on the template), the lower one
+    from ``joint`` to ``tip`` (3,) (elbow to wrist). The plane passes through the joint, its normal the bisector of
+    the two bones' directions, so it meets both at the same angle (half the bend): each part ends in an opening as
+    oblique to its own bone as to the other's. The rest is as :func:`cut_seam_across_bone` with ``upper`` in the
+    trunk's place and ``lower`` in the limb's. Raises DataPrepError naming the seam for a zero-length bone or a
+    joint bent fully back (no bisector), and as :func:`cut_seam_across_bone` does."""
+    name = f"seam {upper} | {lower}"
+    old = _old_border(faces, labels, upper, lower, name)
+    joint = np.asarray(joint, dtype=np.float64)
+    u = _unit(joint - head, name, "the bone above the joint")
+    d = _unit(np.asarray(tip, dtype=np.float64) - joint, name, "the bone below the joint")
+    if not np.linalg.norm(u + d) > 0:
+        raise DataPrepError(name, "the joint is bent fully back: its two bones have no bisector")
+    normal = (u + d) / np.linalg.norm(u + d)
+    return _cut_nearest_section(template, bodies, faces, labels, upper, lower, old, joint, normal,
+                                "mitre", "the mitre plane")
+
+
+def _unit(v: np.ndarray, name: str, what: str) -> np.ndarray:
+    """v / |v|, else DataPrepError naming the seam: ``what`` has zero length."""
+    norm = float(np.linalg.norm(v))
+    if not norm > 0:
+        raise DataPrepError(name, f"{what} has zero length")
+    return v / norm
+
+
+def _mean_edge(V: np.ndarray, edges: np.ndarray) -> float:
+    return float(np.linalg.norm(V[edges[:, 0]] - V[edges[:, 1]], axis=1).mean())
+
+
+def _cut_nearest_section(template, bodies, faces, labels, trunk: str, limb: str, old: np.ndarray,
+                         centre: np.ndarray, normal: np.ndarray, kind: str, what: str):
+    """Cut the section of the trunk and limb faces by the plane (centre (3,), unit normal (3,) into the limb) that
+    lies nearest the plane's centre line; the limb is what that loop separates on the normal's side that holds the
+    limb's most distal face, the rest of both is trunk. Returns as :func:`cut_seam_across_bone`; ``kind`` names the
+    cut in the report, ``what`` the plane in the errors."""
+    name = f"seam {trunk} | {limb}"
+    edge = _mean_edge(template, old)
     g = (template - centre) @ normal
     g[np.abs(g) < SNAP * edge] = 0.0
     region = np.isin(labels, [trunk, limb])
     sign = np.sign(g)[faces]
     touched = np.nonzero(region & (((sign > 0).any(1) & (sign < 0).any(1)) | (sign == 0).any(1)))[0]
     if len(touched) == 0:
-        raise DataPrepError(name, "the plane across the bone misses the two parts")
+        raise DataPrepError(name, f"{what} misses the two parts")
     # one section per component of the faces it touches: take the one nearest the bone's axis
     comp = face_components(faces[touched])
     centroids = template[faces[touched]].mean(axis=1)
@@ -222,7 +266,7 @@ def cut_seam_across_bone(template: np.ndarray, bodies: np.ndarray, faces: np.nda
     band = np.zeros(len(faces), dtype=bool)
     band[touched[comp == np.argmin(spread)]] = True
     if _crosses_outside(faces, band, g):
-        raise DataPrepError(name, f"the plane across the bone leaves the {trunk!r} and {limb!r} faces")
+        raise DataPrepError(name, f"{what} leaves the {trunk!r} and {limb!r} faces")
     new_v, new_faces, parent, side = _split_band(template, bodies, faces, band, g)
     cut_labels = np.concatenate([labels[~band], labels[band][parent]])
     new_region = np.concatenate([region[~band], np.ones(len(parent), dtype=bool)])
@@ -232,15 +276,16 @@ def cut_seam_across_bone(template: np.ndarray, bodies: np.ndarray, faces: np.nda
     limb_faces = np.nonzero(cut_labels == limb)[0]
     seed = limb_faces[np.argmax((new_v[0][new_faces[limb_faces]].mean(axis=1) - centre) @ normal)]
     if new_side[seed] <= 0:
-        raise DataPrepError(name, f"the plane across the bone lies past the whole {limb!r}")
+        raise DataPrepError(name, f"{what} lies past the whole {limb!r}")
     pieces = face_components(new_faces[ahead])
     new_labels = np.where(new_region, trunk, cut_labels).astype(labels.dtype)
     new_labels[ahead[pieces == pieces[np.searchsorted(ahead, seed)]]] = limb
-    _check_cut(name, "cutting across the bone", "plane", faces, labels, new_faces, new_labels, trunk, limb)
+    how = f"cutting along {what}"
+    _check_cut(name, how, "plane", faces, labels, new_faces, new_labels, trunk, limb)
     if _neighbours(new_faces, new_labels, limb) != _neighbours(faces, labels, limb):
-        raise DataPrepError(name, f"cut across the bone, {limb!r} would reach other parts than before; prepare with "
+        raise DataPrepError(name, f"{how}, {limb!r} would reach other parts than before; prepare with "
                                   "source.seam_cut=plane")
-    report = _report("across", trunk, limb, template, old, new_v[0], border_edges(new_faces, new_labels, trunk, limb),
+    report = _report(kind, trunk, limb, template, old, new_v[0], border_edges(new_faces, new_labels, trunk, limb),
                      centre, normal)
     return new_v[0], new_v[1:], new_faces, new_labels, report
 
@@ -255,18 +300,19 @@ def _neighbours(faces: np.ndarray, labels: np.ndarray, label: str) -> set[str]:
 
 
 def cut_seams(template: np.ndarray, bodies: np.ndarray, faces: np.ndarray, labels: np.ndarray,
-              seams: list[tuple[str, str, tuple[np.ndarray, np.ndarray] | None]]
+              seams: list[tuple[str, str, tuple | None]]
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict]]:
-    """Every seam (a, b, bone) in turn: along its plane (:func:`cut_seam_along_plane`) when bone is None, else
-    across the bone (joint (3,), tip (3,)) with a the trunk and b the limb (:func:`cut_seam_across_bone`). Returns
-    bodies (n, V', 3), faces (F', 3), labels (F',) and one report per seam. Cuts only add vertices (after the old
-    ones), so a source vertex index below the template's vertex count still names that template vertex."""
+    """Every seam (a, b, cut) in turn: along its plane (:func:`cut_seam_along_plane`) when cut is None; across the
+    bone (:func:`cut_seam_across_bone`, a the trunk, b the limb) when cut is ("across", joint (3,), tip (3,)); at the
+    mitre of a bent joint (:func:`cut_seam_at_mitre`, a above, b below) when cut is ("mitre", head, joint, tip).
+    Returns bodies (n, V', 3), faces (F', 3), labels (F',) and one report per seam. Cuts only add vertices (after
+    the old ones), so a source vertex index below the template's vertex count still names that template vertex."""
+    cuts = {"across": cut_seam_across_bone, "mitre": cut_seam_at_mitre}
     reports = []
-    for a, b, bone in seams:
-        if bone is None:
+    for a, b, cut in seams:
+        if cut is None:
             template, bodies, faces, labels, report = cut_seam_along_plane(template, bodies, faces, labels, a, b)
         else:
-            template, bodies, faces, labels, report = cut_seam_across_bone(template, bodies, faces, labels, a, b,
-                                                                           *bone)
+            template, bodies, faces, labels, report = cuts[cut[0]](template, bodies, faces, labels, a, b, *cut[1:])
         reports.append(report)
     return bodies, faces, labels, reports

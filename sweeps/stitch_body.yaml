@@ -5,7 +5,7 @@
 #   python src/assemble.py runs=multirun/stitch_body/body0
 # The jobs run one after another (Hydra's basic launcher); to use both cores, two sweeps over half the parts each
 # with num_threads=1 (data.category=heads,torsos,... on the command line overrides the list; the subdir per part keeps
-# them in one folder). Longer parts: budget.train_seconds=1200.
+# them in one folder). Longer parts: budget.train_seconds=1200; every seam within the grid: stitch_body_seams.yaml.
 defaults:
   - train
   - override /exp: stitch_part

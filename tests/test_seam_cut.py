@@ -2,7 +2,8 @@
 quad edges, as Anny's bone groups do: the cut border is one loop in the plane fit to the staircase, as long as that
 plane's section of the cylinder, on every "body" the same cut; too narrow a band or labels that do not meet are
 refused with the seam named. Cut across a bone, the limb's border is the section of the plane perpendicular to the
-bone, and of two sections of the trunk only the one round the bone is cut."""
+bone, and of two sections of the trunk only the one round the bone is cut. At the mitre of a bent joint, the
+border is the section through the joint at the bisector of the two bones."""
 
 import numpy as np
 import pytest
@@ -15,6 +16,7 @@ from data_prep.seam_cut import (
     border_edges,
     cut_seam_across_bone,
     cut_seam_along_plane,
+    cut_seam_at_mitre,
     fit_plane,
     is_one_loop,
 )
@@ -105,32 +107,70 @@ def with_far_tube(V, F, labels, shift=(6.0, 0.0, 0.0)):
             np.concatenate([labels, np.full(len(labels), "b")]))
 
 
-def test_across_the_bone_the_limb_ends_on_the_planes_section_round_the_bone():
-    V, F, labels = with_far_tube(*cylinder())
+def check_limb_ends_on_plane(V, F, labels, bodies, cut, centre, normal):
+    """The cut's border is one loop of the plane (centre, normal) round the near tube (new vertices on it to 1e-12,
+    snapped ones within SNAP of an edge), the limb 'a' is exactly the near tube's faces past it, the far tube is not
+    cut, the loop is as long as the plane's section of the near tube, and area and bodies (V * 1.5 + y) are kept."""
     n_near = len(F) // 2
     old = border_edges(F, labels, "b", "a")
-    bodies = np.stack([V * 1.5 + [0.0, 1.0, 0.0]])
-    tV, tB, tF, tL, report = cut_seam_across_bone(V, bodies, F, labels, "b", "a", JOINT, TIP)
-    normal = (TIP - JOINT) / np.linalg.norm(TIP - JOINT)
+    tV, tB, tF, tL, report = cut
     edge = np.linalg.norm(V[old[:, 0]] - V[old[:, 1]], axis=1).mean()
-    offset = ((V[np.unique(old)] - JOINT) @ normal).max() + ACROSS_CLEARANCE * edge
     new = border_edges(tF, tL, "b", "a")
     assert is_one_loop(new)
-    g = (tV - JOINT) @ normal - offset
+    g = (tV - centre) @ normal
     added = np.unique(new)[np.unique(new) >= len(V)]
     assert len(added) > 0 and np.abs(g[added]).max() < 1e-12
     assert np.abs(g[np.unique(new)]).max() <= SNAP * edge
     # the limb is what lies past the plane on the near tube; the far tube is not cut and stays trunk
     mesh = trimesh.Trimesh(tV, tF, process=False)
-    side = (mesh.triangles_center - JOINT) @ normal - offset
+    side = (mesh.triangles_center - centre) @ normal
     near = mesh.triangles_center[:, 0] < 3.0
     assert ((tL == "a") == (near & (side > 0))).all()
     assert (tF >= len(V)).any() and len(tF) - np.count_nonzero(near) == len(F) - n_near  # far tube: faces as before
-    section = trimesh.Trimesh(V[: len(V) // 2], F[:n_near], process=False).section(normal, JOINT + offset * normal)
+    section = trimesh.Trimesh(V[: len(V) // 2], F[:n_near], process=False).section(normal, centre)
     assert abs(report["new_length"] / section.length - 1) < 0.02
-    assert report["old_length"] > 1.3 * report["new_length"]
     assert abs(mesh.area - trimesh.Trimesh(V, F, process=False).area) < 1e-9
     assert np.allclose(tB[0], tV * 1.5 + [0.0, 1.0, 0.0], atol=1e-12)
+    return report
+
+
+def test_across_the_bone_the_limb_ends_on_the_planes_section_round_the_bone():
+    V, F, labels = with_far_tube(*cylinder())
+    old = border_edges(F, labels, "b", "a")
+    bodies = np.stack([V * 1.5 + [0.0, 1.0, 0.0]])
+    cut = cut_seam_across_bone(V, bodies, F, labels, "b", "a", JOINT, TIP)
+    normal = (TIP - JOINT) / np.linalg.norm(TIP - JOINT)
+    edge = np.linalg.norm(V[old[:, 0]] - V[old[:, 1]], axis=1).mean()
+    offset = ((V[np.unique(old)] - JOINT) @ normal).max() + ACROSS_CLEARANCE * edge
+    report = check_limb_ends_on_plane(V, F, labels, bodies, cut, JOINT + offset * normal, normal)
+    assert report["cut"] == "across" and report["old_length"] > 1.3 * report["new_length"]
+
+
+# A bent joint on the cylinder: the upper bone from HEAD to the joint at mid-height, the lower one on to LOWER_TIP,
+# bent ~17° in the x-z plane, so the mitre plane is tilted against both bones and also cuts the far tube.
+HEAD, ELBOW, LOWER_TIP = np.array([0.3, 0.0, -2.0]), np.array([0.0, 0.0, 2.0]), np.array([-1.5, 0.0, 6.0])
+
+
+def test_at_the_mitre_the_border_is_the_section_through_the_joint_at_the_bisector():
+    V, F, labels = with_far_tube(*cylinder())
+    bodies = np.stack([V * 1.5 + [0.0, 1.0, 0.0]])
+    cut = cut_seam_at_mitre(V, bodies, F, labels, "b", "a", HEAD, ELBOW, LOWER_TIP)
+    u = (ELBOW - HEAD) / np.linalg.norm(ELBOW - HEAD)
+    d = (LOWER_TIP - ELBOW) / np.linalg.norm(LOWER_TIP - ELBOW)
+    bisector = (u + d) / np.linalg.norm(u + d)
+    assert abs(bisector @ u - bisector @ d) < 1e-12 and bisector @ u < np.cos(np.radians(8))  # tilted to both
+    report = check_limb_ends_on_plane(V, F, labels, bodies, cut, ELBOW, bisector)
+    assert report["cut"] == "mitre" and report["new_off_plane"] <= SNAP
+
+
+def test_a_joint_bent_fully_back_or_a_bone_of_zero_length_is_refused_at_the_mitre():
+    V, F, labels = cylinder()
+    with pytest.raises(DataPrepError, match=r"seam b \| a.*bent fully back"):
+        cut_seam_at_mitre(V, V[None], F, labels, "b", "a", HEAD, ELBOW, HEAD)
+    with pytest.raises(DataPrepError, match=r"seam b \| a.*bone above the joint has zero length"):
+        cut_seam_at_mitre(V, V[None], F, labels, "b", "a", ELBOW, ELBOW, LOWER_TIP)
+    with pytest.raises(DataPrepError, match=r"seam b \| a.*bone below the joint has zero length"):
+        cut_seam_at_mitre(V, V[None], F, labels, "b", "a", HEAD, ELBOW, ELBOW)
 
 
 def test_a_plane_past_the_whole_limb_is_refused_naming_the_seam():

@@ -20,7 +20,7 @@ F32_ROUND_TRIP = 1e-6
 # The mean edge length around Anny's bone seams is 12-24 mm (hips the longest): a snapped vertex is within
 # SNAP of that from the plane.
 ANNY_SEAM_EDGE = 0.025
-# Round the arm at the shoulder the loop is 0.288 m against 0.230 m at the elbow (rest body): a slit along the arm
+# Round the arm at the shoulder the loop is 0.288 m against 0.245 m at the elbow's mitre (rest body): a slit along the arm
 # (the staircase's 0.605 m, the least-squares plane's 0.493 m) is more than twice the elbow's.
 ROUND_SHOULDER = 1.5
 
@@ -60,10 +60,11 @@ def test_a_body_is_fourteen_parts_joined_by_thirteen_seams_that_close_it(body_ro
 
 
 def test_the_bone_seams_are_cut_along_planes_not_along_the_quads(body_root):
-    """Shoulders, elbows, hips and knees (seam_cut: across): on Anny's rest body each border is shorter than the quad
+    """Shoulders, elbows, hips and knees (seam_cut: mitre): on Anny's rest body each border is shorter than the quad
     staircase it replaces (which is 14-24 % longer than its plane's section) and within a snap of its plane; the
     shoulders and hips are cut across the limb's bone, so the arm's opening is round: at most ROUND_SHOULDER times
-    the elbow's (the staircase's was 2.2 times, the least-squares plane's 2.1)."""
+    the elbow's (the staircase's was 2.2 times, the least-squares plane's 2.1); the elbows at their mitre, the
+    knees along their least-squares plane."""
     from data_prep.seam_cut import SNAP
 
     cuts = json.loads((body_root / "torsos" / "manifest.json").read_text())["source_info"]["seam_cuts"]
@@ -71,9 +72,9 @@ def test_the_bone_seams_are_cut_along_planes_not_along_the_quads(body_root):
     for c in cuts:
         assert c["new_length"] < 0.9 * c["old_length"], c
         assert c["new_off_plane"] < SNAP * ANNY_SEAM_EDGE, c
-        across = c["seam"].startswith("torso|")
-        assert c["cut"] == ("across" if across else "plane"), c
-        if not across:  # the staircase is in its own least-squares plane up to 10-18 mm; the bone's plane is not it
+        joint = c["seam"].split("|")[0]
+        assert c["cut"] == {"torso": "across", "arm": "mitre", "thigh": "plane"}[joint.split(".")[0]], c
+        if c["cut"] == "plane":  # the staircase is in its own least-squares plane up to 10-18 mm; another plane is not
             assert c["new_off_plane"] < c["old_off_plane"] / 3, c
     by_seam = {c["seam"]: c for c in cuts}
     for t in "RL":

@@ -123,3 +123,22 @@ def test_slurm_launcher_config_composes_with_the_cluster_settings():
     launcher = launcher.get("hydra", {}).get("launcher", launcher)
     assert launcher["_target_"].endswith("SlurmLauncher")
     assert launcher["gpus_per_node"] == 1 and launcher["max_num_timeout"] > 0
+
+
+def test_the_stitched_body_seams_sweep_gives_each_part_its_step_count():
+    """sweeps/stitch_body_seams.yaml: 2000 steps for the torso, arms, forearms and shins, 600 for the other parts,
+    steps (not seconds) ending every job, over the same 14 parts as sweeps/stitch_body.yaml."""
+    from hydra import compose, initialize_config_dir
+
+    from deepcurrents.stitching.seams import BODY_PARTS
+
+    long_parts = {"torsos", "arms_R", "arms_L", "forearms_R", "forearms_L", "shins_R", "shins_L"}
+    sweep = yaml.safe_load((ROOT / "sweeps" / "stitch_body_seams.yaml").read_text())
+    parts = sweep["hydra"]["sweeper"]["params"]["data.category"].split(",")
+    assert sorted(parts) == sorted(BODY_PARTS)
+    with initialize_config_dir(config_dir=str(ROOT / "sweeps"), version_base=None):
+        for part in parts:
+            cfg = compose(config_name="stitch_body_seams",
+                          overrides=[f"data.category={part}", f"hydra.searchpath=[file://{ROOT / 'conf'}]"])
+            assert cfg.trainer.max_steps == (2000 if part in long_parts else 600), part
+            assert cfg.budget.train_seconds > 3600 and cfg.task_name == "stitch_body_seams"

@@ -9,5 +9,5 @@ seam_tables: true           # data/body/seams/<mesh>.json: which loop of which p
 source:
   categories: [heads, torsos, arms, forearms, hands, thighs, shins, feet]
   side: both                # hands_R and hands_L, ...: 14 parts per body
-  seam_cut: across          # shoulders, hips across the limb's bone, elbows, knees along their plane: round loops, not staircases
+  seam_cut: mitre           # shoulders, hips across the limb's bone, elbows at their mitre, knees along their plane
   n_meshes: 4               # bodies (a stitched reconstruction fits one; a few to interpolate between)

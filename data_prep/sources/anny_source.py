@@ -51,11 +51,22 @@ BONE_GROUPS = [
 # Borders between bone groups (the only labels that follow the quads; texture labels meet in planar loops):
 # ``seam_cut: plane`` cuts each along its plane (data_prep.seam_cut). "{s}": every prepared side.
 BONE_SEAMS = [("torso", "arm.{s}"), ("arm.{s}", "forearm.{s}"), ("torso", "thigh.{s}"), ("thigh.{s}", "shin.{s}")]
-# ``seam_cut: across`` cuts these seams across their limb's bone instead (data_prep.seam_cut.cut_seam_across_bone):
-# the bone runs from the first bone's head (shoulder, hip) to the second's tail (elbow, knee), on the rest body.
-ACROSS_BONES = {("torso", "arm.{s}"): ("upperarm01.{s}", "upperarm02.{s}"),
-                ("torso", "thigh.{s}"): ("upperleg01.{s}", "upperleg02.{s}")}
-SEAM_CUTS = ("quads", "plane", "across")
+# Per seam_cut, the bone seams cut otherwise than along their plane (data_prep.seam_cut.cut_seams): ("across",
+# joint, tip) across the limb's bone from the joint to the tip, or ("mitre", head, joint, tip) through a bent joint at
+# the bisector of its two bones; a point is "bone:head" or "bone:tail" on the rest body.
+_ACROSS = {("torso", "arm.{s}"): ("across", "upperarm01.{s}:head", "upperarm02.{s}:tail"),     # shoulder -> elbow
+           ("torso", "thigh.{s}"): ("across", "upperleg01.{s}:head", "upperleg02.{s}:tail")}   # hip -> knee
+_ELBOW = ("arm.{s}", "forearm.{s}")
+BONE_CUTS = {
+    "plane": {},
+    # shoulders and hips across the limb's bone: round arm and thigh openings
+    "across": _ACROSS,
+    # and the elbows (bent 43° at rest; their least-squares plane is 11° from the upper arm, 34° from the forearm):
+    # through the joint at the bisector, or across the forearm's bone past the old border (the arm keeps the elbow)
+    "mitre": {**_ACROSS, _ELBOW: ("mitre", "upperarm01.{s}:head", "upperarm02.{s}:tail", "lowerarm02.{s}:tail")},
+    "across_elbows": {**_ACROSS, _ELBOW: ("across", "lowerarm01.{s}:head", "lowerarm02.{s}:tail")},
+}
+SEAM_CUTS = ("quads", *BONE_CUTS)
 
 # Contact sheet view direction per category (Anny's front faces -y; None: the part's thinnest side).
 CATEGORY_VIEWS = {"heads": (0.6, 1.0, 0.0), "torsos": (0.0, 1.0, 0.0)}
@@ -241,7 +252,9 @@ def load_anny(
 
     ``seam_cut``: ``quads`` keeps the bone-group borders on Anny's quad edges; ``plane`` cuts each along the
     plane fit to it on the rest body (data_prep.seam_cut), the same cut on every body; ``across`` cuts the
-    shoulders and hips across the limb's bone instead (ACROSS_BONES), the elbows and knees as ``plane``."""
+    shoulders and hips across the limb's bone instead, the elbows and knees as ``plane``; ``mitre`` and
+    ``across_elbows`` also cut the elbows, through the joint at the bisector of its bones or across the forearm's
+    bone (BONE_CUTS)."""
     split = [_split_name(c, side) for c in categories]
     _check([c for c, _ in split], side)
     if seam_cut not in SEAM_CUTS:
@@ -277,13 +290,15 @@ def load_anny(
         heads, tails = (rest[k][0].cpu().numpy().astype(np.float64) for k in ("rest_bone_heads", "rest_bone_tails"))
         bones = list(model.bone_labels)
 
-        def bone(seam, t):
-            if seam_cut != "across" or seam not in ACROSS_BONES:
-                return None
-            first, second = (name.format(s=t) for name in ACROSS_BONES[seam])
-            return heads[bones.index(first)], tails[bones.index(second)]
+        def point(name: str, t: str) -> np.ndarray:
+            bone, end = name.format(s=t).split(":")
+            return (heads if end == "head" else tails)[bones.index(bone)]
 
-        seams = [(a.format(s=t), b.format(s=t), bone((a, b), t)) for t in SIDES[side] for a, b in BONE_SEAMS]
+        def cut(seam, t):
+            how = BONE_CUTS[seam_cut].get(seam)
+            return None if how is None else (how[0], *(point(name, t) for name in how[1:]))
+
+        seams = [(a.format(s=t), b.format(s=t), cut((a, b), t)) for t in SIDES[side] for a, b in BONE_SEAMS]
         vertices, F, labels, info["seam_cuts"] = cut_seams(template, vertices, F, labels, seams)
     meshes = [SourceMesh(f"anny_{i:04d}", vertices[i], f"anny body {i} (seed {seed})") for i in range(n_meshes)]
     per_mesh = [{k: round(float(v[i]), 6) for k, v in phenotypes.items()} for i in range(n_meshes)]

@@ -5,7 +5,7 @@ categories: [hands, heads, feet, torsos, arms, forearms]  # known: see data_prep
 n_meshes: 100          # bodies sampled, i.e. meshes per category
 seed: 0                # seeds phenotypes and poses
 side: R                # which hand, foot, arm and forearm
-seam_cut: quads        # bone-group borders (shoulders, elbows, hips, knees): on Anny's quads, or `plane` (smooth)
+seam_cut: quads        # bone-group borders (shoulders, elbows, hips, knees): on Anny's quads, or plane | across | mitre | across_elbows (data_prep/README.md)
 pose_scale: 1.0        # multiplies every joint-angle limit (0: rest pose, identity variation only)
 batch_size: 50         # bodies per Anny forward pass
 phenotypes:            # uniform ranges; Anny's phenotypes live in [0, 1]
