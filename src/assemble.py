@@ -43,12 +43,12 @@ def write_assembly(assembly, out: Path) -> dict:
     export_mesh_atomic(trimesh.Trimesh(assembly.vertices, assembly.faces, process=False), out / "body.ply")
     ch, w = r["body_chamfer"], r["welded"]
     caption = (f"body {r['body']}: {len(r['parts'])} parts, {len(r['seams'])} seams; "
-               f"{'watertight' if w['watertight'] else 'not watertight'}, χ = {w['euler_characteristic']}; "
+               f"{'watertight' if w['watertight'] else 'not watertight'}, χ = {w['euler_characteristic']}\n"
                f"Chamfer source→assembled {ch['chamfer_target_to_recon'] * 1000:.1f} mm, "
                f"assembled→source {ch['chamfer_recon_to_target'] * 1000:.1f} mm")
     render_comparison(out / "body.png", assembly.target, (assembly.vertices, assembly.faces),
-                      [poly for _, _, poly in assembly.seams.values()], caption, views=BODY_VIEWS, size=5.0,
-                      max_faces=BODY_RENDER_FACES, row_names=ROW_NAMES)
+                      [poly for _, _, poly in assembly.seams.values()], caption, views=BODY_VIEWS, size=6.0,
+                      max_faces=BODY_RENDER_FACES, row_names=ROW_NAMES, to_scale=True)
     write_metrics_json(out / "report.json", r)
     return r
 

@@ -41,6 +41,42 @@ def test_a_flat_sheet_renders_as_a_square_in_its_normal_colour_from_above_and_a_
     assert flipped[60:68, 60:68, 2].mean() < centre[2] - 0.2  # orientation shows as colour
 
 
+def square(y: float, half: float, facing: int) -> tuple[np.ndarray, np.ndarray]:
+    """The square |x|, |z| ≤ half in the plane at y, its normal ±y (`facing`): (4, 3) vertices, (2, 3) faces."""
+    v = np.array([[-half, y, -half], [half, y, -half], [half, y, half], [-half, y, half]])
+    f = np.array([[0, 1, 2], [0, 2, 3]]) if facing < 0 else np.array([[0, 2, 1], [0, 3, 2]])
+    return v, f
+
+
+def test_a_to_scale_render_frames_a_tall_box_in_a_tall_panel_and_paints_near_faces_over_far_ones(tmp_path):
+    import matplotlib.pyplot as plt
+    from PIL import Image
+
+    from deepcurrents.render import draw_orthographic, projected_extent, render_comparison
+
+    box = np.array([[x, y, z] for x in (0, 0.2) for y in (0, 0.1) for z in (0, 1.0)])
+    assert projected_extent(box, (0, -90)) == pytest.approx([0.2, 1.0])  # the front: x across, z up
+    assert projected_extent(box, (0, 0)) == pytest.approx([0.1, 1.0])  # the left side: y across
+    # A purple square (normal −y, towards the front view's camera) before a larger green one (normal +y).
+    (va, fa), (vb, fb) = square(-0.5, 0.3, -1), square(0.5, 0.6, +1)
+    fig, ax = plt.subplots(figsize=(2, 2), dpi=100)
+    fig.subplots_adjust(0, 0, 1, 1)
+    # The far square listed last: drawn in list order it would cover the near one.
+    draw_orthographic(ax, np.concatenate([va, vb]), np.concatenate([fa, fb + 4]), view=(0, -90), half=(1, 1))
+    fig.canvas.draw()
+    image = np.asarray(fig.canvas.buffer_rgba())[..., :3] / 255.0
+    plt.close(fig)
+    centre, ring = image[95:105, 95:105].reshape(-1, 3).mean(0), image[100, 45:55].mean(0)
+    assert centre[1] < 0.1 and centre[0] > 0.4 and centre[2] > 0.4  # RGB (1 + n)/2 = (0.5, 0, 0.5)
+    assert ring[1] > 0.9 and ring[0] < 0.6  # (0.5, 1, 0.5) where only the far square is
+    tall = box - box.mean(0)
+    faces = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5]])
+    out = render_comparison(tmp_path / "tall.png", (tall, faces), (tall, faces), views=((0, -90), (0, 0)),
+                            size=3.0, to_scale=True)
+    width, height = Image.open(out).size
+    assert height > 1.5 * width  # two rows of panels 0.45–0.2 of their height wide, not mplot3d's squares
+
+
 def test_sampling_a_field_on_the_grid_gives_grad_f_plus_alpha():
     field = lambda x, c=None: (x * torch.tensor([1.0, -2.0, 0.5])).sum(-1)  # ∇f = (1, −2, 0.5)
     omega = sample_current_grid(field, lambda x: torch.zeros_like(x) + torch.tensor([0.0, 2.0, 0.0]), 8)

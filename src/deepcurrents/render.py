@@ -13,6 +13,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.collections import PolyCollection
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from deepcurrents.geometry.mesh_ops import face_normals
@@ -22,6 +23,13 @@ from deepcurrents.utils.atomic import save_figure_atomic
 DEFAULT_VIEWS = ((25, -60), (0, 0), (90, -90))
 # matplotlib sorts polygons per draw; beyond this many faces a render takes tens of seconds.
 MAX_RENDER_FACES = 60000
+# Panel width / height of a to-scale (orthographic) render is the target's own, within these bounds, so that a
+# standing body fills a tall panel and the panel titles still fit.
+PANEL_ASPECT_RANGE = (0.45, 2.0)
+# Line width (points) of a face's outline in its own colour: wide enough to hide seams, thin enough not to fatten.
+EDGE_FILL_WIDTH = 0.6
+# A to-scale render is one figure of a whole body: enough pixels to see a seam's ring at the wrist.
+TO_SCALE_DPI = 150
 
 
 def _face_colors(vertices: np.ndarray, faces: np.ndarray, view_dir: np.ndarray) -> np.ndarray:
@@ -60,6 +68,48 @@ def draw_surface(ax, vertices: np.ndarray, faces: np.ndarray, loops=(), view=(25
         ax.set_title(title, fontsize=9)
 
 
+def _camera(view) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(right, up, towards the viewer), orthonormal, for a view (elevation, azimuth) in degrees as mplot3d's."""
+    towards = _view_dir(*view)
+    a = np.radians(view[1])
+    right = np.array([-np.sin(a), np.cos(a), 0.0])
+    return right, np.cross(towards, right), towards
+
+
+def projected_extent(points: np.ndarray, view) -> np.ndarray:
+    """(width, height) of points (N, 3) in the orthographic image plane of a view."""
+    right, up, _ = _camera(view)
+    uv = np.asarray(points, dtype=np.float64) @ np.stack([right, up], 1)
+    return uv.max(0) - uv.min(0)
+
+
+def draw_orthographic(ax, vertices: np.ndarray, faces: np.ndarray, loops=(), view=(0, -90), half=(1.0, 1.0),
+                      title: str | None = None, max_faces: int = MAX_RENDER_FACES) -> None:
+    """Draw one mesh and its loops to scale in a 2-D axis: an orthographic projection, faces painted far to near
+    (the painter's algorithm: exact for the convex-ish parts of a body, never a mesh through itself), coloured
+    as `draw_surface` colours them. half: the image plane's half-width and half-height around the origin."""
+    right, up, towards = _camera(view)
+    basis = np.stack([right, up], 1)
+    if len(faces) > max_faces:
+        faces = faces[np.random.default_rng(0).choice(len(faces), max_faces, replace=False)]
+    if len(faces):
+        faces = faces[np.argsort((vertices[faces] @ towards).mean(1))]
+        colors = _face_colors(vertices, faces, towards)
+        # Edges in the face's own colour close the hairline gaps antialiasing leaves between neighbours.
+        ax.add_collection(PolyCollection((vertices[faces] @ basis), facecolors=colors, edgecolors=colors,
+                                         linewidths=EDGE_FILL_WIDTH))
+    for loop in loops:
+        lp = np.asarray(loop) @ basis
+        lp = np.concatenate([lp, lp[:1]])
+        ax.plot(lp[:, 0], lp[:, 1], color="black", lw=1.2)
+    ax.set_xlim(-half[0], half[0])
+    ax.set_ylim(-half[1], half[1])
+    ax.set_aspect("equal")
+    ax.set_axis_off()
+    if title:
+        ax.set_title(title, fontsize=9)
+
+
 def save_figure(fig, path: str | Path, title: str = "", fontsize: int = 10) -> Path:
     """Title, lay out and write a figure to PNG (creating its folder), then close it. Returns the path."""
     if title:
@@ -90,12 +140,14 @@ def render_surface(path: str | Path, vertices: np.ndarray, faces: np.ndarray, lo
 def render_comparison(path: str | Path, target: tuple, reconstruction: tuple, loops=(), title: str = "",
                       views=DEFAULT_VIEWS, lim: float | None = None, size: float = 3.6,
                       max_faces: int = MAX_RENDER_FACES, row_names=("target", "reconstruction"),
-                      bottom_loops=None) -> Path:
+                      bottom_loops=None, to_scale: bool = False) -> Path:
     """A PNG with the target (top row) above a reconstruction (bottom row), one column per view.
 
     target, reconstruction: (vertices (V, 3), faces (F, 3)); both rows share the axis limits (framing the target,
     centred: parts of the reconstruction far outside the target are cut off by the frame) and Γ (`loops`), unless
-    `bottom_loops` gives the bottom row curves of its own (a before/after edit of Γ).
+    `bottom_loops` gives the bottom row curves of its own (a before/after edit of Γ). `to_scale`: orthographic
+    panels shaped like the target's projection (`draw_orthographic`), so that a standing body fills a tall
+    panel instead of a tenth of mplot3d's square; `size` is then the panel height.
     """
     rows = [(row_names[0], *target), (row_names[1], *reconstruction)]
     rows = [(name, np.asarray(v, dtype=np.float64).reshape(-1, 3), np.asarray(f, dtype=np.int64).reshape(-1, 3))
@@ -109,6 +161,21 @@ def render_comparison(path: str | Path, target: tuple, reconstruction: tuple, lo
     rows = [(name, v - centre, f) for name, v, f in rows]
     row_loops = [[np.asarray(lp, dtype=np.float64) - centre for lp in group]
                  for group in (loops, loops if bottom_loops is None else bottom_loops)]
+    if to_scale:
+        halves = [0.55 * projected_extent(ref, view) + 1e-3 for view in views]
+        widths = [float(np.clip(h[0] / h[1], *PANEL_ASPECT_RANGE)) for h in halves]
+        fig = plt.figure(figsize=(size * sum(widths), 2 * size + 0.9), dpi=TO_SCALE_DPI,
+                         layout="constrained")
+        for sub, (name, v, f), lps in zip(fig.subfigures(2, 1), rows, row_loops):
+            sub.suptitle(f"{name} ({len(f)} faces)", fontsize=9)
+            for ax, view, half in zip(sub.subplots(1, len(views), width_ratios=widths, squeeze=False)[0], views,
+                                      halves):
+                draw_orthographic(ax, v, f, lps, view, half, None, max_faces)
+        if title:
+            fig.suptitle(title, fontsize=10)
+        save_figure_atomic(fig, Path(path))
+        plt.close(fig)
+        return Path(path)
     fig = plt.figure(figsize=(size * len(views), 2 * size + 0.6), dpi=110)
     for r, (name, v, f) in enumerate(rows):
         for i, view in enumerate(views):
