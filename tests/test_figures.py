@@ -74,7 +74,7 @@ def test_a_to_scale_render_frames_a_tall_box_in_a_tall_panel_and_paints_near_fac
     out = render_comparison(tmp_path / "tall.png", (tall, faces), (tall, faces), views=((0, -90), (0, 0)),
                             size=3.0, to_scale=True)
     width, height = Image.open(out).size
-    assert height > 1.5 * width  # two rows of panels 0.45–0.2 of their height wide, not mplot3d's squares
+    assert height > 1.5 * width  # panels 0.45 of their height wide (the narrowest allowed), not squares
 
 
 def test_sampling_a_field_on_the_grid_gives_grad_f_plus_alpha():

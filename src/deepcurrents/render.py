@@ -44,19 +44,29 @@ def _view_dir(elev: float, azim: float) -> np.ndarray:
     return np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
 
 
+def _thinned(faces: np.ndarray, max_faces: int) -> np.ndarray:
+    """At most `max_faces` of faces (F, 3): all of them, or a fixed random subset."""
+    if len(faces) > max_faces:
+        faces = faces[np.random.default_rng(0).choice(len(faces), max_faces, replace=False)]
+    return faces
+
+
+def _closed(loop: np.ndarray) -> np.ndarray:
+    """A loop's points (N, d) with the first repeated at the end, to draw it as a closed curve."""
+    return np.concatenate([loop, loop[:1]])
+
+
 def draw_surface(ax, vertices: np.ndarray, faces: np.ndarray, loops=(), view=(25, -60), lim: float = 1.0,
                  title: str | None = None, max_faces: int = MAX_RENDER_FACES) -> None:
     """Draw one mesh with its boundary loops into a 3-D matplotlib axis (at most `max_faces` faces, a random
     subset beyond that)."""
-    if len(faces) > max_faces:
-        faces = faces[np.random.default_rng(0).choice(len(faces), max_faces, replace=False)]
+    faces = _thinned(faces, max_faces)
     if len(faces):
         coll = Poly3DCollection(vertices[faces], facecolors=_face_colors(vertices, faces, _view_dir(*view)),
                                 edgecolors="none", linewidths=0)
         ax.add_collection3d(coll)
     for loop in loops:
-        lp = np.asarray(loop)
-        lp = np.concatenate([lp, lp[:1]])
+        lp = _closed(np.asarray(loop))
         ax.plot(lp[:, 0], lp[:, 1], lp[:, 2], color="black", lw=1.6)
     ax.set_xlim(-lim, lim)
     ax.set_ylim(-lim, lim)
@@ -90,8 +100,7 @@ def draw_orthographic(ax, vertices: np.ndarray, faces: np.ndarray, loops=(), vie
     as `draw_surface` colours them. half: the image plane's half-width and half-height around the origin."""
     right, up, towards = _camera(view)
     basis = np.stack([right, up], 1)
-    if len(faces) > max_faces:
-        faces = faces[np.random.default_rng(0).choice(len(faces), max_faces, replace=False)]
+    faces = _thinned(faces, max_faces)
     if len(faces):
         faces = faces[np.argsort((vertices[faces] @ towards).mean(1))]
         colors = _face_colors(vertices, faces, towards)
@@ -99,8 +108,7 @@ def draw_orthographic(ax, vertices: np.ndarray, faces: np.ndarray, loops=(), vie
         ax.add_collection(PolyCollection((vertices[faces] @ basis), facecolors=colors, edgecolors=colors,
                                          linewidths=EDGE_FILL_WIDTH))
     for loop in loops:
-        lp = np.asarray(loop) @ basis
-        lp = np.concatenate([lp, lp[:1]])
+        lp = _closed(np.asarray(loop) @ basis)
         ax.plot(lp[:, 0], lp[:, 1], color="black", lw=1.2)
     ax.set_xlim(-half[0], half[0])
     ax.set_ylim(-half[1], half[1])
@@ -114,7 +122,8 @@ def save_figure(fig, path: str | Path, title: str = "", fontsize: int = 10) -> P
     """Title, lay out and write a figure to PNG (creating its folder), then close it. Returns the path."""
     if title:
         fig.suptitle(title, fontsize=fontsize)
-    fig.tight_layout()
+    if fig.get_layout_engine() is None:  # a figure made with a layout (constrained) lays itself out
+        fig.tight_layout()
     path = Path(path)
     save_figure_atomic(fig, path)
     plt.close(fig)
@@ -147,7 +156,7 @@ def render_comparison(path: str | Path, target: tuple, reconstruction: tuple, lo
     centred: parts of the reconstruction far outside the target are cut off by the frame) and Γ (`loops`), unless
     `bottom_loops` gives the bottom row curves of its own (a before/after edit of Γ). `to_scale`: orthographic
     panels shaped like the target's projection (`draw_orthographic`), so that a standing body fills a tall
-    panel instead of a tenth of mplot3d's square; `size` is then the panel height.
+    panel instead of a tenth of mplot3d's square; `size` is then the panel height and `lim` is not used.
     """
     rows = [(row_names[0], *target), (row_names[1], *reconstruction)]
     rows = [(name, np.asarray(v, dtype=np.float64).reshape(-1, 3), np.asarray(f, dtype=np.int64).reshape(-1, 3))
@@ -171,11 +180,7 @@ def render_comparison(path: str | Path, target: tuple, reconstruction: tuple, lo
             for ax, view, half in zip(sub.subplots(1, len(views), width_ratios=widths, squeeze=False)[0], views,
                                       halves):
                 draw_orthographic(ax, v, f, lps, view, half, None, max_faces)
-        if title:
-            fig.suptitle(title, fontsize=10)
-        save_figure_atomic(fig, Path(path))
-        plt.close(fig)
-        return Path(path)
+        return save_figure(fig, path, title, 10)
     fig = plt.figure(figsize=(size * len(views), 2 * size + 0.6), dpi=110)
     for r, (name, v, f) in enumerate(rows):
         for i, view in enumerate(views):
