@@ -4,8 +4,8 @@ The level set f⁻¹(s) is generically a closed surface that contains the repres
 keeps the part where |∇f + α| ≥ δ. Faces are cut along |ω| = δ (and along Γ, below) by linear
 interpolation rather than dropped whole, so the mesh boundary does not retreat by up to a grid cell. Near the wire α ~ 2·scale/r is too singular for the network to
 cancel, so that rule alone keeps a rim of the level set *outside* Γ (measured in shared/FINDINGS.md: about
-0.05 wide on the disk). Since Γ is known exactly we also trim, near Γ, the part of the level set that lies
-on the outer side of the curve (`trim_outside_boundary`, on by default; off reproduces the paper's rule).
+0.05 wide on the disk). Since Γ is known exactly we also trim the pieces of the level set that leave the curve
+on its outer side (`trim_outside_boundary`, on by default; off reproduces the paper's rule; `outer_rim`).
 """
 
 from __future__ import annotations
@@ -16,6 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 import trimesh
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 from skimage.measure import marching_cubes
 
 from deepcurrents.current import current_in_chunks, point_field
@@ -31,6 +33,9 @@ PAPER_PRUNE_DELTA = 5e-3
 DEFAULT_CHUNK = 32768
 # Vertices closer to Γ than this are tested for lying outside the curve (trimming); farther ones are not.
 DEFAULT_TRIM_RADIUS = 0.1
+# A piece of the level set that leaves Γ has a marching-cubes vertex within a grid cell of the curve (measured:
+# the five rims of a torso come within 0.07-0.18 cells, the patches its chest lays beside them 1.8 cells or more).
+TRIM_TOUCH_CELLS = 1.0
 
 
 class MeshingError(DeepCurrentsError, RuntimeError):
@@ -139,22 +144,50 @@ def current_at(field, x, segments, condition, chunk):
     return cs.f, cs.grad_f, cs.omega
 
 
-def side_of_boundary(vertices: torch.Tensor, normals: torch.Tensor, segments: torch.Tensor,
-                     radius: float) -> torch.Tensor:
-    """Signed distance-like value: < 0 for vertices within `radius` of Γ on the *outer* side of the curve.
+def side_of_boundary(vertices: torch.Tensor, normals: torch.Tensor, segments: torch.Tensor
+                     ) -> tuple[torch.Tensor, torch.Tensor]:
+    """Which side of Γ each vertex lies on: (side, distance to Γ), side < 0 on the *outer* side of the curve.
 
     With t̂ the tangent of the closest segment, q the closest point and n the level set's normal ∇f/|∇f|,
     the surface bounded by Γ leaves the curve along t̂ × n (right-hand rule with α's orientation; checked on
-    the disk in the tests), so (p − q)·(t̂ × n) < 0 marks the rim beyond Γ. Vertices farther than
-    `radius` get +radius (never trimmed). Shapes: vertices, normals (V, 3); segments (S, 2, 3) → (V,).
+    the disk in the tests), so side = (p − q)·(t̂ × n) < 0 marks the rim beyond Γ. A half-plane test: it is
+    only meaningful close to the curve. Shapes: vertices, normals (V, 3); segments (S, 2, 3) → (V,), (V,).
     """
     dist, q, j = closest_point_on_segments(vertices, segments)
     seg = segments.to(vertices.dtype)[j]
     t = seg[:, 1] - seg[:, 0]
     t = t / t.norm(dim=-1, keepdim=True).clamp_min(1e-30)
     inward = torch.linalg.cross(t, normals, dim=-1)
-    side = ((vertices - q) * inward).sum(-1)
-    return torch.where(dist < radius, side, torch.full_like(side, radius))
+    return ((vertices - q) * inward).sum(-1), dist
+
+
+def outer_rim(side: np.ndarray, dist: np.ndarray, faces: np.ndarray, radius: float, touch: float) -> np.ndarray:
+    """The trimming field: < 0 on the pieces of the level set that leave Γ on its outer side, ≥ 0 elsewhere.
+
+    A vertex is marked when it is within `radius` of Γ and on the outer side (`side_of_boundary`). Where the
+    surface passes near the curve without leaving it (a torso's chest and armpit beside a shoulder opening,
+    another sheet of a knotted surface), the half-plane test marks patches of the surface itself; the rim
+    beyond Γ starts *at* the curve. So only connected pieces of marked vertices (joined by mesh edges) that
+    come within `touch` of Γ keep their side; the others get +radius, as does every vertex farther than `radius`.
+    Shapes: side, dist (V,); faces (F, 3) → (V,).
+    """
+    near = dist < radius
+    out = np.where(near, side, radius)  # the true side near Γ, so that clipping cuts along side = 0
+    marked = near & (side < 0)
+    idx = np.flatnonzero(marked)
+    if len(idx) == 0:
+        return out
+    edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    edges = edges[marked[edges[:, 0]] & marked[edges[:, 1]]]
+    local = np.full(len(side), -1)
+    local[idx] = np.arange(len(idx))
+    graph = coo_matrix((np.ones(len(edges)), (local[edges[:, 0]], local[edges[:, 1]])), shape=(len(idx),) * 2)
+    n_pieces, piece = connected_components(graph, directed=False)
+    closest = np.full(n_pieces, np.inf)
+    np.minimum.at(closest, piece, dist[idx])
+    detached = idx[closest[piece] > touch]
+    out[detached] = radius
+    return out
 
 
 def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds: tuple[float, float] = (-1, 1),
@@ -222,8 +255,9 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds
 
     if trim_outside_boundary:
         normals = grad_f / grad_f.norm(dim=-1, keepdim=True).clamp_min(1e-30)
-        side = side_of_boundary(v, normals, segments, trim_radius).cpu().numpy()
-        verts, faces, (omega_np,) = cut(verts, faces, side, omega_np)
+        side, dist = (a.cpu().numpy() for a in side_of_boundary(v, normals, segments))
+        rim = outer_rim(side, dist, faces, trim_radius, TRIM_TOUCH_CELLS * spacing)
+        verts, faces, (omega_np,) = cut(verts, faces, rim, omega_np)
     if prune_delta > 0:
         verts, faces, (omega_np,) = cut(verts, faces, omega_np - prune_delta, omega_np)
     mesh = trimesh.Trimesh(verts, faces, process=False)
