@@ -2,8 +2,9 @@
 
 Fields with known level sets: f = −z with the circle r = 0.5 in z = 0 (the plane; its annulus 0.5 < r < 0.6 is the
 rim beyond Γ), and f = −z·(|x − c| − ρ), whose zero set is that plane and a sphere beside the curve that never
-touches it. The sign is the circle's: α points along +z inside the counter-clockwise loop, and a current
-∇f + α that vanishes off the disk has ∇f = −α there.
+touches it. The sign is the circle's: α points along −z on the axis of this counter-clockwise loop (computed), so
+a current ∇f + α that vanishes off the disk has ∇f along +z there and f drops across the disk: at the sheet ∇f
+points along −z, as the level set of f = −z does.
 """
 
 import numpy as np
@@ -18,7 +19,7 @@ RADIUS = 0.5
 # A sphere beside the wire: its centre 0.12 from the circle's point (0.5, 0, 0), so part of it lies within the
 # trim radius on the outer side of the curve, and its nearest point is 0.08 (five grid cells) from Γ.
 CENTRE, RHO = torch.tensor([0.6, 0.0, 0.07]), 0.04
-RESOLUTION = 129  # grid spacing 2/128 = 0.0156 over [-1, 1]: the sphere spans about four cells
+RESOLUTION = 129  # grid spacing 2/128 = 0.0156 over [-1, 1]: the sphere is five cells across
 
 
 class PlaneField(torch.nn.Module):
