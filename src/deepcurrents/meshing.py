@@ -16,8 +16,6 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 import trimesh
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 from skimage.measure import marching_cubes
 
 from deepcurrents.current import current_in_chunks, point_field
@@ -174,19 +172,13 @@ def outer_rim(side: np.ndarray, dist: np.ndarray, faces: np.ndarray, radius: flo
     near = dist < radius
     out = np.where(near, side, radius)  # the true side near Γ, so that clipping cuts along side = 0
     marked = near & (side < 0)
-    idx = np.flatnonzero(marked)
-    if len(idx) == 0:
+    if not marked.any():
         return out
     edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    edges = edges[marked[edges[:, 0]] & marked[edges[:, 1]]]
-    local = np.full(len(side), -1)
-    local[idx] = np.arange(len(idx))
-    graph = coo_matrix((np.ones(len(edges)), (local[edges[:, 0]], local[edges[:, 1]])), shape=(len(idx),) * 2)
-    n_pieces, piece = connected_components(graph, directed=False)
-    closest = np.full(n_pieces, np.inf)
-    np.minimum.at(closest, piece, dist[idx])
-    detached = idx[closest[piece] > touch]
-    out[detached] = radius
+    piece = trimesh.graph.connected_component_labels(edges[marked[edges].all(1)], node_count=len(side))
+    closest = np.full(piece.max() + 1, np.inf)
+    np.minimum.at(closest, piece[marked], dist[marked])
+    out[marked & (closest[piece] > touch)] = radius
     return out
 
 
