@@ -1,9 +1,8 @@
-"""Trimming the level set outside Γ (`meshing.outer_rim`): the rim beyond the curve goes, a sheet beside it or
-pierced by it stays.
+"""Trimming the level set outside Γ (`meshing.outer_rim`): the rim beyond the curve goes, a sheet beside it stays.
 
 Fields with known level sets: f = −z with the circle r = 0.5 in z = 0 (the plane; its annulus 0.5 < r < 0.6 is the
 rim beyond Γ), and f = −z·(|x − c| − ρ), whose zero set is that plane and a sphere beside the curve that never
-touches it. A second, tilted circle through the disk pierces the plane as a linked ring pierces another's disk. The sign is the circle's: α points along −z on the axis of this counter-clockwise loop (computed), so
+touches it. The sign is the circle's: α points along −z on the axis of this counter-clockwise loop (computed), so
 a current ∇f + α that vanishes off the disk has ∇f along +z there and f drops across the disk: at the sheet ∇f
 points along −z, as the level set of f = −z does.
 """
@@ -45,19 +44,6 @@ def _segments():
     return loops_to_segments(circle(128, radius=RADIUS))
 
 
-# The piercing circle: centre (0.25, 0, 0), radius 0.15, in the plane of x̂ and (0, cos φ, sin φ); it crosses z = 0
-# at x = 0.1 and 0.4 (inside the disk, farther than the trim radius from Γ) at φ = 60° to the plane, so its tangent
-# there meets the plane's normal at |t̂·n| = sin φ ≈ 0.87; its lowest and highest points are 0.13 off the plane.
-PIERCE_CENTRE, PIERCE_RADIUS, PIERCE_TILT = (0.25, 0.0, 0.0), 0.15, np.pi / 3
-
-
-def _pierced_segments():
-    (c,) = circle(128, radius=PIERCE_RADIUS)
-    u, w = c[:, 0], c[:, 1]
-    tilted = torch.stack([u, w * np.cos(PIERCE_TILT), w * np.sin(PIERCE_TILT)], -1) + torch.tensor(PIERCE_CENTRE)
-    return loops_to_segments(circle(128, radius=RADIUS) + [tilted])
-
-
 def _radial(mesh):
     c = mesh.triangles_center
     return np.hypot(c[:, 0], c[:, 1]), c
@@ -96,44 +82,16 @@ def test_a_sheet_beside_the_curve_that_does_not_leave_it_is_kept():
     assert not (on_plane & (r > RADIUS + 0.01) & (r < RADIUS + DEFAULT_TRIM_RADIUS - 0.01)).any()  # rim gone
 
 
-def test_a_sheet_that_another_curve_pierces_is_kept_whole():
-    seg = _pierced_segments()
-    surf = extract_surface(PlaneField(), seg, RESOLUTION, (-1, 1), prune_delta=0)
-    r, _ = _radial(surf.mesh)
-    assert not ((r > RADIUS + 0.01) & (r < RADIUS + DEFAULT_TRIM_RADIUS - 0.01)).any()  # the rim is still cut
-    disk = surf.mesh.area_faces[r < RADIUS + DEFAULT_TRIM_RADIUS / 2].sum()
-    # No hole where the tilted circle passes through (a half-disk of the trim radius there is 1 % of the disk).
-    assert disk == pytest.approx(np.pi * RADIUS ** 2, rel=2e-3)
-
-
 def test_outer_rim_unmarks_only_the_pieces_that_stay_away_from_the_curve():
     # A strip of four vertices in two triangles (0-1-2, 1-2-3) and a lone triangle 4-5-6, all on the outer side.
     faces = np.array([[0, 1, 2], [1, 2, 3], [4, 5, 6]])
     side = np.array([-0.01, -0.02, -0.03, -0.04, -0.05, -0.05, -0.05, 0.02])
     dist = np.array([0.001, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.01])
-    along = np.zeros_like(side)  # every sheet contains the curve's tangent
-    rim = outer_rim(side, dist, along, faces, radius=0.1, touch=0.005)
+    rim = outer_rim(side, dist, faces, radius=0.1, touch=0.005)
     np.testing.assert_array_equal(rim[:4], side[:4])  # the strip reaches Γ (vertex 0): trimmed
     np.testing.assert_array_equal(rim[4:7], 0.1)  # the triangle never comes near: kept
     assert rim[7] == side[7]  # on the inner side near Γ: its true side, so a clip cuts along side = 0
-    far = outer_rim(side, dist + 0.06, along, faces, radius=0.1, touch=0.005)  # off Γ: the strip no longer reaches it
+    far = outer_rim(side, dist + 0.06, faces, radius=0.1, touch=0.005)  # moved off Γ: the strip no longer reaches it
     np.testing.assert_array_equal(far, np.r_[np.full(7, 0.1), side[7]])
-    none = outer_rim(np.abs(side), dist, along, faces, radius=0.1, touch=0.005)
+    none = outer_rim(np.abs(side), dist, faces, radius=0.1, touch=0.005)
     np.testing.assert_array_equal(none, np.abs(side))
-
-
-def test_outer_rim_leaves_crossing_sheets_out_of_rims_but_not_their_islands():
-    # The strip of the test above with its vertex 1 where the curve pierces the sheet (|t̂·n| = 0.9), and a
-    # triangle 4-5-6 that reaches Γ with every vertex crossing, part of a sheet through vertex 7 (inner side).
-    faces = np.array([[0, 1, 2], [1, 2, 3], [4, 5, 6], [4, 5, 7]])
-    side = np.array([-0.01, -0.02, -0.03, -0.04, -0.05, -0.05, -0.05, 0.02])
-    dist = np.array([0.001, 0.02, 0.03, 0.04, 0.001, 0.06, 0.07, 0.01])
-    crossing = np.array([0.0, 0.9, 0.0, 0.0, 0.9, 0.9, 0.9, 0.0])
-    rim = outer_rim(side, dist, crossing, faces, radius=0.1, touch=0.005)
-    np.testing.assert_array_equal(rim[4:7], 0.1)  # the pierced sheet, though it reaches Γ: kept
-    # Vertex 1 alone would keep a patch inside the trimmed strip, an island: trimmed with it.
-    np.testing.assert_array_equal(rim[:4], side[:4])
-    # Joined by a face to the kept sheet, it stays with that sheet and the strip around it is still cut.
-    joined = outer_rim(side, dist, crossing, np.vstack([faces, [[1, 7, 5]]]), radius=0.1, touch=0.005)
-    assert joined[1] == 0.1
-    np.testing.assert_array_equal(joined[[0, 2, 3]], side[[0, 2, 3]])

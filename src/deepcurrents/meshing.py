@@ -34,10 +34,6 @@ DEFAULT_TRIM_RADIUS = 0.1
 # A piece of the level set that leaves Γ has a marching-cubes vertex within a grid cell of the curve (measured:
 # the five rims of a torso come within 0.07-0.18 cells, the patches its chest lays beside them 1.8 cells or more).
 TRIM_TOUCH_CELLS = 1.0
-# Where |t̂·n| exceeds this the sheet crosses the curve rather than leaving it: a rim contains the curve's tangent
-# (measured: median |t̂·n| 0.06 within two cells of Γ on trefoil, rings and torso rims; 0.68 on the trefoil's
-# centre sheet, ~1 where one Borromean ring pierces another's disk).
-TRIM_MAX_CROSSING = 0.5
 
 
 class MeshingError(DeepCurrentsError, RuntimeError):
@@ -147,32 +143,23 @@ def current_at(field, x, segments, condition, chunk):
 
 
 def side_of_boundary(vertices: torch.Tensor, normals: torch.Tensor, segments: torch.Tensor
-                     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """Which side of Γ each vertex lies on: (side, distance to Γ, crossing), side < 0 on the *outer* side.
+                     ) -> tuple[torch.Tensor, torch.Tensor]:
+    """Which side of Γ each vertex lies on: (side, distance to Γ), side < 0 on the *outer* side of the curve.
 
     With t̂ the tangent of the closest segment, q the closest point and n the level set's normal ∇f/|∇f|,
     the surface bounded by Γ leaves the curve along t̂ × n (right-hand rule with α's orientation; checked on
     the disk in the tests), so side = (p − q)·(t̂ × n) < 0 marks the rim beyond Γ. A half-plane test: it is
-    only meaningful close to the curve, and only where the sheet contains the curve's direction: crossing =
-    |t̂·n| is 0 on a sheet that leaves Γ and near 1 on one that Γ pierces, where the sign of side is noise.
-    Shapes: vertices, normals (V, 3); segments (S, 2, 3) → (V,) each.
+    only meaningful close to the curve. Shapes: vertices, normals (V, 3); segments (S, 2, 3) → (V,), (V,).
     """
     dist, q, j = closest_point_on_segments(vertices, segments)
     seg = segments.to(vertices.dtype)[j]
     t = seg[:, 1] - seg[:, 0]
     t = t / t.norm(dim=-1, keepdim=True).clamp_min(1e-30)
     inward = torch.linalg.cross(t, normals, dim=-1)
-    return ((vertices - q) * inward).sum(-1), dist, (t * normals).sum(-1).abs()
+    return ((vertices - q) * inward).sum(-1), dist
 
 
-def _pieces(faces: np.ndarray, member: np.ndarray) -> np.ndarray:
-    """Connected pieces of the vertices in `member` (V,) bool, joined by mesh edges: a label per vertex (V,)."""
-    edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    return trimesh.graph.connected_component_labels(edges[member[edges].all(1)], node_count=len(member))
-
-
-def outer_rim(side: np.ndarray, dist: np.ndarray, crossing: np.ndarray, faces: np.ndarray, radius: float,
-              touch: float, max_crossing: float = TRIM_MAX_CROSSING) -> np.ndarray:
+def outer_rim(side: np.ndarray, dist: np.ndarray, faces: np.ndarray, radius: float, touch: float) -> np.ndarray:
     """The trimming field: < 0 on the pieces of the level set that leave Γ on its outer side, ≥ 0 elsewhere.
 
     A vertex is marked when it is within `radius` of Γ and on the outer side (`side_of_boundary`). Where the
@@ -180,30 +167,18 @@ def outer_rim(side: np.ndarray, dist: np.ndarray, crossing: np.ndarray, faces: n
     another sheet of a knotted surface), the half-plane test marks patches of the surface itself; the rim
     beyond Γ starts *at* the curve. So only connected pieces of marked vertices (joined by mesh edges) that
     come within `touch` of Γ keep their side; the others get +radius, as does every vertex farther than `radius`.
-    A sheet that the curve pierces (a Borromean ring through another's disk, the trefoil's centre) touches Γ
-    too: vertices with crossing > `max_crossing` are left out of the pieces, so such a sheet is neither cut nor
-    joins a rim; those of them that the cut would leave as islands inside a trimmed rim (a rim bends away from
-    the curve) are trimmed with it. Shapes: side, dist, crossing (V,); faces (F, 3) → (V,).
+    Shapes: side, dist (V,); faces (F, 3) → (V,).
     """
     near = dist < radius
     out = np.where(near, side, radius)  # the true side near Γ, so that clipping cuts along side = 0
-    outer = near & (side < 0)
-    crosses = outer & (crossing > max_crossing)
-    marked = outer & ~crosses
+    marked = near & (side < 0)
     if not marked.any():
-        out[crosses] = radius
         return out
-    piece = _pieces(faces, marked)
+    edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    piece = trimesh.graph.connected_component_labels(edges[marked[edges].all(1)], node_count=len(side))
     closest = np.full(piece.max() + 1, np.inf)
     np.minimum.at(closest, piece[marked], dist[marked])
     out[marked & (closest[piece] > touch)] = radius
-    out[crosses] = radius
-    kept = out >= 0
-    region = _pieces(faces, kept)
-    held = np.zeros(region.max() + 1, bool)  # pieces of kept vertices that hold a vertex outside `crosses`
-    held[region[kept & ~crosses]] = True
-    islands = crosses & ~held[region]
-    out[islands] = side[islands]
     return out
 
 
@@ -272,8 +247,8 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds
 
     if trim_outside_boundary:
         normals = grad_f / grad_f.norm(dim=-1, keepdim=True).clamp_min(1e-30)
-        side, dist, crossing = (a.cpu().numpy() for a in side_of_boundary(v, normals, segments))
-        rim = outer_rim(side, dist, crossing, faces, trim_radius, TRIM_TOUCH_CELLS * spacing)
+        side, dist = (a.cpu().numpy() for a in side_of_boundary(v, normals, segments))
+        rim = outer_rim(side, dist, faces, trim_radius, TRIM_TOUCH_CELLS * spacing)
         verts, faces, (omega_np,) = cut(verts, faces, rim, omega_np)
     if prune_delta > 0:
         verts, faces, (omega_np,) = cut(verts, faces, omega_np - prune_delta, omega_np)
