@@ -44,3 +44,4 @@ mesh:
   trim_outside_boundary: true  # also drop the level set's rim outside Γ (off = the paper's rule only)
   mass_samples: 262144      # Sobol samples for the mass-derived area (0 skips it)
   adaptive: false           # true: full resolution only near the level set (256³ for the cost of ~128³ dense)
+  level: boundary           # the level s = mean f over Γ (paper); surface: over the target's area samples (a departure)

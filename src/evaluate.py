@@ -3,8 +3,9 @@
 The run config saved in the checkpoint rebuilds the network and the datamodule; the application's evaluator
 (`deepcurrents.evaluation`) meshes the current and compares it with what its data knows (the target mesh for
 reconstruction, the exact surface for minimal surfaces). Options (key=value): out_dir (default: <ckpt dir>/../eval_<ckpt stem>),
-resolution, prune_delta, trim_outside_boundary, mass_samples, adaptive (default: the run's `mesh` settings;
-adaptive=true meshes at full resolution only near the level set, e.g. resolution=256 adaptive=true).
+resolution, prune_delta, trim_outside_boundary, mass_samples, adaptive, level (default: the run's `mesh` settings;
+adaptive=true meshes at full resolution only near the level set, e.g. resolution=256 adaptive=true; level=surface
+takes the level s as the mean of f over the target's area samples instead of over Γ, where there is a target).
 """
 
 import sys
@@ -21,7 +22,8 @@ APPLICATIONS = {
     "deepcurrents.data.planar.PlanarPairData": "planar (Figure 1)",
 }
 KEYS = {"ckpt": "text", "out_dir": "text", "resolution": "resolution", "prune_delta": "length",
-        "trim_outside_boundary": "bool", "mass_samples": "samples", "adaptive": "bool"}
+        "trim_outside_boundary": "bool", "mass_samples": "samples", "adaptive": "bool",
+        "level": "text"}
 
 
 def parse(argv: list[str]) -> dict:
@@ -39,7 +41,7 @@ def evaluate(argv: list[str]) -> dict:
     field, cfg = load_field(ckpt)
     target = cfg.data.get("_target_", "?")
     application = APPLICATIONS.get(target, f"an application with datamodule {target}")
-    given = {k: args[k] for k in ("resolution", "prune_delta", "trim_outside_boundary", "mass_samples", "adaptive")
+    given = {k: args[k] for k in ("resolution", "prune_delta", "trim_outside_boundary", "mass_samples", "adaptive", "level")
              if k in args}
     mesh = MeshSettings.from_config(cfg.get("mesh"), **given)
     out = Path(args.get("out_dir") or ckpt.parent.parent / f"eval_{ckpt.stem}")

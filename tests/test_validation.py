@@ -30,6 +30,9 @@ from deepcurrents.validation import validate_config
     ("boundary.radius=abc", "boundary.radius='abc': must be a positive finite number"),
     ("boundary.n=2", "boundary.n=2: must be an integer >= 3 (vertices per loop)"),
     ("mesh.prune_delta=-1e-3", "mesh.prune_delta=-0.001: must be a non-negative finite number"),
+    ("mesh.level=middle", "mesh.level='middle': must be one of boundary, surface"),
+    ("mesh.level=surface", ("mesh.level='surface': must be boundary for a minimal surface (surface averages f over a "
+     "target mesh, and this run has none)")),
     ("data.domain=[1,-1]", "data.domain=[1, -1]: must be [lo, hi] with lo < hi"),
     ("num_threads=0", (f"num_threads=0: must be a positive integer up to this machine's {os.cpu_count()} cores, or "
      "null (torch's default)")),
@@ -49,7 +52,7 @@ def test_each_rule_names_the_key_the_value_and_what_is_allowed(make_config, over
 
 def test_rules_follow_the_application(make_config):
     """Keys of other applications are skipped; each application's own are checked."""
-    validate_config(make_config(["exp=recon_hand_fast"]))
+    validate_config(make_config(["exp=recon_hand_fast"]))  # mesh.level=surface: a reconstruction has a target
     validate_config(make_config(["exp=hands_cpu"]))
     validate_config(make_config(["model=grid"]))
     validate_config(make_config(["model/encoding=identity"]))  # null RFF settings are the identity's own

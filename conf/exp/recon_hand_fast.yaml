@@ -3,7 +3,9 @@
 # The paper's network, losses and data, with: bf16 decoder products where the machine has fast bf16
 # (precision=auto: AMX CPUs, bf16 GPUs; fp32 elsewhere, said at start), a quarter of the points per step
 # (1000 + 1000 instead of 4000 + 4000), half of the current-loss points drawn near Σ with unbiased importance
-# weights (data/importance.py), and a warm-up + cosine schedule over max_steps instead of ×0.6 every 2000.
+# weights (data/importance.py), a warm-up + cosine schedule over max_steps instead of ×0.6 every 2000, a surface
+# loss probed at ε ≈ 0.005 instead of 0.02 (f must drop by δ within ±0.005 of Σ: a jump half as wide), and the
+# level s meshed at the mean of f over the target's area samples instead of over Γ (mesh.level=surface).
 # 15k steps are sized for ~20 min on 2 CPU cores with AMX; on another machine give the time instead:
 # budget.train_seconds=1200 fits the cosine to those seconds of training (whichever of the two ends first).
 # Written out rather than derived from recon_hand (whose StepLR keys would leak into the cosine schedule).
@@ -22,6 +24,9 @@ data:
   points_per_step: 1000
   surface_points_per_step: 1000
   near_surface_fraction: 0.5    # measured: Chamfer 0.0025 vs 0.0040 at 600 s (docs/results.md § Time to quality)
+  surface_eps: [0.0049, 0.0051] # measured with mesh.level=surface: 0.0013 vs 0.0025 at 600 s (same section)
+mesh:
+  level: surface                # the level set through the data: with a sharp jump the Γ rule is off by 0.0035
 model:
   precision: auto
 optimizer:

@@ -10,5 +10,8 @@ task_name: stitch_part
 data:
   category: torsos
   index: ${data.body}           # recon_hand_fast sets index 0; a body part is named by data.body
+  surface_eps: [0.0199, 0.0201] # the paper's ε: parts are welded along Γ, so their level sets must pass through it
+mesh:
+  level: boundary               # s = mean f over Γ (the paper's rule), as the seams need
 budget:
   train_seconds: 150            # ~2.5 min of training per part: 14 parts ≈ 45 min with evaluation on 2 cores

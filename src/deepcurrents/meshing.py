@@ -185,7 +185,7 @@ def outer_rim(side: np.ndarray, dist: np.ndarray, faces: np.ndarray, radius: flo
 def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds: tuple[float, float] = (-1, 1),
                     prune_delta: float = PAPER_PRUNE_DELTA, trim_outside_boundary: bool = True,
                     trim_radius: float = DEFAULT_TRIM_RADIUS, condition: torch.Tensor | None = None,
-                    boundary_vertices: torch.Tensor | None = None, chunk: int = DEFAULT_CHUNK,
+                    level_points: torch.Tensor | None = None, chunk: int = DEFAULT_CHUNK,
                     adaptive: bool = False, keep_removed: bool = False) -> ExtractedSurface:
     """Mesh the surface a current ∇f + α_Γ represents.
 
@@ -195,7 +195,8 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds
         resolution: marching-cubes grid size per axis over `bounds`³.
         prune_delta: δ; vertices with |ω| < δ are removed (0 keeps the whole level set).
         condition: (1, C) code for conditioned fields (shape spaces), else None.
-        boundary_vertices: where to average f for the level s (default: the segments' start points).
+        level_points: (P, 3) points where f is averaged for the level s (default: the segments' start points,
+            i.e. mean f over Γ as in the paper; `MeshSettings.level` = "surface" passes samples of the target).
         adaptive: evaluate f at full resolution only near the level set (`evaluate_near_level`; the
             resolution is rounded up by `adaptive_resolution`): 256³ costs about 1.5× what 128³ costs densely;
             parts thinner than about two fine cells' worth of coarse grid may be missed (see ADAPTIVE_COARSENING).
@@ -219,7 +220,7 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds
         resolution = adaptive_resolution(resolution)
     require_memory(estimate_grid_bytes(resolution), f"marching cubes at resolution {resolution}³",
                    "lower mesh.resolution")
-    bverts = segments[:, 0] if boundary_vertices is None else boundary_vertices.to(device, dtype)
+    bverts = segments[:, 0] if level_points is None else level_points.to(device, dtype)
     with torch.no_grad():
         level = float(f_only(bverts).mean())
     lo, hi = bounds
@@ -228,7 +229,7 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds
     else:
         grid = evaluate_on_grid(f_only, resolution, lo, hi, chunk, device)
     if not (grid.min() < level < grid.max()):
-        raise MeshingError(f"the level s = {level:.4g} (mean f over Γ) is outside the range of f on the grid "
+        raise MeshingError(f"the level s = {level:.4g} (mean f over its points) is outside the range of f on the grid "
                            f"[{grid.min():.4g}, {grid.max():.4g}]: the current has no surface here")
     spacing = (hi - lo) / (resolution - 1)
     verts, faces, _, _ = marching_cubes(grid, level, spacing=(spacing,) * 3)

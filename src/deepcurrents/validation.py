@@ -58,6 +58,12 @@ HALF_OPEN_FRACTIONS = ("data.near_surface_fraction",)
 INTERVALS = ("data.domain", "data.mesh_bounds")
 # Ranges of a draw, [lo, hi] with 0 < lo <= hi (lo = hi: a constant).
 POSITIVE_RANGES = ("data.surface_eps", "data.loop_scale")
+# Where f is averaged for the level s of the extracted level set (`mesh.level`): "boundary" = over Γ (the paper,
+# §5.2); "surface" = over area samples of the target mesh, where there is one (reconstructions, shape-space shapes):
+# the level set then passes through the data on average instead of through the curve (a departure, docs/results.md).
+LEVEL_RULES = ("boundary", "surface")
+# The datamodules with no target mesh to average over.
+NO_TARGET_SURFACE = ("deepcurrents.data.minimal.MinimalSurfaceData", "deepcurrents.data.planar.PlanarPairData")
 # The identity encoding (the no-RFF ablation) takes null for the RFF's settings.
 IDENTITY_ENCODING = "deepcurrents.models.fourier.IdentityEncoding"
 RFF_ONLY_KEYS = ("model.encoding.num_frequencies", "model.encoding.sigma")
@@ -130,6 +136,12 @@ def validate_config(cfg: DictConfig) -> None:
         from deepcurrents.models.mlp import ACTIVATIONS
 
         _rule("model.activation", activation, activation in ACTIVATIONS, f"one of {', '.join(ACTIVATIONS)}")
+    present, level = _select(cfg, "mesh.level")
+    if present:
+        _rule("mesh.level", level, level in LEVEL_RULES, f"one of {', '.join(LEVEL_RULES)}")
+        data = _select(cfg, "data._target_")[1]
+        _rule("mesh.level", level, level == "boundary" or data not in NO_TARGET_SURFACE,
+              "boundary for a minimal surface (surface averages f over a target mesh, and this run has none)")
     present, threads = _select(cfg, "num_threads")
     if present and threads is not None:
         cores = os.cpu_count() or 1

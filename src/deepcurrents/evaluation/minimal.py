@@ -11,6 +11,7 @@ import trimesh
 
 from deepcurrents.current import current_in_chunks, field_device_dtype, mass_to_area
 from deepcurrents.data.minimal import MinimalSurfaceData
+from deepcurrents.errors import ConfigError
 from deepcurrents.evaluation.settings import (
     DEFAULT_MASS_SAMPLES,
     DEFAULT_MESH,
@@ -139,5 +140,9 @@ def evaluate_surface(field, boundary, domain=(-1.0, 1.0), exact=None, out_dir: s
 def evaluate_minimal(data: MinimalSurfaceData, field, out_dir=None, title: str = "",
                      mesh: MeshSettings = DEFAULT_MESH) -> dict:
     """Mesh the current, compare with the exact minimal surface where one is known (disk, catenoid)."""
+    settings = mesh.as_dict()
+    if settings.pop("level") != "boundary":
+        raise ConfigError(f"mesh.level={mesh.level!r}: a minimal surface has no target mesh to average f over; "
+                          "use mesh.level=boundary")
     return evaluate_surface(field, data.boundary, data.domain, exact_surface_for(data.boundary_cfg), out_dir,
-                            title=title, **mesh.as_dict())
+                            title=title, **settings)

@@ -25,6 +25,22 @@ log = logging.getLogger(__name__)
 
 # Target points at which the orientation of ω is checked against the target normal (oriented consistency).
 ORIENTATION_SAMPLES = 20_000
+# Area samples of the target whose mean f is the level with `mesh.level=surface`: the mean's sampling error is
+# std(f on Σ) / √n ≈ 1e-5 on the hands (std 0.0016-0.0026), far below the level shifts (5e-4) that visibly move a
+# hand's Chamfer.
+LEVEL_SAMPLES = 20_000
+# The seed of those samples (fixed: every evaluation of a run meshes at the same level for the same field).
+LEVEL_SEED = 12345
+
+
+def level_points(mesh: MeshSettings, vertices: torch.Tensor, faces: torch.Tensor, loops: list[torch.Tensor]
+                 ) -> torch.Tensor:
+    """The points f is averaged over for the level s of a target (vertices (V, 3), faces (F, 3), loops of vertex
+    indices): its boundary vertices (the paper) or, with `mesh.level=surface`, area samples of it. → (P, 3)."""
+    if mesh.level == "surface":
+        y, _ = sample_surface(vertices.numpy(), faces.numpy(), LEVEL_SAMPLES, LEVEL_SEED)
+        return torch.as_tensor(y, dtype=vertices.dtype)
+    return vertices[torch.cat(loops)]
 
 
 def _omega_at(field, x: np.ndarray, segments: torch.Tensor, chunk: int = 8192) -> torch.Tensor:
@@ -88,7 +104,7 @@ def compare_with_target(field, target: TargetSurface, mesh_bounds, eval_samples:
     metrics: dict = {}  # numbers only: SurfaceExport logs every value
     try:
         surf = extract_surface(field, seg, mesh.resolution, tuple(mesh_bounds), mesh.prune_delta,
-                               mesh.trim_outside_boundary, boundary_vertices=t.vertices[torch.cat(t.loops)],
+                               mesh.trim_outside_boundary, level_points=level_points(mesh, t.vertices, t.faces, t.loops),
                                adaptive=mesh.adaptive)
         rv = np.asarray(surf.mesh.vertices)
         rf = orient_like_current(field, seg, rv, np.asarray(surf.mesh.faces))

@@ -6,6 +6,7 @@ from dataclasses import asdict, dataclass, replace
 
 from deepcurrents.errors import ConfigError
 from deepcurrents.meshing import PAPER_PRUNE_DELTA
+from deepcurrents.validation import LEVEL_RULES
 
 # Marching-cubes cells per axis over the meshing box: the paper's figures are meshed at 128³.
 DEFAULT_RESOLUTION = 128
@@ -21,7 +22,7 @@ class MeshSettings:
     resolution: marching-cubes grid per axis; prune_delta: δ, vertices with |ω| < δ dropped (paper §5.2);
     trim_outside_boundary: also drop the level set's rim outside Γ; mass_samples: Sobol samples of the
     mass-derived area (0 skips it; reconstructions measure area on the mesh); adaptive: full resolution only
-    near the level set.
+    near the level set; level: where f is averaged for the level s (`LEVEL_RULES`).
     """
 
     resolution: int = DEFAULT_RESOLUTION
@@ -29,6 +30,11 @@ class MeshSettings:
     trim_outside_boundary: bool = True
     mass_samples: int = DEFAULT_MASS_SAMPLES
     adaptive: bool = False
+    level: str = "boundary"
+
+    def __post_init__(self):
+        if self.level not in LEVEL_RULES:
+            raise ConfigError(f"mesh.level={self.level!r}: must be one of {', '.join(LEVEL_RULES)}")
 
     @classmethod
     def from_config(cls, mesh=None, **overrides) -> MeshSettings:

@@ -70,7 +70,7 @@ def decode_surface(field, code: torch.Tensor, loops: list[torch.Tensor], mesh_bo
     one, seg, loops = fixed_shape(field, code, loops)
     try:
         surf = extract_surface(one, seg, resolution, tuple(mesh_bounds), prune_delta, trim_outside_boundary,
-                               boundary_vertices=torch.cat(loops), adaptive=adaptive)
+                               level_points=torch.cat(loops), adaptive=adaptive)
     except MeshingError as e:
         log.warning("no surface: %s", e)
         return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64), one, seg

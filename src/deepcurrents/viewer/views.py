@@ -175,7 +175,7 @@ class CurrentView:
         empty = np.zeros((0, 3)), np.zeros((0, 3), np.int64)
         try:
             surf = extract_surface(one, seg, resolution, self.bounds, self.prune_delta, self.trim,
-                                   boundary_vertices=bverts, adaptive=adaptive, keep_removed=True)
+                                   level_points=bverts, adaptive=adaptive, keep_removed=True)
         except MeshingError as e:
             return ViewMesh(*empty, *empty, loops, resolution, time.perf_counter() - t0, note=str(e))
         v, f = np.asarray(surf.mesh.vertices), np.asarray(surf.mesh.faces)

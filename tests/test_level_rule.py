@@ -1,0 +1,54 @@
+"""Where f is averaged for the meshing level (`mesh.level`): over Γ (the paper) or over the target's area samples.
+
+The exact case: the disk Σ of radius R in z = 0 (its border Γ the circle) and f = −z + c·ρ², whose level sets
+z = cρ² − s are paraboloids. Over Γ, f = cR², so the paper's level set passes through the curve and lies
+c(R² − ρ²) below Σ: a mean vertical distance over the disk of c(R² − E ρ²) = cR²/2 (ρ² is uniform on [0, R²]
+for area samples). Over Σ the mean of f is cR²/2, whose level set crosses Σ at ρ² = R²/2 and has a mean
+distance c·R²·E|u − ½| = cR²/4 (u uniform on [0, 1]). The slope of the paraboloid is at most 2cR = 0.12, so the
+perpendicular distance is the vertical one to within 1 − cos(atan 0.12) < 0.8 %.
+"""
+
+import pytest
+import torch
+from test_reconstruction import disk_fan, target_of
+
+from deepcurrents.errors import ConfigError
+from deepcurrents.evaluation.reconstruction import LEVEL_SAMPLES, compare_with_target
+from deepcurrents.evaluation.settings import MeshSettings
+
+R, C = 0.3, 0.2
+# 0.0125 per cell over [-0.6, 0.6]: the paraboloid is smooth, so marching cubes' linear interpolation is exact
+# to far below the 1 % tolerance.
+RESOLUTION = 97
+
+
+class ParaboloidField(torch.nn.Module):
+    """f = −z + C·(x² + y²)."""
+
+    def __init__(self):
+        super().__init__()
+        self.w = torch.nn.Parameter(torch.tensor(-1.0))
+
+    def forward(self, x, condition=None):
+        return self.w * x[..., 2] + C * (x[..., 0] ** 2 + x[..., 1] ** 2)
+
+
+# The surface rule's level is a mean over LEVEL_SAMPLES area samples: its standard error is
+# cR²/√12/√LEVEL_SAMPLES; four of them bound it. The boundary rule averages the exact vertex values (float32).
+SURFACE_LEVEL_TOL = 4 * C * R**2 / 12**0.5 / LEVEL_SAMPLES**0.5
+
+
+@pytest.mark.parametrize("rule, level, tol, distance", [("boundary", C * R**2, 1e-7, C * R**2 / 2),
+                                                         ("surface", C * R**2 / 2, SURFACE_LEVEL_TOL, C * R**2 / 4)])
+def test_the_level_is_the_mean_of_f_over_the_curve_or_over_the_data(rule, level, tol, distance):
+    target = target_of(*disk_fan(R, 256), name="disk")
+    mesh = MeshSettings(resolution=RESOLUTION, prune_delta=0.0, trim_outside_boundary=False, mass_samples=0,
+                        level=rule)
+    metrics, _ = compare_with_target(ParaboloidField(), target, (-0.6, 0.6), 50_000, 0.01, mesh=mesh)
+    assert metrics["level"] == pytest.approx(level, abs=tol)
+    assert metrics["chamfer_target_to_recon"] == pytest.approx(distance, rel=1e-2)
+
+
+def test_an_unknown_level_rule_is_refused_in_one_line():
+    with pytest.raises(ConfigError, match=r"mesh.level='middle': must be one of boundary, surface"):
+        MeshSettings(level="middle")
