@@ -41,8 +41,7 @@ def evaluate(argv: list[str]) -> dict:
     field, cfg = load_field(ckpt)
     target = cfg.data.get("_target_", "?")
     application = APPLICATIONS.get(target, f"an application with datamodule {target}")
-    given = {k: args[k] for k in ("resolution", "prune_delta", "trim_outside_boundary", "mass_samples", "adaptive", "level")
-             if k in args}
+    given = {k: args[k] for k in MeshSettings.__dataclass_fields__ if k in args}
     mesh = MeshSettings.from_config(cfg.get("mesh"), **given)
     out = Path(args.get("out_dir") or ckpt.parent.parent / f"eval_{ckpt.stem}")
     print(f"{ckpt}: a checkpoint of a {application} run ({cfg.get('task_name', '?')}); evaluating into {out}")

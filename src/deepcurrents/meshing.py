@@ -220,9 +220,9 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds
         resolution = adaptive_resolution(resolution)
     require_memory(estimate_grid_bytes(resolution), f"marching cubes at resolution {resolution}³",
                    "lower mesh.resolution")
-    bverts = segments[:, 0] if level_points is None else level_points.to(device, dtype)
+    at = segments[:, 0] if level_points is None else level_points.to(device, dtype)
     with torch.no_grad():
-        level = float(f_only(bverts).mean())
+        level = float(f_only(at).mean())
     lo, hi = bounds
     if adaptive:
         grid = evaluate_near_level(f_only, resolution, level, lo, hi, chunk, device)
