@@ -52,3 +52,18 @@ def test_the_level_is_the_mean_of_f_over_the_curve_or_over_the_data(rule, level,
 def test_an_unknown_level_rule_is_refused_in_one_line():
     with pytest.raises(ConfigError, match=r"mesh.level='middle': must be one of boundary, surface"):
         MeshSettings(level="middle")
+
+
+def test_the_training_callbacks_mesh_with_every_setting_of_the_run(make_config):
+    """The end-of-training surface and the time-to-quality evaluations mesh as `src/evaluate.py` does from the same
+    config (until 2026-12-20 the callbacks were not given `mesh.level` and meshed a level=surface preset at Γ)."""
+    import hydra
+    from omegaconf import OmegaConf
+
+    cfg = make_config(["exp=recon_hand_fast", "budget.train_seconds=60"])
+    expected = MeshSettings.from_config(cfg.mesh)
+    assert expected.level == "surface" and expected.adaptive  # (the tests' CPU overrides lower the resolution)
+    for name in ("surface", "clock"):
+        group = OmegaConf.to_container(cfg.callbacks[name], resolve=True)
+        assert set(MeshSettings.__dataclass_fields__) <= set(group), name
+        assert hydra.utils.instantiate(cfg.callbacks[name]).mesh == expected, name

@@ -18,6 +18,7 @@ surface:
   trim_outside_boundary: ${mesh.trim_outside_boundary}
   mass_samples: ${mesh.mass_samples}
   adaptive: ${mesh.adaptive}
+  level: ${mesh.level}
   every_n_steps: 0          # > 0: also mesh every n steps
 clock:                     # training wall-clock (evaluation excluded), an optional time budget and quality curve
   _target_: deepcurrents.callbacks.TrainingClock
@@ -29,3 +30,4 @@ clock:                     # training wall-clock (evaluation excluded), an optio
   trim_outside_boundary: ${mesh.trim_outside_boundary}
   mass_samples: ${mesh.mass_samples}
   adaptive: ${mesh.adaptive}
+  level: ${mesh.level}

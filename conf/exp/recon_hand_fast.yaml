@@ -5,7 +5,8 @@
 # (1000 + 1000 instead of 4000 + 4000), half of the current-loss points drawn near Σ with unbiased importance
 # weights (data/importance.py), a warm-up + cosine schedule over max_steps instead of ×0.6 every 2000, a surface
 # loss probed at ε ≈ 0.005 instead of 0.02 (f must drop by δ within ±0.005 of Σ: a jump half as wide), and the
-# level s meshed at the mean of f over the target's area samples instead of over Γ (mesh.level=surface).
+# level s meshed at the mean of f over the target's area samples instead of over Γ (mesh.level=surface), at 256³
+# near the level set (mesh.adaptive) instead of 128³.
 # 15k steps are sized for ~20 min on 2 CPU cores with AMX; on another machine give the time instead:
 # budget.train_seconds=1200 fits the cosine to those seconds of training (whichever of the two ends first).
 # Written out rather than derived from recon_hand (whose StepLR keys would leak into the cosine schedule).
@@ -27,6 +28,8 @@ data:
   surface_eps: [0.0049, 0.0051] # measured with mesh.level=surface: 0.0013 vs 0.0025 at 600 s (same section)
 mesh:
   level: surface                # the level set through the data: with a sharp jump the Γ rule is off by 0.0035
+  resolution: 256               # measured: a jump sharper than a 128³ cell leaves marching cubes h/4 off (0.0021 vs 0.0007)
+  adaptive: true                # 256³ only near the level set (the cost of ~128³ dense)
 model:
   precision: auto
 optimizer:

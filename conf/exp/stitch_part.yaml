@@ -13,5 +13,7 @@ data:
   surface_eps: [0.0199, 0.0201] # the paper's ε: parts are welded along Γ, so their level sets must pass through it
 mesh:
   level: boundary               # s = mean f over Γ (the paper's rule), as the seams need
+  resolution: 128               # the paper's ε leaves a jump wider than a 128³ cell: no need for recon_hand_fast's 256³
+  adaptive: false
 budget:
   train_seconds: 150            # ~2.5 min of training per part: 14 parts ≈ 45 min with evaluation on 2 cores
