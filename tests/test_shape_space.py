@@ -215,6 +215,7 @@ def test_fast_presets_are_the_paper_objective_plus_the_documented_departures(exp
     paper = compose_config([f"exp={category}"], tmp_path / f"{exp}_paper")  # the published one is untouched
     assert paper.objective._target_ == "deepcurrents.objectives.ReconstructionObjective"
     assert paper.data.interpolant_points == 0 and paper.data.near_surface_fraction == 0 and paper.model.code_lr_scale == 1
+    assert cfg.model.frame == "loops" and paper.model.frame == "none"
 
 
 def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread):
@@ -222,17 +223,20 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread):
     from conftest import compose_config
 
     from deepcurrents.checkpoint import load_field
+    from deepcurrents.data.prepared import PreparedCategory
     from deepcurrents.training import train
 
-    cfg = compose_config(["exp=hands", f"paths.root_dir={REPO}", *TINY], tmp_path / "run")
+    # in the loops' frame (model.frame=loops), so that its template travels through every script below
+    cfg = compose_config(["exp=hands", f"paths.root_dir={REPO}", *TINY, "model.frame=loops"], tmp_path / "run")
     metrics = train(cfg)
     assert "chamfer_target_to_recon" in metrics and "heldout/chamfer_target_to_recon" in metrics
     assert metrics["heldout3/fit_loss_last"] < metrics["heldout3/fit_loss_first"]
     assert (tmp_path / "run" / "surface" / "shape0" / "comparison.png").is_file()
     field, saved = load_field(tmp_path / "run" / "checkpoints" / "last.ckpt")
     assert isinstance(field, ShapeSpaceField) and field.codes.num_embeddings == 3 and saved.data.category == "hands"
+    assert field.frame == "loops" and field.frame_template.shape == (len(PreparedCategory(
+        REPO / "data" / "prepared", "hands")[0]["loops"][0]), 3)
     from deepcurrents.code_fitting import fit_code
-    from deepcurrents.data.prepared import PreparedCategory
 
     before = {k: v.clone() for k, v in field.state_dict().items()}
     code, history = fit_code(field, PreparedCategory(REPO / "data" / "prepared", "hands")[5],

@@ -58,6 +58,8 @@ def test_rules_follow_the_application(make_config):
     validate_config(make_config(["model/encoding=identity"]))  # null RFF settings are the identity's own
     with pytest.raises(ConfigError, match=r"^data.near_surface_fraction=1.0: must be a number in \[0, 1\)"):
         validate_config(make_config(["exp=recon_hand_fast", "data.near_surface_fraction=1.0"]))
+    with pytest.raises(ConfigError, match="^model.frame='world': must be one of none, loops$"):
+        validate_config(make_config(["exp=hands_cpu", "model.frame=world"]))
     with pytest.raises(ConfigError, match="^data.shapes_per_batch=0"):
         validate_config(make_config(["exp=hands_cpu", "data.shapes_per_batch=0"]))
     with pytest.raises(ConfigError, match="^model.encoding.levels=0"):

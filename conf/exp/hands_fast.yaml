@@ -4,9 +4,11 @@
 # shapes: a quarter of the paper's points per mesh, half of the current-loss points drawn near each augmented
 # mesh (unbiased importance weights), lr 1e-3 with warm-up + cosine fitted to the time budget, bf16 where the
 # CPU has fast bf16 (precision=auto). Added: the interpolant regulariser (the Euclidean mass of random code /
-# loop mixtures of the batch, weight 0.1, from step 1500; ablation=no_interpolant_mass removes it). The §5.3 augmentation and
-# losses are the paper's. Evaluated at the end on every training hand, 4 held-out hands and the code usage /
-# interpolant sharpness of pairs (0, 3) and (1, 5). Then: python src/interpolate.py ckpt=<run>/checkpoints/last.ckpt
+# loop mixtures of the batch, weight 0.1, from step 1500; ablation=no_interpolant_mass removes it), and the
+# field reads points and loops in the rigid frame of its loops (model.frame=loops), so that the augmentation's
+# rotations and shifts need not be learnt. The §5.3 augmentation and losses are the paper's. Evaluated at the
+# end on every training hand, 4 held-out hands and the code usage / interpolant sharpness of pairs (0, 3) and
+# (1, 5). Then: python src/interpolate.py ckpt=<run>/checkpoints/last.ckpt
 # Written out rather than derived from hands.yaml (whose StepLR keys would leak into the cosine schedule).
 defaults:
   - override /data: shape_space
@@ -48,6 +50,7 @@ model:
   hidden_layers: 3
   latent_dim: 64
   boundary_channels: 64
+  frame: loops                  # measured: 50 min 0.0087 vs 0.034 (world coordinates, docs/results.md)
 optimizer:
   lr: 1.0e-3
 trainer:

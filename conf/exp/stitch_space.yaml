@@ -9,6 +9,8 @@ defaults:
   - hands_fast
   - _self_
 task_name: stitch_space
+model:
+  frame: none                   # hands_fast reads the loops' frame; the stitched bodies were measured without it
 budget:
   train_seconds: 420            # 7 min per part: the 14 parts in about an hour on 2 cores (two jobs at once)
 data:

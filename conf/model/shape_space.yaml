@@ -10,3 +10,4 @@ boundary_channels: 256      # channels of every boundary-encoder layer = size of
 boundary_kernels: [5, 3, 3] # circular Conv1d kernels, stride 1 (paper: 5, 3, 3)
 code_std: 0.1               # codes initialised N(0, code_std²) (paper: 0.1)
 code_lr_scale: 1.0          # the codes' learning rate as a multiple of optimizer.lr (paper: 1)
+frame: none                 # none (paper): x as given; loops: x in the rigid frame aligning the shape's loops to the mean loops

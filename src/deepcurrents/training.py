@@ -64,6 +64,8 @@ def build(cfg: DictConfig):
         torch.set_num_threads(int(cfg.num_threads))
     datamodule = hydra.utils.instantiate(cfg.data)
     field = hydra.utils.instantiate(cfg.model)
+    if getattr(field, "needs_frame_template", False):  # model.frame=loops: the category's mean loops
+        field.set_frame_template(datamodule.frame_template())
     if cfg.model.get("precision") == "auto":
         from deepcurrents.models.field import describe_precision
 

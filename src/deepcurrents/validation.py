@@ -136,6 +136,11 @@ def validate_config(cfg: DictConfig) -> None:
         from deepcurrents.models.mlp import ACTIVATIONS
 
         _rule("model.activation", activation, activation in ACTIVATIONS, f"one of {', '.join(ACTIVATIONS)}")
+    present, frame = _select(cfg, "model.frame")
+    if present:
+        from deepcurrents.models.loop_frame import FRAMES
+
+        _rule("model.frame", frame, frame in FRAMES, f"one of {', '.join(FRAMES)}")
     present, level = _select(cfg, "mesh.level")
     if present:
         _rule("mesh.level", level, level in LEVEL_RULES, f"one of {', '.join(LEVEL_RULES)}")

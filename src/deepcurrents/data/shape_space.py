@@ -238,6 +238,16 @@ class ShapeSpaceData(pl.LightningDataModule):
         self.eval_shapes = eval_shapes
         self.seed, self.num_workers = seed, num_workers
 
+    def frame_template(self) -> torch.Tensor:
+        """The training meshes' mean loops (n, 3), loops concatenated in order (every mesh of a prepared category
+        numbers its loops' vertices alike): what a field with model.frame=loops aligns each shape's loops to."""
+        loops = [torch.cat([item["vertices"][lp] for lp in item["loops"]]).to(torch.float64) for item in self.items]
+        sizes = {len(lp) for lp in loops}
+        if len(sizes) != 1:
+            raise ShapeSpaceDataError(f"the training meshes of {self.category_name} have loops of {sorted(sizes)} "
+                                      "vertices in all; model.frame=loops needs corresponding loops")
+        return torch.stack(loops).mean(0).float()
+
     def stream(self, start: int = 0, rank: int = 0, world_size: int = 1) -> ShapeSpaceStream:
         return ShapeSpaceStream(self.items, self.shapes_per_batch, self.sample_kw, self.augment, self.aug_kw,
                                 self.seed, start, rank, world_size, self.interpolant_points,

@@ -10,6 +10,12 @@ training path (`deepcurrents.fast_current`) applies with the condition entering 
 Batch keys read by `encode_condition`: ``shape_index`` (Bt,) long, ``loops`` a list of B tensors (Bt, b_i, 3)
 (the sample's augmented loops), and optionally ``codes`` (Bt, latent_dim) to use instead of the embedding
 (interpolated codes, or a code being fitted to an unseen shape).
+
+With ``frame="loops"`` (a departure from the paper, `deepcurrents.models.loop_frame`) the decoder reads its
+points, and the encoders their loops, in the rigid frame that aligns the shape's loops to the category's mean
+loops; the condition then carries that frame after [z | z_Γ…] as (t (3) | R (9)), and the decoder's
+condition_dim stays C. The mean loops (`frame_template`, a buffer saved with the weights) come from the
+training data (`set_frame_template`, called by `deepcurrents.training.build`).
 """
 
 from __future__ import annotations
@@ -23,6 +29,10 @@ from deepcurrents.models.boundary_encoder import (
     BoundaryEncoder,
 )
 from deepcurrents.models.field import build_field
+from deepcurrents.models.loop_frame import FRAMES, gradient_to_world, kabsch, to_frame
+
+# The frame carried at the end of a condition with frame="loops": t (3) and R (3 × 3, row-major).
+FRAME_SIZE = 12
 
 # §4.4 / §5.3: identity codes of size 256 drawn from N(0, 0.1²).
 PAPER_LATENT_DIM = 256
@@ -40,16 +50,23 @@ class ShapeSpaceField(nn.Module):
         boundary_channels: size of a boundary code (paper: 256); boundary_kernels: the encoder's kernels.
         code_std: std of the codes' initialisation (paper: 0.1).
         code_lr_scale: the codes' learning rate as a multiple of the optimiser's (paper: 1).
-    Shapes: forward x (Bt, N, 3), condition (Bt, C) → (Bt, N); C = latent_dim + num_loops·boundary_channels.
+        frame: "none" (the paper: world coordinates) or "loops" (the loops' rigid frame; see the module docstring).
+    Shapes: forward x (Bt, N, 3), condition (Bt, C) → (Bt, N); C = latent_dim + num_loops·boundary_channels
+    (+ FRAME_SIZE with frame="loops").
     """
 
     def __init__(self, encoding: nn.Module, width: int, hidden_layers: int, activation: str, num_shapes: int,
                  num_loops: int, latent_dim: int = PAPER_LATENT_DIM, boundary_channels: int = PAPER_BOUNDARY_CHANNELS,
                  boundary_kernels=PAPER_BOUNDARY_KERNELS, code_std: float = PAPER_CODE_STD, grad: str = "explicit",
-                 precision: str = "fp32", compile: bool = False, code_lr_scale: float = 1.0):
+                 precision: str = "fp32", compile: bool = False, code_lr_scale: float = 1.0, frame: str = "none"):
         super().__init__()
         if num_shapes < 1 or num_loops < 1:
             raise ValueError(f"a shape space needs num_shapes >= 1 and num_loops >= 1, got {num_shapes}, {num_loops}")
+        if frame not in FRAMES:
+            raise ValueError(f"model.frame={frame!r}: one of {', '.join(FRAMES)}")
+        self.frame = frame
+        if frame == "loops":  # filled from the data before training, or from a checkpoint
+            self.register_buffer("frame_template", torch.zeros(0, 3))
         self.num_shapes, self.num_loops, self.latent_dim = int(num_shapes), int(num_loops), int(latent_dim)
         self.codes = nn.Embedding(self.num_shapes, self.latent_dim)
         nn.init.normal_(self.codes.weight, 0.0, code_std)
@@ -61,12 +78,46 @@ class ShapeSpaceField(nn.Module):
         self.net = build_field(encoding, width, hidden_layers, activation, self.condition_dim, grad, precision,
                                compile)
 
+    @property
+    def needs_frame_template(self) -> bool:
+        return self.frame == "loops"
+
+    def set_frame_template(self, template: torch.Tensor) -> None:
+        """The category's mean loops (n, 3), loops concatenated in order, that every shape's frame aligns to."""
+        if template.dim() != 2 or template.shape[-1] != 3 or len(template) < 3:
+            raise ValueError(f"a frame template is (n >= 3, 3) loop vertices, got {tuple(template.shape)}")
+        self.frame_template = template.detach().to(self.codes.weight)
+
+    def _load_from_state_dict(self, state_dict, prefix, *args, **kwargs):
+        key = prefix + "frame_template"  # its size is the category's loop vertex count, known only from the data
+        if self.needs_frame_template and key in state_dict:
+            self.frame_template = torch.empty_like(state_dict[key])
+        super()._load_from_state_dict(state_dict, prefix, *args, **kwargs)
+
     def condition(self, codes: torch.Tensor, loops: list[torch.Tensor]) -> torch.Tensor:
-        """[z | E₁(Γ₁) | … | E_B(Γ_B)] from codes (Bt, latent_dim) and loops [(Bt, b_i, 3)] → (Bt, C)."""
+        """[z | E₁(Γ₁) | … | E_B(Γ_B)] (| t | R with frame="loops") from codes (Bt, latent_dim) and loops
+        [(Bt, b_i, 3)] → (Bt, C) (or (Bt, C + FRAME_SIZE))."""
         if len(loops) != self.num_loops:
             raise ValueError(f"this shape space has {self.num_loops} boundary loops per shape, got {len(loops)}")
         dtype = codes.dtype
-        return torch.cat([codes, *(enc(lp.to(dtype)) for enc, lp in zip(self.boundary_encoders, loops))], dim=-1)
+        loops = [lp.to(dtype) for lp in loops]
+        frame = []
+        if self.needs_frame_template:
+            if self.frame_template.numel() == 0:
+                raise ValueError("model.frame=loops needs the category's mean loops (set_frame_template), and this "
+                                 "model has none: train it through deepcurrents.training, or load a checkpoint")
+            r, t = kabsch(torch.cat(loops, dim=1), self.frame_template)
+            loops = [to_frame(lp, r, t) for lp in loops]
+            frame = [t, r.flatten(1)]
+        return torch.cat([codes, *(enc(lp) for enc, lp in zip(self.boundary_encoders, loops)), *frame], dim=-1)
+
+    def _split(self, x: torch.Tensor, condition: torch.Tensor | None):
+        """(points for the decoder, its condition, R or None): with frame="loops", x in the condition's frame."""
+        if not self.needs_frame_template or condition is None:
+            return x, condition, None
+        c, t, r = condition[..., :-FRAME_SIZE], condition[..., -FRAME_SIZE:-9], condition[..., -9:]
+        r = r.reshape(-1, 3, 3).detach()
+        return to_frame(x, r, t.detach()), c, r
 
     def encode_condition(self, batch: dict) -> torch.Tensor:
         """The condition of a batch (the hook of `deepcurrents.objectives.condition_of`)."""
@@ -76,14 +127,17 @@ class ShapeSpaceField(nn.Module):
         return self.condition(codes, list(batch["loops"]))
 
     def forward(self, x: torch.Tensor, condition: torch.Tensor | None = None) -> torch.Tensor:
-        return self.net(x, condition)
+        y, c, _ = self._split(x, condition)
+        return self.net(y, c)
 
     @property
     def has_explicit_grad(self) -> bool:
         return self.net.has_explicit_grad
 
     def value_and_input_grad(self, x, condition=None, create_graph: bool = True):
-        return self.net.value_and_input_grad(x, condition, create_graph)
+        y, c, r = self._split(x, condition)
+        f, g = self.net.value_and_input_grad(y, c, create_graph)
+        return (f, g) if r is None else (f, gradient_to_world(g, r))
 
 
 class FixedCondition(nn.Module):
