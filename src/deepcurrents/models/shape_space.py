@@ -32,7 +32,8 @@ from deepcurrents.models.field import build_field
 from deepcurrents.models.loop_frame import FRAMES, gradient_to_world, kabsch, to_frame
 
 # The frame carried at the end of a condition with frame="loops": t (3) and R (3 × 3, row-major).
-FRAME_SIZE = 12
+ROTATION_SIZE = 9
+FRAME_SIZE = 3 + ROTATION_SIZE
 
 # §4.4 / §5.3: identity codes of size 256 drawn from N(0, 0.1²).
 PAPER_LATENT_DIM = 256
@@ -115,7 +116,8 @@ class ShapeSpaceField(nn.Module):
         """(points for the decoder, its condition, R or None): with frame="loops", x in the condition's frame."""
         if not self.needs_frame_template or condition is None:
             return x, condition, None
-        c, t, r = condition[..., :-FRAME_SIZE], condition[..., -FRAME_SIZE:-9], condition[..., -9:]
+        c, t, r = (condition[..., :-FRAME_SIZE], condition[..., -FRAME_SIZE:-ROTATION_SIZE],
+                   condition[..., -ROTATION_SIZE:])
         r = r.reshape(-1, 3, 3).detach()
         return to_frame(x, r, t.detach()), c, r
 
