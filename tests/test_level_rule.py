@@ -56,7 +56,8 @@ def test_an_unknown_level_rule_is_refused_in_one_line():
 
 def test_the_training_callbacks_mesh_with_every_setting_of_the_run(make_config):
     """The end-of-training surface and the time-to-quality evaluations mesh as `src/evaluate.py` does from the same
-    config (until 2026-12-20 the callbacks were not given `mesh.level` and meshed a level=surface preset at Γ)."""
+    config (until 2026-12-20 each callback listed the settings one by one, missed `mesh.level` and meshed a
+    level=surface preset at Γ; now both take the whole `mesh:` group)."""
     import hydra
     from omegaconf import OmegaConf
 
@@ -65,5 +66,5 @@ def test_the_training_callbacks_mesh_with_every_setting_of_the_run(make_config):
     assert expected.level == "surface" and expected.adaptive  # (the tests' CPU overrides lower the resolution)
     for name in ("surface", "clock"):
         group = OmegaConf.to_container(cfg.callbacks[name], resolve=True)
-        assert set(MeshSettings.__dataclass_fields__) <= set(group), name
+        assert set(MeshSettings.__dataclass_fields__) <= set(group["mesh"]), name
         assert hydra.utils.instantiate(cfg.callbacks[name]).mesh == expected, name

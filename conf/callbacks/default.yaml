@@ -13,21 +13,11 @@ lr_monitor:
 surface:
   _target_: deepcurrents.callbacks.SurfaceExport
   out_dir: ${paths.output_dir}
-  resolution: ${mesh.resolution}
-  prune_delta: ${mesh.prune_delta}
-  trim_outside_boundary: ${mesh.trim_outside_boundary}
-  mass_samples: ${mesh.mass_samples}
-  adaptive: ${mesh.adaptive}
-  level: ${mesh.level}
+  mesh: ${mesh}              # every meshing setting of the run, as src/evaluate.py reads them
   every_n_steps: 0          # > 0: also mesh every n steps
 clock:                     # training wall-clock (evaluation excluded), an optional time budget and quality curve
   _target_: deepcurrents.callbacks.TrainingClock
   out_dir: ${paths.output_dir}
   train_seconds: ${budget.train_seconds}
   eval_at_seconds: ${budget.eval_at_seconds}
-  resolution: ${mesh.resolution}
-  prune_delta: ${mesh.prune_delta}
-  trim_outside_boundary: ${mesh.trim_outside_boundary}
-  mass_samples: ${mesh.mass_samples}
-  adaptive: ${mesh.adaptive}
-  level: ${mesh.level}
+  mesh: ${mesh}              # every meshing setting of the run, as src/evaluate.py reads them

@@ -58,11 +58,11 @@ class SurfaceExport(pl.Callback):
 
     The evaluator of the datamodule's application (`deepcurrents.evaluation.evaluate_run`: minimal surfaces
     compare with an exact solution where one is known, reconstruction with the target mesh, ...) meshes it with
-    the meshing keyword arguments (`MeshSettings`' fields, from the run's `mesh:` config). Writes <out_dir>/surface[_step<k>]/{mesh.ply, surface.png,
+    the meshing settings `mesh` (a mapping of `MeshSettings`' fields: the run's `mesh:` config). Writes <out_dir>/surface[_step<k>]/{mesh.ply, surface.png,
     metrics.json}; logs the metrics.
     """
 
-    def __init__(self, out_dir: str, every_n_steps: int = 0, **mesh):
+    def __init__(self, out_dir: str, every_n_steps: int = 0, mesh=None):
         from deepcurrents.evaluation.settings import MeshSettings
 
         self.out_dir = Path(out_dir)
@@ -112,10 +112,11 @@ class TrainingClock(pl.Callback):
         out_dir: the run's output folder.
         train_seconds: budget of training time (> 0), or None (max_steps alone decides).
         eval_at_seconds: increasing training times (> 0) at which to evaluate.
-        **mesh: the meshing of each evaluation (`MeshSettings`' fields; missing ones: its defaults).
+        mesh: the meshing of each evaluation (a mapping of `MeshSettings`' fields, the run's `mesh:`; missing
+            ones: its defaults).
     """
 
-    def __init__(self, out_dir: str, train_seconds: float | None = None, eval_at_seconds=(), **mesh):
+    def __init__(self, out_dir: str, train_seconds: float | None = None, eval_at_seconds=(), mesh=None):
         from deepcurrents.errors import ConfigError
         from deepcurrents.evaluation.settings import MeshSettings
 
