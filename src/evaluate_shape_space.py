@@ -26,7 +26,8 @@ USAGE = "python src/evaluate_shape_space.py ckpt=path/to/last.ckpt [shapes=all h
 HEADLINE = ("chamfer_target_to_recon", "worst/chamfer_target_to_recon", "heldout/chamfer_target_to_recon",
             "heldout_worst/chamfer_target_to_recon", "code_usage", "sharpness/train/mass_near_mesh_share",
             "sharpness/interp/mass_near_mesh_share", "sharpness/train/mass_to_mesh_area",
-            "sharpness/interp/mass_to_mesh_area", "sharpness/interp_to_train", "boundary_error")
+            "sharpness/interp/mass_to_mesh_area", "sharpness/interp_to_train", "sharpness/train/stray_area_share",
+            "sharpness/interp/stray_area_share", "boundary_error")
 
 
 def _indices(key: str, text: str):

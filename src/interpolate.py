@@ -11,7 +11,8 @@ loop (0: the loop the strip edits), scales (0.8,0.9,1.0,1.1,1.2), view (25,-60: 
 category (the category a and b come from; default and only allowed value: the checkpoint's),
 sharpness_samples (32768; 0 skips the sharpness of the cells).
 Writes grid.png, strip.png and metrics.json (faces, boundary error and sharpness of every cell: the ratio of the
-mass-derived area to the mesh area and the share of |ω| mass within data.sharpness_radius of the mesh; the
+mass-derived area to the mesh area, the share of |ω| mass within data.sharpness_radius of the mesh and the
+share of the mesh's area outside its largest component; the
 grid's interpolated cells beside its corner cells, the training shapes, as `sharpness`).
 """
 
@@ -62,6 +63,9 @@ def interpolate(argv: list[str]) -> dict:
         print(f"  sharpness (mass near the mesh, mass/mesh area): corners {sh['corners/mass_near_mesh_share']:.3f}, "
               f"{sh['corners/mass_to_mesh_area']:.3f}; interpolated cells {sh['interp/mass_near_mesh_share']:.3f}, "
               f"{sh['interp/mass_to_mesh_area']:.3f}")
+        print(f"  loose pieces (area outside each cell's largest component): corners "
+              f"{sh.get('corners/stray_area_share', float('nan')):.3f}, interpolated cells "
+              f"{sh.get('interp/stray_area_share', float('nan')):.3f}")
     print(f"  {len(errs)} cells meshed; boundary error mean {np.mean(errs) if errs else float('nan'):.4f}, "
           f"max {np.max(errs) if errs else float('nan'):.4f}; wrote {report['grid']}, {report['strip']}")
     return report

@@ -280,7 +280,7 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread):
                                   "heldout=none", "pairs=0:2", "resolution=20", "sharpness_samples=512",
                                   f"out={tmp_path / 'measures'}"])
     assert {"worst/chamfer_target_to_recon", "code_usage", "sharpness/train/mass_near_mesh_share",
-            "pair0-2/cell_both_half/mass_near_mesh_share"} <= set(sm) and (tmp_path / "measures" / "summary.json").is_file()
+            "pair0-2/cell_both_half/mass_near_mesh_share", "sharpness/interp/stray_area_share"} <= set(sm) and (tmp_path / "measures" / "summary.json").is_file()
     assert sm["worst/chamfer_target_to_recon"] >= sm["chamfer_target_to_recon"]
     with pytest.raises(ConfigError, match="pairs="):
         ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "pairs=0-2"])

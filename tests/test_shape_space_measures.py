@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE
-from deepcurrents.shape_space_measures import code_usage, sharpness
+from deepcurrents.shape_space_measures import code_usage, fragments, sharpness
 
 HALF = 0.4  # the test sheet is the square [-HALF, HALF]² × {z0}: area exactly 0.64
 JUMP = 4 * math.pi * BIOT_SAVART_SCALE  # |ω| integrated across a converged sheet (mass_to_area's unit)
@@ -71,6 +71,22 @@ def test_sharpness_of_an_empty_mesh_and_bad_settings():
     assert m["mesh_area"] == 0 and math.isnan(m["mass_to_mesh_area"]) and math.isnan(m["mass_near_mesh_share"])
     with pytest.raises(ValueError, match="radius"):
         sharpness(gaussian_sheet(0.01), *square(), radius=0.0)
+
+
+def test_fragments_of_a_sheet_with_a_loose_piece():
+    """A sheet of area 0.64 and a loose square of half its side (area 0.16) 0.3 above it: a fifth is stray."""
+    v, f = square()
+    v_loose, f_loose = square(0.3)
+    v_loose[:, :2] *= 0.5
+    both_v, both_f = np.concatenate([v, v_loose]), np.concatenate([f, f_loose + len(v)])
+    assert fragments(v, f) == {"components": 1, "stray_area_share": 0.0}
+    m = fragments(both_v, both_f)
+    assert m["components"] == 2 and m["stray_area_share"] == pytest.approx(0.16 / 0.80, rel=1e-12)
+    # faces touching only at a vertex are two pieces: components join through shared edges
+    tips = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]], float)
+    assert fragments(tips, np.array([[0, 1, 2], [0, 3, 4]]))["components"] == 2
+    empty = fragments(np.zeros((0, 3)), np.zeros((0, 3), np.int64))
+    assert empty["components"] == 0 and math.isnan(empty["stray_area_share"])
 
 
 def test_code_usage_of_two_planes_of_known_separation():

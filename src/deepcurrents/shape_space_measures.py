@@ -13,6 +13,13 @@ points y + t·n(y) with y area-uniform on Σ* and t uniform in (−r, r), each s
 scrambled Sobol points, keeping those farther than r from Σ*. A uniform draw alone would put a handful of its
 points in the band where a sharp current has nearly all its mass.
 
+**Fragments** of the extracted mesh Σ* (faces joined through shared edges):
+
+    stray_area_share = 1 − area(largest component) / area(Σ*)   0 for one connected sheet, > 0 for loose pieces
+
+A decoded shape of a category with one connected surface (a hand, a head, a torso) should be one component;
+loose pieces floating off it are what the two current-based measures above reward when they shrink the mesh.
+
 **Code usage** of two training shapes a, b at a fixed boundary Γ:
 
     usage = Chamfer(decode(z_a, Γ), decode(z_b, Γ)) / Chamfer(M_a, M_b)
@@ -30,7 +37,7 @@ import torch
 
 from deepcurrents.current import field_device_dtype, mass_to_area
 from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE
-from deepcurrents.geometry.mesh_ops import closest_points_on_mesh
+from deepcurrents.geometry.mesh_ops import closest_points_on_mesh, face_areas, face_components
 from deepcurrents.mesh_comparison import compare_meshes, face_normals, mesh_area, sample_surface
 
 # Half-width r of the band counted as "on the mesh": the surface loss's offset ε (0.02) — a current whose jump
@@ -81,6 +88,20 @@ def sharpness(omega_fn, vertices: np.ndarray, faces: np.ndarray, domain=(-1.0, 1
     return {"mass_area": m_area, "mesh_area": area,
             "mass_to_mesh_area": m_area / area if area > 0 else math.nan,
             "mass_near_mesh_share": near_mass / total if area > 0 and total > 0 else math.nan}
+
+
+def fragments(vertices: np.ndarray, faces: np.ndarray) -> dict:
+    """Components (edge-connected) of mesh (V, 3), (F, 3) and the area share outside the largest one.
+
+    Returns components (int) and stray_area_share (0 for a single component; NaN for an empty mesh).
+    """
+    f = np.asarray(faces, np.int64)
+    area = face_areas(np.asarray(vertices, np.float64), f) if len(f) else np.zeros(0)
+    if len(f) == 0 or area.sum() <= 0:
+        return {"components": 0, "stray_area_share": math.nan}
+    per_component = np.bincount(face_components(f), weights=area)
+    return {"components": len(per_component),
+            "stray_area_share": float(1.0 - per_component.max() / per_component.sum())}
 
 
 def _norm(omega_fn, x: np.ndarray) -> np.ndarray:

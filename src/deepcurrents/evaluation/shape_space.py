@@ -11,7 +11,8 @@ For a `ShapeSpaceData` datamodule and its field:
   (code ½, Γ ½) of the a → b grid — beside the sharpness of the training shapes a and b themselves.
 
 Summary keys: ``code_usage`` (mean over pairs), ``sharpness/train/<m>`` and ``sharpness/interp/<m>`` (means,
-m = mass_to_mesh_area, mass_near_mesh_share), ``sharpness/interp_to_train`` = the interpolants'
+m = mass_to_mesh_area, mass_near_mesh_share, stray_area_share: the mesh's area outside its largest component),
+``sharpness/interp_to_train`` = the interpolants'
 mass_to_mesh_area over the training shapes' and ``sharpness/train_to_interp_near_share`` = the training shapes'
 near-mesh share over the interpolants' (both 1: interpolants as sharp as the data; larger: fuzzier).
 mass_to_mesh_area is below 1 while the jump of f across the sheet is still short of 4π·scale (early training).
@@ -33,7 +34,7 @@ from deepcurrents.evaluation.settings import MeshSettings
 from deepcurrents.geometry.biot_savart import loops_to_segments
 from deepcurrents.meshing import MeshingError, extract_surface
 from deepcurrents.models.shape_space import FixedCondition
-from deepcurrents.shape_space_measures import code_usage, field_omega, sharpness
+from deepcurrents.shape_space_measures import code_usage, field_omega, fragments, sharpness
 from deepcurrents.utils.atomic import write_metrics_json
 from deepcurrents.utils.modes import evaluates
 
@@ -42,7 +43,7 @@ log = logging.getLogger(__name__)
 # Metrics whose worst value over shapes is the largest (distances); the rest are scores (worst = smallest).
 DISTANCE_METRICS = ("chamfer_target_to_recon", "chamfer_recon_to_target", "chamfer_symmetric", "boundary_error")
 SCORE_METRICS = ("normal_consistency", "oriented_normal_consistency")
-SHARPNESS_KEYS = ("mass_to_mesh_area", "mass_near_mesh_share")
+SHARPNESS_KEYS = ("mass_to_mesh_area", "mass_near_mesh_share", "stray_area_share")
 # The interpolated cells measured per pair: (code ½, Γ_a), (code a, Γ ½), (code ½, Γ ½).
 INTERPOLANT_CELLS = ("cell_code_half", "cell_boundary_half", "cell_both_half")
 # Mesh settings a cell is decoded with when the caller gives none (the run's `mesh.*` are usually passed).
@@ -79,8 +80,9 @@ def decode_surface(field, code: torch.Tensor, loops: list[torch.Tensor], mesh_bo
 
 
 def cell_sharpness(one, seg: torch.Tensor, mesh: tuple, domain, samples: int, radius: float) -> dict:
-    """`sharpness` of one decoded shape (a single-shape field and its segments) against its mesh."""
-    return sharpness(field_omega(one, seg), *mesh, domain=domain, radius=radius, n=samples)
+    """`sharpness` of one decoded shape (a single-shape field and its segments) against its mesh, and the
+    mesh's `fragments`."""
+    return {**sharpness(field_omega(one, seg), *mesh, domain=domain, radius=radius, n=samples), **fragments(*mesh)}
 
 
 def _summarise(metrics: dict, shapes: list[dict], mean_prefix: str, worst_prefix: str) -> None:
@@ -225,5 +227,5 @@ def _pair_measures(field, dm, a: int, b: int, decoded: dict, mesh_kw: dict, shar
         for name, (code, lps) in cells.items():
             v, f, one, seg = decode_surface(field, code, lps, bounds, **mesh_kw)
             s = cell_sharpness(one, seg, (v, f), domain, sharp_n, radius)
-            out.update({f"{name}/{k}": s[k] for k in ("mesh_area", "mass_area", *SHARPNESS_KEYS)})
+            out.update({f"{name}/{k}": s[k] for k in ("mesh_area", "mass_area", "components", *SHARPNESS_KEYS)})
     return out

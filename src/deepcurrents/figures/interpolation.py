@@ -22,7 +22,7 @@ from deepcurrents.data.augmentation import scale_loop
 from deepcurrents.data.prepared import PreparedCategory
 from deepcurrents.errors import ConfigError
 from deepcurrents.evaluation.settings import MeshSettings
-from deepcurrents.evaluation.shape_space import cell_sharpness, decode_surface
+from deepcurrents.evaluation.shape_space import SHARPNESS_KEYS, cell_sharpness, decode_surface
 from deepcurrents.mesh_comparison import boundary_error
 from deepcurrents.render import draw_surface
 from deepcurrents.shape_space_measures import DEFAULT_SHARPNESS_RADIUS, DEFAULT_SHARPNESS_SAMPLES
@@ -57,7 +57,7 @@ def grid_sharpness(cells: list[dict]) -> dict:
     out = {}
     for name, keep in (("corners", lambda c: c["code_t"] in (0.0, 1.0) and c["code_t"] == c["boundary_t"]),
                        ("interp", lambda c: not (c["code_t"] in (0.0, 1.0) and c["code_t"] == c["boundary_t"]))):
-        for k in ("mass_to_mesh_area", "mass_near_mesh_share"):
+        for k in SHARPNESS_KEYS:
             vals = [c[k] for c in cells if keep(c) and np.isfinite(c.get(k, np.nan))]
             if vals:
                 out[f"{name}/{k}"] = float(np.mean(vals))
