@@ -282,6 +282,7 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread):
     assert {"worst/chamfer_target_to_recon", "code_usage", "sharpness/train/mass_near_mesh_share",
             "pair0-2/cell_both_half/mass_near_mesh_share", "sharpness/interp/stray_area_share"} <= set(sm) and (tmp_path / "measures" / "summary.json").is_file()
     assert sm["worst/chamfer_target_to_recon"] >= sm["chamfer_target_to_recon"]
+    assert 0 <= sm["stray_area_share"] <= sm["worst/stray_area_share"] < 1 and sm["components"] >= 1
     with pytest.raises(ConfigError, match="pairs="):
         ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "pairs=0-2"])
     with pytest.raises(Exception, match="code_usage_pairs"):  # Hydra wraps it; the script prints its one line

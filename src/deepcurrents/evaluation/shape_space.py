@@ -3,7 +3,8 @@
 
 For a `ShapeSpaceData` datamodule and its field:
 - **training fidelity**: every shape of `eval_shapes` decoded from its code at its own loops and compared with
-  its mesh (`deepcurrents.evaluation.reconstruction`'s metrics), mean under the plain names and worst under ``worst/``;
+  its mesh (`deepcurrents.evaluation.reconstruction`'s metrics, and the decoded mesh's `fragments`), mean under
+  the plain names and worst under ``worst/``;
 - **generalisation**: every mesh of `heldout_shapes` fitted by code optimisation (network frozen), mean under
   ``heldout/`` and worst under ``heldout_worst/``;
 - for every pair (a, b) of `code_usage_pairs`: **code usage** (`deepcurrents.shape_space_measures.code_usage`,
@@ -40,8 +41,9 @@ from deepcurrents.utils.modes import evaluates
 
 log = logging.getLogger(__name__)
 
-# Metrics whose worst value over shapes is the largest (distances); the rest are scores (worst = smallest).
-DISTANCE_METRICS = ("chamfer_target_to_recon", "chamfer_recon_to_target", "chamfer_symmetric", "boundary_error")
+# Metrics whose worst value over shapes is the largest (distances, loose area); the rest are scores (worst = smallest).
+DISTANCE_METRICS = ("chamfer_target_to_recon", "chamfer_recon_to_target", "chamfer_symmetric", "boundary_error",
+                    "stray_area_share")
 SCORE_METRICS = ("normal_consistency", "oriented_normal_consistency")
 SHARPNESS_KEYS = ("mass_to_mesh_area", "mass_near_mesh_share", "stray_area_share")
 # The interpolated cells measured per pair: (code ½, Γ_a), (code a, Γ ½), (code ½, Γ ½).
@@ -147,13 +149,15 @@ def evaluate_shape_space(dm: ShapeSpaceData, field, out_dir=None, title: str = "
         sub = None if out_dir is None else Path(out_dir) / f"shape{i}"
         cond = shape_condition(dm, field, i)
         m, decoded[i] = compare_item(dm, field, dm.items[i], cond, f"code {i}", sub, title, mesh)
+        m.update(fragments(*decoded[i]))
         train.append(m)
         metrics.update({f"shape{i}/{k}": v for k, v in m.items()})
     for i in dm.heldout_shapes:
         cond, history = fit_item(dm, field, dm.category[i])
         sub = None if out_dir is None else Path(out_dir) / f"heldout{i}"
-        m, _ = compare_item(dm, field, dm.category[i], cond, f"held out, code fitted in {len(history)} steps", sub,
-                            title, mesh)
+        m, fitted = compare_item(dm, field, dm.category[i], cond, f"held out, code fitted in {len(history)} steps",
+                                 sub, title, mesh)
+        m.update(fragments(*fitted))
         m["fit_loss_first"], m["fit_loss_last"] = history[0], history[-1]
         heldout.append(m)
         metrics.update({f"heldout{i}/{k}": v for k, v in m.items()})
