@@ -27,7 +27,7 @@ scheduler:
 data:
   category: hands
   num_loops: 1
-  num_shapes: 8                 # hands 0..7 (8..99 held out)
+  num_shapes: 8                 # hands 0..7 (8..99 held out); measured at 2 h, 16: training 0.013 vs 0.007, held-out 0.024 vs 0.028
   shapes_per_batch: 4
   points_per_shape: 1000
   surface_points_per_shape: 1000
