@@ -123,3 +123,38 @@ def test_closest_points_on_a_triangle_are_the_orthogonal_projection_inside_and_t
     expected = np.array([[0.2, 0.3, 0], [0.2, 0.3, 0], [1.0, 0, 0], [0.0, 0, 0]])
     assert np.allclose(c, expected) and (face == 0).all()
     assert np.allclose(sqd, ((p - expected) ** 2).sum(1))
+
+
+def test_coarsening_keeps_a_sphere_whole_and_oriented():
+    """A render of a big mesh draws it coarsened by vertex clustering: fewer faces, the same closed surface
+    (area and enclosed volume of the unit sphere within a few per cent, every vertex near radius 1, outward
+    orientation kept); a mesh under the budget comes back unchanged."""
+    from deepcurrents.geometry.mesh_ops import coarsened
+
+    s = trimesh.creation.icosphere(subdivisions=6)  # 81 920 faces
+    for budget in (60_000, 5_000):
+        v, f = coarsened(s.vertices, s.faces, budget)
+        c = trimesh.Trimesh(v, f, process=False)
+        assert 0.5 * budget < len(f) <= budget  # coarse enough, not far coarser than asked
+        assert c.area == pytest.approx(4 * np.pi, rel=0.02) and c.volume == pytest.approx(4 / 3 * np.pi, rel=0.03)
+        assert np.abs(np.linalg.norm(v, axis=1) - 1).max() < 0.01
+        assert np.all(face_areas(v, f) > 0)  # no degenerate face survives
+    same = coarsened(s.vertices, s.faces, len(s.faces))
+    np.testing.assert_array_equal(same[1], s.faces)
+
+
+def test_coarsening_a_plane_stays_in_the_plane():
+    """Cluster means of points on z = 0 stay on it exactly; the sheet loses at most a rim of cells."""
+    from deepcurrents.geometry.mesh_ops import cluster_vertices
+
+    g = np.linspace(0, 1, 101)
+    x, y = np.meshgrid(g, g, indexing="ij")
+    v = np.stack([x.ravel(), y.ravel(), np.zeros(x.size)], 1)
+    idx = np.arange(101 * 101).reshape(101, 101)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
+    f = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
+    cv, cf = cluster_vertices(v, f, cell=0.05)
+    assert np.all(cv[:, 2] == 0) and len(cf) < len(f) / 10
+    n = trimesh.Trimesh(cv, cf, process=False).face_normals
+    assert np.all(n[:, 2] > 0.99)  # every kept face keeps its upward orientation
+    assert 0.9 < mesh_area(cv, cf) <= 1.0

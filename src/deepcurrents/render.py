@@ -16,12 +16,13 @@ import numpy as np
 from matplotlib.collections import PolyCollection
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-from deepcurrents.geometry.mesh_ops import face_normals
+from deepcurrents.geometry.mesh_ops import coarsened, face_normals
 from deepcurrents.utils.atomic import save_figure_atomic
 
 # Views (elevation, azimuth) in degrees: an oblique view, a side view and a top view.
 DEFAULT_VIEWS = ((25, -60), (0, 0), (90, -90))
-# matplotlib sorts polygons per draw; beyond this many faces a render takes tens of seconds.
+# matplotlib sorts polygons per draw; beyond this many faces a render takes tens of seconds, so a bigger mesh is
+# drawn coarsened by vertex clustering (whole, at a few pixels' detail; a random subset of faces looks speckled).
 MAX_RENDER_FACES = 60000
 # Panel width / height of a to-scale (orthographic) render is the target's own, within these bounds, so that a
 # standing body fills a tall panel and the panel titles still fit.
@@ -44,13 +45,6 @@ def _view_dir(elev: float, azim: float) -> np.ndarray:
     return np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
 
 
-def _thinned(faces: np.ndarray, max_faces: int) -> np.ndarray:
-    """At most `max_faces` of faces (F, 3): all of them, or a fixed random subset."""
-    if len(faces) > max_faces:
-        faces = faces[np.random.default_rng(0).choice(len(faces), max_faces, replace=False)]
-    return faces
-
-
 def _closed(loop: np.ndarray) -> np.ndarray:
     """A loop's points (N, d) with the first repeated at the end, to draw it as a closed curve."""
     return np.concatenate([loop, loop[:1]])
@@ -59,8 +53,8 @@ def _closed(loop: np.ndarray) -> np.ndarray:
 def draw_surface(ax, vertices: np.ndarray, faces: np.ndarray, loops=(), view=(25, -60), lim: float = 1.0,
                  title: str | None = None, max_faces: int = MAX_RENDER_FACES) -> None:
     """Draw one mesh with its boundary loops into a 3-D matplotlib axis (at most `max_faces` faces, a random
-    subset beyond that)."""
-    faces = _thinned(faces, max_faces)
+    clustered beyond that: `coarsened`)."""
+    vertices, faces = coarsened(vertices, faces, max_faces)
     if len(faces):
         coll = Poly3DCollection(vertices[faces], facecolors=_face_colors(vertices, faces, _view_dir(*view)),
                                 edgecolors="none", linewidths=0)
@@ -100,7 +94,7 @@ def draw_orthographic(ax, vertices: np.ndarray, faces: np.ndarray, loops=(), vie
     as `draw_surface` colours them. half: the image plane's half-width and half-height around the origin."""
     right, up, towards = _camera(view)
     basis = np.stack([right, up], 1)
-    faces = _thinned(faces, max_faces)
+    vertices, faces = coarsened(vertices, faces, max_faces)
     if len(faces):
         faces = faces[np.argsort((vertices[faces] @ towards).mean(1))]
         colors = _face_colors(vertices, faces, towards)

@@ -12,6 +12,8 @@ import numpy as np
 
 # Normals of faces whose cross product is shorter than this stay (near) zero instead of dividing by ~0.
 NORMAL_EPS = 1e-300
+# Cell growth per try of `coarsened`: small steps keep the result close to the face budget.
+CLUSTER_GROWTH = 1.15
 
 
 def compact(F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -26,6 +28,40 @@ def face_components(F: np.ndarray) -> np.ndarray:
 
     _, labels = igl.facet_components(np.ascontiguousarray(F, dtype=np.int64))
     return np.asarray(labels, dtype=np.int64)
+
+
+def cluster_vertices(vertices: np.ndarray, faces: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """Vertex clustering on a grid of spacing `cell`: the vertices (V, 3) in one cell become their mean, faces
+    (F, 3) that lose a corner to the merge are dropped, and the rest keep their vertex order (so orientation).
+    A coarser mesh of the same surface, within about a cell of it, with no holes punched into it (unlike a random
+    subset of faces). Returns (vertices (V', 3), faces (F', 3))."""
+    v = np.asarray(vertices, dtype=np.float64)
+    keys = np.floor((v - v.min(0)) / cell).astype(np.int64)
+    _, cluster = np.unique(keys, axis=0, return_inverse=True)
+    cluster = cluster.reshape(-1)
+    counts = np.bincount(cluster)
+    merged = np.stack([np.bincount(cluster, weights=v[:, k]) for k in range(3)], 1) / counts[:, None]
+    f = cluster[np.asarray(faces, dtype=np.int64)]
+    f = f[(f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])]
+    # two faces on the same three clusters (either orientation) are one face twice: keep the first
+    _, first = np.unique(np.sort(f, axis=1), axis=0, return_index=True)
+    f, kept = compact(f[np.sort(first)])
+    return merged[kept], f
+
+
+def coarsened(vertices: np.ndarray, faces: np.ndarray, max_faces: int) -> tuple[np.ndarray, np.ndarray]:
+    """The mesh itself if it has at most `max_faces` faces, else `cluster_vertices` at the finest cell (from the
+    mean edge length, growing by CLUSTER_GROWTH) that brings it under `max_faces`."""
+    faces = np.asarray(faces, dtype=np.int64)
+    if len(faces) <= max_faces:
+        return np.asarray(vertices, dtype=np.float64), faces
+    v = np.asarray(vertices, dtype=np.float64)
+    cell = float(np.linalg.norm(v[faces[:, 0]] - v[faces[:, 1]], axis=1).mean())
+    while True:
+        out = cluster_vertices(v, faces, cell)
+        if len(out[1]) <= max_faces:
+            return out
+        cell *= CLUSTER_GROWTH
 
 
 def face_cross(vertices: np.ndarray, faces: np.ndarray, dtype=np.float64) -> np.ndarray:
