@@ -8,7 +8,9 @@ the checkpoint; the options override its data.* settings for this evaluation onl
 Options (key=value): shapes (training shapes to decode: all, or e.g. 0,3; default all), heldout (held-out meshes
 to fit: all, none, or e.g. 8,9; default: the run's data.heldout_shapes), pairs (code-usage pairs, e.g. 0:3,1:5;
 default: the run's), fit_steps (the run's), sharpness_samples (the run's; 0 skips sharpness), resolution (the
-run's mesh.resolution), out (<ckpt dir>/../shape_space_eval). Writes per-shape folders and summary.json.
+run's mesh.resolution), level (the run's mesh.level: boundary, the paper's mean of f over Γ, or surface, the
+mean over the target's area samples; it applies to training and held-out shapes, which have a target, while
+interpolated cells always use Γ), out (<ckpt dir>/../shape_space_eval). Writes per-shape folders and summary.json.
 """
 
 import sys
@@ -20,7 +22,8 @@ from deepcurrents.cli import parse_key_values, run_script
 from deepcurrents.errors import ConfigError
 
 KEYS = {"ckpt": "text", "shapes": "text", "heldout": "text", "pairs": "text", "fit_steps": "count",
-        "sharpness_samples": "index", "resolution": "resolution", "out": "text"}
+        "sharpness_samples": "index", "resolution": "resolution", "level": "text",
+        "out": "text"}
 USAGE = "python src/evaluate_shape_space.py ckpt=path/to/last.ckpt [shapes=all heldout=8,9 pairs=0:3]"
 # The summary lines printed at the end (all keys are in summary.json).
 HEADLINE = ("chamfer_target_to_recon", "worst/chamfer_target_to_recon", "heldout/chamfer_target_to_recon",
@@ -72,11 +75,12 @@ def evaluate_shape_space(argv: list[str]) -> dict:
         if key in args:
             over[key] = args[key]
     dm = hydra.utils.instantiate(cfg.data, **over)
-    mesh = MeshSettings.from_config(cfg.get("mesh"), resolution=args.get("resolution"))
+    mesh = MeshSettings.from_config(cfg.get("mesh"), resolution=args.get("resolution"),
+                                    level=args.get("level"))
     resolution = mesh.resolution
     out = Path(args.get("out") or ckpt.parent.parent / "shape_space_eval")
     print(f"{ckpt}: {cfg.data.category}, {len(dm.eval_shapes)} training shapes, {len(dm.heldout_shapes)} held-out, "
-          f"pairs {dm.code_usage_pairs}, resolution {resolution} -> {out}")
+          f"pairs {dm.code_usage_pairs}, resolution {resolution}, level {mesh.level} -> {out}")
     metrics = evaluate_space(dm, field, out, title=ckpt.name, mesh=mesh.with_(adaptive=False))
     for k in HEADLINE:
         if k in metrics:

@@ -2,6 +2,7 @@
 the experiment configs, a short `exp=hands` run, its checkpoint, and `src/interpolate.py`."""
 
 import importlib.util
+import math
 from pathlib import Path
 
 import numpy as np
@@ -283,6 +284,13 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread):
             "pair0-2/cell_both_half/mass_near_mesh_share", "sharpness/interp/stray_area_share"} <= set(sm) and (tmp_path / "measures" / "summary.json").is_file()
     assert sm["worst/chamfer_target_to_recon"] >= sm["chamfer_target_to_recon"]
     assert 0 <= sm["stray_area_share"] <= sm["worst/stray_area_share"] < 1 and sm["components"] >= 1
+    # level=surface meshes the training shapes at the mean of f over their own meshes, not over their loops
+    ss = ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "shapes=0",
+                                  "heldout=none", "pairs=0:2", "resolution=20", "sharpness_samples=0",
+                                  "level=surface", f"out={tmp_path / 'measures_surface'}"])
+    assert math.isfinite(ss["shape0/level"]) and ss["shape0/level"] != sm["shape0/level"]
+    with pytest.raises(ConfigError, match="mesh.level='gamma'"):
+        ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "level=gamma"])
     with pytest.raises(ConfigError, match="pairs="):
         ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "pairs=0-2"])
     with pytest.raises(Exception, match="code_usage_pairs"):  # Hydra wraps it; the script prints its one line
