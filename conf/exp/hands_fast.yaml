@@ -32,6 +32,7 @@ data:
   points_per_shape: 1000
   surface_points_per_shape: 1000
   near_surface_fraction: 0.5
+  surface_eps: [0.0199, 0.0201] # the paper's; measured at 50 min: recon_hand_fast's 0.005 gives 0.030 vs 0.0087
   interpolant_points: 250       # per mesh: one code/loop mixture with its partner in the batch
   interpolant_start_step: 1500  # measured: from step 0 (weight 1) every shape collapsed onto its wrist's disk
   num_workers: 1                # one worker augments while the main process trains
