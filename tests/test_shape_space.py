@@ -288,6 +288,21 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread):
     ss = ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "shapes=0",
                                   "heldout=none", "pairs=0:2", "resolution=20", "sharpness_samples=0",
                                   "level=surface", f"out={tmp_path / 'measures_surface'}"])
+    import hydra
+
+    from deepcurrents.checkpoint import load_shape_space
+    from deepcurrents.evaluation.reconstruction import level_points
+    from deepcurrents.evaluation.settings import MeshSettings
+    from deepcurrents.evaluation.shape_space import shape_condition
+    from deepcurrents.models.shape_space import FixedCondition
+
+    field, cfg = load_shape_space(tmp_path / "run" / "checkpoints" / "last.ckpt")
+    dm = hydra.utils.instantiate(cfg.data, num_workers=0)
+    it = dm.items[0]
+    on_mesh = level_points(MeshSettings(level="surface"), it["vertices"], it["faces"], it["loops"])
+    with torch.no_grad():
+        f = FixedCondition(field, shape_condition(dm, field, 0))(on_mesh.to(next(field.parameters())))
+    assert ss["shape0/level"] == pytest.approx(float(f.mean()), rel=1e-4, abs=1e-6)
     assert math.isfinite(ss["shape0/level"]) and ss["shape0/level"] != sm["shape0/level"]
     with pytest.raises(ConfigError, match="mesh.level='gamma'"):
         ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "level=gamma"])

@@ -52,8 +52,8 @@ def _closed(loop: np.ndarray) -> np.ndarray:
 
 def draw_surface(ax, vertices: np.ndarray, faces: np.ndarray, loops=(), view=(25, -60), lim: float = 1.0,
                  title: str | None = None, max_faces: int = MAX_RENDER_FACES) -> None:
-    """Draw one mesh with its boundary loops into a 3-D matplotlib axis (at most `max_faces` faces, a random
-    clustered beyond that: `coarsened`)."""
+    """Draw one mesh with its boundary loops into a 3-D matplotlib axis (at most `max_faces` faces: beyond that
+    the mesh is coarsened by vertex clustering, `coarsened`)."""
     vertices, faces = coarsened(vertices, faces, max_faces)
     if len(faces):
         coll = Poly3DCollection(vertices[faces], facecolors=_face_colors(vertices, faces, _view_dir(*view)),

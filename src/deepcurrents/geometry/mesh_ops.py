@@ -57,6 +57,8 @@ def coarsened(vertices: np.ndarray, faces: np.ndarray, max_faces: int) -> tuple[
         return np.asarray(vertices, dtype=np.float64), faces
     v = np.asarray(vertices, dtype=np.float64)
     cell = float(np.linalg.norm(v[faces[:, 0]] - v[faces[:, 1]], axis=1).mean())
+    if not cell > 0:  # every edge of zero length: one cell of the bounding box's size (or 1)
+        cell = float(np.ptp(v, axis=0).max()) or 1.0
     while True:
         out = cluster_vertices(v, faces, cell)
         if len(out[1]) <= max_faces:
