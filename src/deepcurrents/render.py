@@ -133,6 +133,7 @@ def render_surface(path: str | Path, vertices: np.ndarray, faces: np.ndarray, lo
         pts = [vertices] + [np.asarray(lp) for lp in loops]
         pts = np.concatenate([p for p in pts if len(p)]) if any(len(p) for p in pts) else np.zeros((1, 3))
         lim = float(np.abs(pts).max()) * 1.05 + 1e-3
+    vertices, faces = coarsened(vertices, faces, MAX_RENDER_FACES)  # once, not once per view
     fig = plt.figure(figsize=(size * len(views), size + 0.4), dpi=110)
     for i, view in enumerate(views):
         ax = fig.add_subplot(1, len(views), i + 1, projection="3d")
@@ -161,7 +162,8 @@ def render_comparison(path: str | Path, target: tuple, reconstruction: tuple, lo
     centre = 0.5 * (ref.min(0) + ref.max(0))
     if lim is None:
         lim = 0.5 * float((ref.max(0) - ref.min(0)).max()) * 1.1 + 1e-3
-    rows = [(name, v - centre, f) for name, v, f in rows]
+    # Each row labelled with its own face count, then coarsened once (not once per view) if it is too big to draw.
+    rows = [(f"{name} ({len(f)} faces)", *coarsened(v - centre, f, max_faces)) for name, v, f in rows]
     row_loops = [[np.asarray(lp, dtype=np.float64) - centre for lp in group]
                  for group in (loops, loops if bottom_loops is None else bottom_loops)]
     if to_scale:
@@ -170,7 +172,7 @@ def render_comparison(path: str | Path, target: tuple, reconstruction: tuple, lo
         fig = plt.figure(figsize=(size * sum(widths), 2 * size + 0.9), dpi=TO_SCALE_DPI,
                          layout="constrained")
         for sub, (name, v, f), lps in zip(fig.subfigures(2, 1), rows, row_loops):
-            sub.suptitle(f"{name} ({len(f)} faces)", fontsize=9)
+            sub.suptitle(name, fontsize=9)
             for ax, view, half in zip(sub.subplots(1, len(views), width_ratios=widths, squeeze=False)[0], views,
                                       halves):
                 draw_orthographic(ax, v, f, lps, view, half, None, max_faces)
@@ -179,6 +181,5 @@ def render_comparison(path: str | Path, target: tuple, reconstruction: tuple, lo
     for r, (name, v, f) in enumerate(rows):
         for i, view in enumerate(views):
             ax = fig.add_subplot(2, len(views), r * len(views) + i + 1, projection="3d")
-            label = f"{name} ({len(f)} faces)" if i == 0 else None
-            draw_surface(ax, v, f, row_loops[r], view, lim, label, max_faces)
+            draw_surface(ax, v, f, row_loops[r], view, lim, name if i == 0 else None, max_faces)
     return save_figure(fig, path, title, 10)
