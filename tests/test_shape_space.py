@@ -294,7 +294,6 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread):
     from deepcurrents.evaluation.reconstruction import level_points
     from deepcurrents.evaluation.settings import MeshSettings
     from deepcurrents.evaluation.shape_space import shape_condition
-    from deepcurrents.models.shape_space import FixedCondition
 
     field, cfg = load_shape_space(tmp_path / "run" / "checkpoints" / "last.ckpt")
     dm = hydra.utils.instantiate(cfg.data, num_workers=0)
