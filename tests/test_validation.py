@@ -41,6 +41,9 @@ from deepcurrents.validation import validate_config
     ("model.encoding.sigma=-2", "model.encoding.sigma=-2: must be a positive finite number"),
     ("seed=-1", "seed=-1: must be an integer in [0, 4294967295]"),
     ("seed=4294967296", "seed=4294967296: must be an integer in [0, 4294967295]"),
+    ("+loss_weights.code_norm=-1", "loss_weights.code_norm=-1: must be a non-negative finite number"),
+    ("+loss_weights.surface=abc", "loss_weights.surface='abc': must be a non-negative finite number"),
+    ("model.compile=yes", "model.compile='yes': must be true or false"),
     ("model.hidden_layers=1000000000000", ("a network of 6.55e+16 parameters (model.width=256, "
      "model.hidden_layers=1000000000000, model.encoding.num_frequencies=1024) needs about")),
 ])
@@ -60,6 +63,9 @@ def test_rules_follow_the_application(make_config):
         validate_config(make_config(["exp=recon_hand_fast", "data.near_surface_fraction=1.0"]))
     with pytest.raises(ConfigError, match="^model.frame='world': must be one of none, loops$"):
         validate_config(make_config(["exp=hands_cpu", "model.frame=world"]))
+    validate_config(make_config(["exp=hands_fast", "objective.code_penalty=true", "+loss_weights.code_norm=0"]))
+    with pytest.raises(ConfigError, match="^objective.code_penalty='yes': must be true or false$"):
+        validate_config(make_config(["exp=hands_fast", "objective.code_penalty=yes"]))
     with pytest.raises(ConfigError, match="^data.shapes_per_batch=0"):
         validate_config(make_config(["exp=hands_cpu", "data.shapes_per_batch=0"]))
     with pytest.raises(ConfigError, match="^model.encoding.levels=0"):

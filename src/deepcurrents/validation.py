@@ -54,6 +54,9 @@ FINITE_FLOATS = ("boundary.z",)
 FRACTIONS = ("data.boundary_weighted_fraction", "scheduler.final_fraction", "scheduler.gamma")
 # Shares in [0, 1): all of the samples near Σ would leave the rest of U unsampled (the weights need both parts).
 HALF_OPEN_FRACTIONS = ("data.near_surface_fraction",)
+# Switches: true or false only (a string such as "yes" would otherwise pass as true).
+BOOLEANS = ("objective.surface_loss", "objective.code_penalty", "data.augment", "data.fit_to_box", "model.compile",
+            "model.encoding.include_input")
 # Boxes [lo, hi] with lo < hi.
 INTERVALS = ("data.domain", "data.mesh_bounds")
 # Ranges of a draw, [lo, hi] with 0 < lo <= hi (lo = hi: a constant).
@@ -131,6 +134,13 @@ def validate_config(cfg: DictConfig) -> None:
                 _rule(key, v, ok and pair[0] < pair[1], "[lo, hi] with lo < hi")
             else:
                 _rule(key, v, ok and 0 < pair[0] <= pair[1], "[lo, hi] with 0 < lo <= hi")
+    for key in BOOLEANS:
+        present, v = _select(cfg, key)
+        if present:
+            _rule(key, v, isinstance(v, bool), "true or false")
+    present, weights = _select(cfg, "loss_weights")
+    for name, w in (weights.items() if present and weights is not None else ()):
+        _rule(f"loss_weights.{name}", w, _is_number(w) and w >= 0, "a non-negative finite number")
     present, activation = _select(cfg, "model.activation")
     if present:
         from deepcurrents.models.mlp import ACTIVATIONS
