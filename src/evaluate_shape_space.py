@@ -7,10 +7,10 @@ the checkpoint; the options override its data.* settings for this evaluation onl
 
 Options (key=value): shapes (training shapes to decode: all, or e.g. 0,3; default all), heldout (held-out meshes
 to fit: all, none, or e.g. 8,9; default: the run's data.heldout_shapes), pairs (code-usage pairs, e.g. 0:3,1:5;
-default: the run's), fit_steps (the run's), sharpness_samples (the run's; 0 skips sharpness), resolution (the
-run's mesh.resolution), level (the run's mesh.level: boundary, the paper's mean of f over Γ, or surface, the
-mean over the target's area samples; it applies to training and held-out shapes, which have a target, while
-interpolated cells always use Γ), out (<ckpt dir>/../shape_space_eval). Writes per-shape folders and summary.json.
+default: the run's), fit_steps (the run's), fit_init (where each fitted code starts: mean or best_training; the
+run's), sharpness_samples (the run's; 0 skips sharpness), resolution (the run's mesh.resolution), level (the
+run's mesh.level: boundary, the paper's mean of f over Γ, or surface, the mean over the target's area samples; it
+applies to training and held-out shapes, which have a target, while interpolated cells always use Γ), out (<ckpt dir>/../shape_space_eval). Writes per-shape folders and summary.json.
 """
 
 import sys
@@ -22,7 +22,7 @@ from deepcurrents.cli import parse_key_values, run_script
 from deepcurrents.errors import ConfigError
 
 KEYS = {"ckpt": "text", "shapes": "text", "heldout": "text", "pairs": "text", "fit_steps": "count",
-        "sharpness_samples": "index", "resolution": "resolution", "level": "text",
+        "fit_init": "text", "sharpness_samples": "index", "resolution": "resolution", "level": "text",
         "out": "text"}
 USAGE = "python src/evaluate_shape_space.py ckpt=path/to/last.ckpt [shapes=all heldout=8,9 pairs=0:3]"
 # The summary lines printed at the end (all keys are in summary.json).
@@ -71,7 +71,7 @@ def evaluate_shape_space(argv: list[str]) -> dict:
         over["heldout_shapes"] = _indices("heldout", args["heldout"])
     if "pairs" in args:
         over["code_usage_pairs"] = _pairs(args["pairs"])
-    for key in ("fit_steps", "sharpness_samples"):
+    for key in ("fit_steps", "fit_init", "sharpness_samples"):
         if key in args:
             over[key] = args[key]
     dm = hydra.utils.instantiate(cfg.data, **over)

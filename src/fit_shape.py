@@ -9,7 +9,8 @@ boundary encoders; its distances are also reported in the file's own units.
 
 Options (key=value): index or mesh (one of them), units (mesh only: the factor from the file's units to the
 category's source units, metres for Anny, e.g. 0.001 for millimetres; default: the mesh's area is matched to the
-mean training mesh), steps (300), lr (1e-2), out (<ckpt dir>/../fit_<index or file name>), resolution (the
+mean training mesh), steps (300), lr (1e-2), init (where the code starts: mean or best_training; default the
+run's data.fit_init), out (<ckpt dir>/../fit_<index or file name>), resolution (the
 run's mesh.resolution), category (the mesh's category; default and only allowed value: the checkpoint's).
 Writes mesh.ply, comparison.png, metrics.json (and for a file: aligned.ply, the aligned input).
 """
@@ -23,7 +24,7 @@ from deepcurrents.cli import parse_key_values, run_script
 from deepcurrents.errors import ConfigError
 
 KEYS = {"ckpt": "text", "category": "text", "index": "index", "mesh": "text", "units": "rate", "steps": "count",
-        "lr": "rate", "out": "text", "resolution": "resolution"}
+        "lr": "rate", "init": "text", "out": "text", "resolution": "resolution"}
 USAGE = "python src/fit_shape.py ckpt=path/to/last.ckpt (index=<held-out mesh> | mesh=path/to/mesh.ply) [steps=300]"
 # Distances of metrics.json that are also given in the user's units for a mesh file.
 LENGTH_METRICS = ("chamfer_target_to_recon", "chamfer_recon_to_target", "chamfer_symmetric", "boundary_error")
@@ -46,7 +47,8 @@ def fit_shape(argv: list[str]) -> dict:
         raise ConfigError("units= applies to a mesh file (mesh=...), not to a prepared mesh")
     ckpt = Path(args["ckpt"])
     field, cfg = load_shape_space(ckpt, args.get("category"))
-    dm = hydra.utils.instantiate(cfg.data, heldout_shapes=[], eval_shapes=[0], num_workers=0)
+    over = {"fit_init": args["init"]} if "init" in args else {}
+    dm = hydra.utils.instantiate(cfg.data, heldout_shapes=[], eval_shapes=[0], num_workers=0, **over)
     if "index" in args:
         index = args["index"]
         if index < field.num_shapes:

@@ -167,6 +167,37 @@ def test_a_category_with_other_loops_is_a_clear_error():
         ShapeSpaceData(root=REPO / "data" / "prepared", category="hands", num_shapes=2, num_loops=5)
     with pytest.raises(ShapeSpaceDataError, match="num_shapes"):
         ShapeSpaceData(root=REPO / "data" / "prepared", category="hands", num_shapes=1000)
+    with pytest.raises(ShapeSpaceDataError, match="data.fit_init='nearest': must be one of mean, best_training"):
+        ShapeSpaceData(root=REPO / "data" / "prepared", category="hands", num_shapes=2, fit_init="nearest")
+
+
+def test_a_fit_starts_at_the_mean_code_or_at_the_training_code_ranked_best():
+    """With an objective whose value is |z − t|² (t a training code moved a little), the fit's first loss is
+    exactly |mean − t|² from the mean and |δ|² from the best-ranked training code; the network stays frozen."""
+    prepared_or_skip()
+    from deepcurrents.code_fitting import fit_code, initial_code
+    from deepcurrents.data.prepared import PreparedCategory
+    from deepcurrents.data.shape_space import ShapeSpaceStream
+
+    field = tiny_field(num_shapes=5, num_loops=1)
+    codes = field.codes.weight.detach().clone()
+    delta = torch.full((8,), 1e-3, dtype=codes.dtype)
+    target = codes[3] + delta
+
+    def objective(_, batch):
+        return {"distance": (batch["codes"] - target).pow(2).sum()}
+
+    item = PreparedCategory(REPO / "data" / "prepared", "hands")[9]
+    kw = {"points_per_step": 16, "surface_points_per_step": 16}
+    stream = ShapeSpaceStream([item], 1, kw, augment=False, seed=0)
+    assert torch.equal(initial_code(field, stream, objective, "best_training")[0], codes[3])
+    assert torch.allclose(initial_code(field, stream, objective, "mean")[0], codes.mean(0))
+    for init, first in (("mean", (codes.mean(0) - target).pow(2).sum()), ("best_training", delta.pow(2).sum())):
+        _, history = fit_code(field, item, kw, steps=2, lr=1e-4, objective=objective, init=init)  # Adam: 1e-4 a step
+        assert history[0] == pytest.approx(float(first), rel=1e-9) and history[1] < history[0]
+    assert torch.equal(field.codes.weight, codes) and all(p.requires_grad for p in field.parameters())
+    with pytest.raises(ValueError, match="fit init='nearest'"):
+        initial_code(field, stream, objective, "nearest")
 
 
 # ---------------------------------------------------------------- configs and a short run

@@ -63,6 +63,9 @@ def test_rules_follow_the_application(make_config):
         validate_config(make_config(["exp=recon_hand_fast", "data.near_surface_fraction=1.0"]))
     with pytest.raises(ConfigError, match="^model.frame='world': must be one of none, loops$"):
         validate_config(make_config(["exp=hands_cpu", "model.frame=world"]))
+    validate_config(make_config(["exp=hands_fast", "data.fit_init=best_training"]))
+    with pytest.raises(ConfigError, match="^data.fit_init='zero': must be one of mean, best_training$"):
+        validate_config(make_config(["exp=hands_fast", "data.fit_init=zero"]))
     validate_config(make_config(["exp=hands_fast", "objective.code_penalty=true", "+loss_weights.code_norm=0"]))
     with pytest.raises(ConfigError, match="^objective.code_penalty='yes': must be true or false$"):
         validate_config(make_config(["exp=hands_fast", "objective.code_penalty=yes"]))

@@ -23,6 +23,7 @@ eval_shapes: [0, 1]             # training shapes meshed from their codes at the
 heldout_shapes: []              # held-out meshes (>= num_shapes) fitted by code optimisation, network frozen
 fit_steps: 300                  # Adam steps of that fit (fresh samples of the held-out mesh each step)
 fit_lr: 1.0e-2                  # its learning rate (codes live at scale 0.1)
+fit_init: mean                  # where the fitted code starts: mean (of the training codes) or best_training
 seed: ${seed}
 num_workers: 0                  # DataLoader workers running the augmentation (0: in the main process)
 near_surface_fraction: 0.0      # share of the current-loss points drawn near each augmented mesh (0: the paper's uniform)

@@ -151,6 +151,11 @@ def validate_config(cfg: DictConfig) -> None:
         from deepcurrents.models.loop_frame import FRAMES
 
         _rule("model.frame", frame, frame in FRAMES, f"one of {', '.join(FRAMES)}")
+    present, init = _select(cfg, "data.fit_init")
+    if present:
+        from deepcurrents.code_fitting import FIT_INITS
+
+        _rule("data.fit_init", init, init in FIT_INITS, f"one of {', '.join(FIT_INITS)}")
     present, level = _select(cfg, "mesh.level")
     if present:
         _rule("mesh.level", level, level in LEVEL_RULES, f"one of {', '.join(LEVEL_RULES)}")

@@ -165,7 +165,8 @@ class ShapeSpaceData(pl.LightningDataModule):
         eval_shapes: training shapes meshed and compared at the end of training (their own codes, unaugmented).
         heldout_shapes: meshes of the category (>= num_shapes) fitted by code optimisation with the network
             frozen (`deepcurrents.code_fitting`), then meshed and compared; fit_steps, fit_lr: that fit (None: the
-            defaults of `deepcurrents.code_fitting`).
+            defaults of `deepcurrents.code_fitting`); fit_init: where its code starts (mean: the mean training
+            code; best_training: the training code the mesh's objective ranks first).
         seed, num_workers: sample stream seed; DataLoader workers doing the augmentation (0: main process).
         near_surface_fraction, near_surface_radius: importance sampling of the current loss around each
             augmented mesh (`deepcurrents.data.importance`, occupancy from area samples); 0: the paper's uniform.
@@ -188,7 +189,7 @@ class ShapeSpaceData(pl.LightningDataModule):
                  shift: float = PAPER_SHIFT, max_extent: float = DEFAULT_MAX_EXTENT,
                  mesh_bounds=DEFAULT_MESH_BOUNDS, eval_samples: int = DEFAULT_EVAL_SAMPLES,
                  fscore_tau: float = DEFAULT_FSCORE_TAU, eval_shapes=(0, 1), heldout_shapes=(),
-                 fit_steps: int | None = None, fit_lr: float | None = None, seed: int = 0,
+                 fit_steps: int | None = None, fit_lr: float | None = None, fit_init: str = "mean", seed: int = 0,
                  num_workers: int = 0, near_surface_fraction: float = 0.0, near_surface_radius: float = 0.05,
                  interpolant_points: int = 0, interpolant_start_step: int = 0, code_usage_pairs=(),
                  sharpness_samples: int = DEFAULT_SHARPNESS_SAMPLES, sharpness_radius: float = DEFAULT_SHARPNESS_RADIUS):
@@ -222,7 +223,11 @@ class ShapeSpaceData(pl.LightningDataModule):
         self.code_usage_pairs, self.interpolant_points = pairs, int(interpolant_points)
         self.interpolant_start_step = int(interpolant_start_step)
         self.sharpness_samples, self.sharpness_radius = int(sharpness_samples), float(sharpness_radius)
-        self.heldout_shapes, self.fit_steps, self.fit_lr = heldout_shapes, fit_steps, fit_lr
+        from deepcurrents.code_fitting import FIT_INITS  # here: code_fitting imports this module
+
+        if fit_init not in FIT_INITS:
+            raise ShapeSpaceDataError(f"data.fit_init={fit_init!r}: must be one of {', '.join(FIT_INITS)}")
+        self.heldout_shapes, self.fit_steps, self.fit_lr, self.fit_init = heldout_shapes, fit_steps, fit_lr, fit_init
         self.category_name, self.num_shapes, self.num_loops = category, num_shapes, num_loops
         self.items = [self.category[i] for i in range(num_shapes)]
         self.shapes_per_batch, self.augment = shapes_per_batch, augment

@@ -127,7 +127,8 @@ def compare_item(dm: ShapeSpaceData, field, item: dict, condition: torch.Tensor,
 def fit_item(dm: ShapeSpaceData, field, item: dict, steps: int | None = None, lr: float | None = None):
     """(condition (1, C), loss history) of a mesh item (prepared, or `deepcurrents.user_mesh`'s with its
     ``encoder_loops``) fitted by code optimisation with the network frozen, with `dm`'s samples and fit settings."""
-    return fit_condition(field, item, dict(dm.sample_kw), steps or dm.fit_steps, lr or dm.fit_lr, seed=dm.seed)
+    return fit_condition(field, item, dict(dm.sample_kw), steps or dm.fit_steps, lr or dm.fit_lr, seed=dm.seed,
+                         init=dm.fit_init)
 
 
 @evaluates("field")

@@ -277,7 +277,7 @@ class ShapeSpaceView(CurrentView):
 
             self.index(label)
             code, _ = fit_code(self.field, self.item(label), dict(self.dm.sample_kw), self.dm.fit_steps,
-                               self.dm.fit_lr, seed=self.dm.seed)
+                               self.dm.fit_lr, seed=self.dm.seed, init=self.dm.fit_init)
             self._codes[label] = code.detach()
         return self._codes[label]
 
