@@ -248,6 +248,7 @@ def test_fast_presets_are_the_paper_objective_plus_the_documented_departures(exp
     assert paper.objective._target_ == "deepcurrents.objectives.ReconstructionObjective"
     assert paper.data.interpolant_points == 0 and paper.data.near_surface_fraction == 0 and paper.model.code_lr_scale == 1
     assert cfg.model.frame == "loops" and paper.model.frame == "none"
+    assert cfg.data.fit_init == "best_training" and paper.data.fit_init == "mean"  # the paper starts at the mean
 
 
 def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread):
