@@ -10,7 +10,8 @@ to fit: all, none, or e.g. 8,9; default: the run's data.heldout_shapes), pairs (
 default: the run's), fit_steps (the run's), fit_init (where each fitted code starts: mean or best_training; the
 run's), sharpness_samples (the run's; 0 skips sharpness), resolution (the run's mesh.resolution), level (the
 run's mesh.level: boundary, the paper's mean of f over Γ, or surface, the mean over the target's area samples; it
-applies to training and held-out shapes, which have a target, while interpolated cells always use Γ), out (<ckpt dir>/../shape_space_eval). Writes per-shape folders and summary.json.
+applies to training and held-out shapes, which have a target, while interpolated cells always use Γ), out
+(<ckpt dir>/../shape_space_eval). Writes per-shape folders and summary.json.
 """
 
 import sys

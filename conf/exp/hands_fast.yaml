@@ -40,7 +40,7 @@ data:
   eval_shapes: all
   heldout_shapes: [8, 9, 10, 11]
   fit_steps: 200
-  fit_init: best_training       # measured on the 2-h checkpoints: held-out 0.0301 -> 0.0285 (8 hands), 0.0239 -> 0.0228 (16)
+  fit_init: best_training       # measured, 2-h checkpoints: held-out 0.0301 -> 0.0285 (8 hands), 0.0239 -> 0.0228
   code_usage_pairs: [[0, 3], [1, 5]]
 loss_weights:
   interpolant_mass: 0.1

@@ -20,8 +20,8 @@ DEFAULT_FIT_LR = 1e-2
 DEFAULT_FIT_STEPS = 300
 FIT_INITS = ("mean", "best_training")
 # Batches the objective is averaged over when ranking training codes: one batch's spread is 2–7 % of the loss
-# (hands_fast, 1000 + 1000 points), about the gap between the two best codes; 4 batches ranked 8 held-out hands
-# as 8 did.
+# (hands_fast, 1000 + 1000 points), about the gap between the two best codes; 4 batches picked the code 8 did in
+# all 24 held-out fits measured (docs/results.md).
 INIT_RANKING_BATCHES = 4
 
 
