@@ -84,6 +84,13 @@ def case_overrides(case: str, config: list[str]) -> list[str]:
     return [*base, *config]
 
 
+def _say(line: str, stream=None) -> None:
+    """One whole line in one write: runs going side by side (`--jobs`) do not splice their lines together."""
+    stream = stream or sys.stdout
+    stream.write(line + "\n")
+    stream.flush()
+
+
 def run_one(case: str, name: str, overrides: list[str], budget: float, threads: int, out: Path,
             resolution: int | None, adaptive: bool = False) -> dict:
     """Train one configuration for `budget` seconds; its curve (quality_curve.json) and wall time."""
@@ -98,7 +105,7 @@ def run_one(case: str, name: str, overrides: list[str], budget: float, threads: 
         cmd.append("mesh.adaptive=true")
     env = dict(os.environ, OMP_NUM_THREADS=str(threads))
     t0 = time.perf_counter()
-    print(f"[{name}] {shlex.join(cmd[1:])}", flush=True)
+    _say(f"[{name}] {shlex.join(cmd[1:])}")
     proc = subprocess.run(cmd, cwd=REPO, env=env, capture_output=True, text=True, check=False)
     wall = time.perf_counter() - t0
     curve_file = run_dir / "quality_curve.json"
@@ -108,11 +115,11 @@ def run_one(case: str, name: str, overrides: list[str], budget: float, threads: 
         row["points"] = json.loads(curve_file.read_text())["points"]
     if proc.returncode != 0:
         row["error"] = proc.stderr.strip().splitlines()[-1:] or ["(no message)"]
-        print(f"[{name}] failed: {row['error'][0]}", file=sys.stderr, flush=True)
+        _say(f"[{name}] failed: {row['error'][0]}", sys.stderr)
     else:
         last = (row.get("points") or [{}])[-1]
         headline = CASES[case]["metrics"][0]
-        print(f"[{name}] done in {wall:.0f} s: {headline} {last.get(headline)} at step {last.get('step')}", flush=True)
+        _say(f"[{name}] done in {wall:.0f} s: {headline} {last.get(headline)} at step {last.get('step')}")
     return row
 
 
