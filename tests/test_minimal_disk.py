@@ -1,11 +1,13 @@
 """A short disk run (CI size) held to the exact answer, with bounds that fail for a wrong current (issues 2, 15).
 
 The exact minimal surface spanning a circle of radius 0.5 at z = 0 is the flat disk, area π/4. The run is the
-fast preset's schedule (`exp=minimal_fast`: the paper's network, warm-up + cosine at lr 1e-3) over 600 steps,
-in fp32 on every machine: measured on 2 cores of an AMD EPYC it meshes the disk to +0.013 % of its area at mean
-distance 0.0048, mass-derived area 1.38·π/4, axial flux −0.82…−0.92 (units of 4π·scale). The bounds below hold
-the mesh to 2 % and 0.01 and the current to a mass area below 1.45·π/4 and a flux in (−1.05, −0.75); each is
-checked to *fail* for a zero network, a flipped α, a missing α and α scaled by 2, by 1/2 and by 10.
+fast preset's schedule (`exp=minimal_fast`: warm-up + cosine at lr 1e-3) over 600 steps, in fp32 on every machine,
+with each of two networks: the preset's multiresolution grid (`model=grid`) and the paper's RFF network
+(`model=paper`). Measured on 2 cores of an AMD EPYC: the grid meshes the disk to +0.087 % of its area at mean
+distance 0.0045, mass-derived area 1.32·π/4, axial flux −0.82…−0.93 (units of 4π·scale); the paper's network to
++0.013 %, 0.0048, 1.38·π/4, −0.82…−0.92. The bounds below hold the mesh to 2 % and 0.01 and the current to a mass
+area below 1.45·π/4 and a flux in (−1.05, −0.75); each is checked to *fail* for a zero network, a flipped α, a
+missing α and α scaled by 2, by 1/2 and by 10, for both networks.
 """
 
 import math
@@ -23,8 +25,9 @@ from deepcurrents.training import train
 
 DISK_AREA = math.pi / 4
 STEPS = 600
-# The paper's network (the tiny one reaches only +62..98 % area error in 1000 steps: measured) with the fast
-# preset's schedule; fp32 forced so that machines with AMX train the same numbers.
+# The fast preset's schedule; fp32 forced so that machines with AMX train the same numbers. (The paper's tiny
+# network reaches only +62..98 % area error in 1000 steps: measured; the two below are the preset's and §5.1's.)
+NETWORKS = ("grid", "paper")
 CI_OVERRIDES = ["exp=minimal_fast", "model.precision=fp32", "boundary=circle", f"trainer.max_steps={STEPS}",
                 "mesh.resolution=64"]
 
@@ -39,19 +42,20 @@ def disk_checks(field, alpha_fn):
 
 
 def passes(m):
-    """The CI bounds for a correct current after the short run (measured 1.38·π/4, flux −0.82…−0.92; the zero
-    network gives 2.29·π/4 and −0.32, α × 1/2 1.49·π/4 and −0.69, α × 2 3.54·π/4 and −1.17)."""
+    """The CI bounds for a correct current after the short run (measured: paper's network 1.38·π/4, flux
+    −0.82…−0.92; the zero network 2.29·π/4 and −0.32, α × 1/2 1.49·π/4 and −0.69, α × 2 3.54·π/4 and −1.17;
+    grid 1.32·π/4, −0.82…−0.93, α × 1/2 1.51·π/4 and −0.70, α × 2 3.47·π/4 and −1.18)."""
     ok_area = 0.95 * DISK_AREA < m["mass_area"] < 1.45 * DISK_AREA
     ok_flux = -1.05 < float(m["flux"].median()) < -0.75 and bool((m["flux"] < -0.7).all())
     return ok_area and ok_flux
 
 
-@pytest.fixture(scope="module")
-def trained_disk(tmp_path_factory):
+@pytest.fixture(scope="module", params=NETWORKS)
+def trained_disk(request, tmp_path_factory):
     from conftest import compose_config
 
-    out = tmp_path_factory.mktemp("disk")
-    cfg = compose_config(CI_OVERRIDES, out)
+    out = tmp_path_factory.mktemp(f"disk_{request.param}")
+    cfg = compose_config([*CI_OVERRIDES, f"model={request.param}"], out)
     metrics = train(cfg)
     field, saved_cfg = load_field(out / "checkpoints" / "last.ckpt")
     return metrics, field, saved_cfg, out

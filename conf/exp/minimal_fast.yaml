@@ -1,10 +1,15 @@
 # @package _global_
 # A faster-converging minimal surface on CPUs (issue 13): a documented departure from §5.1, not the paper.
-# The paper's network and loss, with bf16 decoder products where the machine has fast bf16 (precision=auto:
-# AMX CPUs, bf16 GPUs; fp32 elsewhere) and a warm-up + cosine schedule over max_steps. Any boundary:
+# The paper's loss with f_θ a multiresolution feature grid and a 2 × 64 MLP (model=grid) instead of the paper's
+# RFF network, bf16 decoder products where the machine has fast bf16 (precision=auto: AMX CPUs, bf16 GPUs; fp32
+# elsewhere) and a warm-up + cosine schedule over max_steps (or budget.train_seconds). Any boundary:
 #   python src/train.py exp=minimal_fast boundary=coaxial_circles
-# Curves it was chosen from: docs/results.md § Time to quality.
+# The paper's network with this schedule: model=paper. Curves it was chosen from: docs/results.md § Time to
+# quality (AMD EPYC, fp32, 3 min on the disk: mesh area +0.11 % with the grid against +14.5 % with the paper's
+# network, which makes 4.6x fewer steps there; 5 min on the trefoil and the Hopf link: 17 % and 9 % less mass,
+# fewer loose pieces).
 defaults:
+  - override /model: grid
   - override /scheduler: cosine
   - _self_
 scheduler:
@@ -16,4 +21,4 @@ optimizer:
   lr: 1.0e-3
   fused: true               # one fused Adam kernel (torch >= 2.4; same update): 5x faster over the grid's rows
 trainer:
-  max_steps: 1500
+  max_steps: 3000           # ~5 min at one thread on an EPYC (9.4 steps/s); a time budget ends the cosine sooner
