@@ -25,8 +25,8 @@ from deepcurrents.training import train
 
 DISK_AREA = math.pi / 4
 STEPS = 600
-# The fast preset's schedule; fp32 forced so that machines with AMX train the same numbers. (The paper's tiny
-# network reaches only +62..98 % area error in 1000 steps: measured; the two below are the preset's and §5.1's.)
+# The fast preset's schedule; fp32 forced so that machines with AMX train the same numbers. The two networks are
+# the preset's and §5.1's (`model=tiny` reaches only +62..98 % area error in 1000 steps: measured).
 NETWORKS = ("grid", "paper")
 CI_OVERRIDES = ["exp=minimal_fast", "model.precision=fp32", "boundary=circle", f"trainer.max_steps={STEPS}",
                 "mesh.resolution=64"]
