@@ -2,9 +2,9 @@
 
 The exact minimal surface spanning a circle of radius 0.5 at z = 0 is the flat disk, area π/4. The run is the
 fast preset's schedule (`exp=minimal_fast`: warm-up + cosine at lr 1e-3) over 600 steps, in fp32 on every machine,
-with each of two networks: the preset's multiresolution grid (`model=grid`) and the paper's RFF network
-(`model=paper`). Measured on 2 cores of an AMD EPYC: the grid meshes the disk to +0.087 % of its area at mean
-distance 0.0045, mass-derived area 1.32·π/4, axial flux −0.82…−0.93 (units of 4π·scale); the paper's network to
+with each of two networks: the preset's multiresolution grid (`model=grid_coarse`, 8 levels up to 128) and the
+paper's RFF network (`model=paper`). Measured on an AMD EPYC: the grid meshes the disk to +0.10 % of its area at
+mean distance 0.0052, mass-derived area 1.28·π/4, axial flux −0.83…−0.94 (units of 4π·scale); the paper's network to
 +0.013 %, 0.0048, 1.38·π/4, −0.82…−0.92. The bounds below hold the mesh to 2 % and 0.01 and the current to a mass
 area below 1.45·π/4 and a flux in (−1.05, −0.75); each is checked to *fail* for a zero network, a flipped α, a
 missing α and α scaled by 2, by 1/2 and by 10, for both networks.
@@ -27,7 +27,7 @@ DISK_AREA = math.pi / 4
 STEPS = 600
 # The fast preset's schedule; fp32 forced so that machines with AMX train the same numbers. The two networks are
 # the preset's and §5.1's (`model=tiny` reaches only +62..98 % area error in 1000 steps: measured).
-NETWORKS = ("grid", "paper")
+NETWORKS = ("grid_coarse", "paper")
 CI_OVERRIDES = ["exp=minimal_fast", "model.precision=fp32", "boundary=circle", f"trainer.max_steps={STEPS}",
                 "mesh.resolution=64"]
 
@@ -44,7 +44,7 @@ def disk_checks(field, alpha_fn):
 def passes(m):
     """The CI bounds for a correct current after the short run (measured: paper's network 1.38·π/4, flux
     −0.82…−0.92; the zero network 2.29·π/4 and −0.32, α × 1/2 1.49·π/4 and −0.69, α × 2 3.54·π/4 and −1.17;
-    grid 1.32·π/4, −0.82…−0.93, α × 1/2 1.51·π/4 and −0.70, α × 2 3.47·π/4 and −1.18)."""
+    grid_coarse 1.28·π/4, −0.83…−0.94, α × 1/2 1.52·π/4 and −0.71, α × 2 3.46·π/4 and −1.19)."""
     ok_area = 0.95 * DISK_AREA < m["mass_area"] < 1.45 * DISK_AREA
     ok_flux = -1.05 < float(m["flux"].median()) < -0.75 and bool((m["flux"] < -0.7).all())
     return ok_area and ok_flux
