@@ -120,6 +120,77 @@ def test_near_surface_sampler_refuses_bad_values():
             NearSurfaceSampler(v, f, **kw)
 
 
+def _circle_segments(radius: float = 0.5, n: int = 256) -> torch.Tensor:
+    """Γ = the circle of this radius in the plane z = 0, as n segments (n, 2, 3)."""
+    t = torch.linspace(0, 2 * math.pi, n + 1, dtype=torch.float64)
+    p = torch.stack([radius * t.cos(), radius * t.sin(), torch.zeros_like(t)], -1)
+    return torch.stack([p[:-1], p[1:]], 1)
+
+
+def _distance_to_circle(x: torch.Tensor, radius: float = 0.5) -> torch.Tensor:
+    return torch.sqrt((x[:, :2].norm(dim=1) - radius) ** 2 + x[:, 2] ** 2)
+
+
+def test_near_boundary_sampler_covers_the_tube_and_is_unbiased():
+    """Around a circle Γ of radius R: M holds every point within `radius` of Γ and nothing far from it, and
+    E[ŵ g] equals E_U g for g = 1 and for g = exp(−d_Γ²/(2s²)), whose integral is exactly 2πR · 2πs² (Pappus:
+    the cos term of the tube's volume element integrates to zero), to 4 σ."""
+    R, radius = 0.5, 0.05
+    sampler = NearSurfaceSampler.near_curve(_circle_segments(R), (-1.0, 1.0), fraction=0.5, radius=radius)
+    assert 0 < sampler.band_share < 0.03  # a tube of a few cells around a 3.14-long curve in the 8-volume box
+    g = torch.Generator().manual_seed(3)
+    # points at distance < radius from Γ (a random angle, offset in the normal disk) are all in M
+    phi, psi = 2 * math.pi * torch.rand(2, 5000, generator=g, dtype=torch.float64)
+    rho = radius * torch.rand(5000, generator=g, dtype=torch.float64)
+    r = R + rho * psi.cos()
+    tube = torch.stack([r * phi.cos(), r * phi.sin(), rho * psi.sin()], -1)
+    assert sampler.in_band(tube).all()
+    x, w = sampler.sample(200_000, g)
+    inside = sampler.in_band(x)
+    # every point of M lies within the dilation (⌈radius / cell⌉ cells) plus one cell of Γ, per axis
+    reach = (math.ceil(radius / sampler.cell) + 1) * sampler.cell * math.sqrt(3)
+    assert _distance_to_circle(x[inside].double(), R).max() <= reach
+    assert inside.float().mean() > 0.5
+
+    def check(values, exact):
+        vals = w * values
+        err = abs(float(vals.mean()) - exact)
+        assert err <= 4 * float(vals.std()) / math.sqrt(len(vals)), (float(vals.mean()), exact)
+
+    check(torch.ones(len(x), dtype=torch.float64), 1.0)
+    s = 0.02
+    check(torch.exp(-_distance_to_circle(x.double(), R) ** 2 / (2 * s * s)), 2 * math.pi * R * 2 * math.pi * s * s / 8)
+    for kw, key in (({"fraction": 1.0}, "fraction"), ({"fraction": -0.1}, "fraction"), ({"radius": 0.0}, "radius")):
+        with pytest.raises(ConfigError, match=f"^data.near_boundary_{key}="):
+            NearSurfaceSampler.near_curve(_circle_segments(R), **kw)
+
+
+def test_near_boundary_sampling_keeps_the_minimal_surface_loss():
+    """The disk's current loss at a fixed field (f = 0, so ω = α) drawn uniformly and near Γ: both estimate
+    E_U|α|, which uniform sampling with 20× the points gives to < 0.5 %; the near-Γ batches carry weights."""
+    from deepcurrents.data.minimal import MinimalSurfaceData
+    from deepcurrents.objectives import CurrentObjective
+
+    class ZeroField(torch.nn.Module):
+        def forward(self, x, condition=None):
+            return 0.0 * x.sum(-1, keepdim=True)
+
+    def loss(data, steps, n):
+        data.points_per_step = n
+        stream = iter(data.train_dataloader())
+        return [float(CurrentObjective()(ZeroField(), next(stream))["current"]) for _ in range(steps)]
+
+    uniform = MinimalSurfaceData({"name": "circle"}, seed=0)
+    near = MinimalSurfaceData({"name": "circle"}, seed=0, near_boundary_fraction=0.5, near_boundary_radius=0.05)
+    batch = next(iter(near.train_dataloader()))
+    assert batch["metric_weights"].shape == (1, near.points_per_step) and "metric_weights" not in next(
+        iter(uniform.train_dataloader()))
+    exact = torch.tensor(loss(uniform, 40, 50_000)).mean()
+    for data in (uniform, near):
+        est = torch.tensor(loss(data, 40, 2_500))
+        assert abs(float(est.mean() - exact)) <= 4 * float(est.std()) / math.sqrt(len(est)) + 0.005 * float(exact)
+
+
 def test_the_stream_carries_importance_weights_and_keeps_the_boundary_weighting():
     from test_reconstruction import grid_square, target_of
 

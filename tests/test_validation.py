@@ -61,6 +61,10 @@ def test_rules_follow_the_application(make_config):
     validate_config(make_config(["model/encoding=identity"]))  # null RFF settings are the identity's own
     with pytest.raises(ConfigError, match=r"^data.near_surface_fraction=1.0: must be a number in \[0, 1\)"):
         validate_config(make_config(["exp=recon_hand_fast", "data.near_surface_fraction=1.0"]))
+    with pytest.raises(ConfigError, match=r"^data.near_boundary_fraction=-0.5: must be a number in \[0, 1\)"):
+        validate_config(make_config(["data.near_boundary_fraction=-0.5"]))
+    with pytest.raises(ConfigError, match=r"^data.near_boundary_radius=0: must be a positive finite number$"):
+        validate_config(make_config(["data.near_boundary_fraction=0.3", "data.near_boundary_radius=0"]))
     with pytest.raises(ConfigError, match="^model.frame='world': must be one of none, loops$"):
         validate_config(make_config(["exp=hands_cpu", "model.frame=world"]))
     validate_config(make_config(["exp=hands_fast", "data.fit_init=best_training"]))

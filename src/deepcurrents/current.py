@@ -74,11 +74,14 @@ def current_in_chunks(field, x: torch.Tensor, alpha_fn, condition: torch.Tensor 
 
 
 class EuclideanMetric:
-    """B_x = I: the mass density is |ω(x)| (minimal surfaces, §5.1)."""
+    """B_x = I: the mass density is |ω(x)| (minimal surfaces, §5.1), times the batch's per-point weights
+    ``metric_weights`` (..., N) where it has them (importance sampling, `deepcurrents.data.importance`)."""
 
     def __call__(self, omega: torch.Tensor, batch: dict | None = None) -> torch.Tensor:
         """omega (..., N, 3) → pointwise density (..., N)."""
-        return omega.norm(dim=-1)
+        density = omega.norm(dim=-1)
+        w = (batch or {}).get("metric_weights")
+        return density if w is None else w.to(density) * density
 
 
 def project_out(omega: torch.Tensor, n: torch.Tensor) -> torch.Tensor:

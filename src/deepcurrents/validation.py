@@ -46,6 +46,7 @@ BOUNDED_INTS = {
 }
 # Rates and scales that must be > 0 (and finite).
 POSITIVE_FLOATS = ("optimizer.lr", "model.encoding.sigma", "data.boundary_sigma", "data.near_surface_radius",
+                   "data.near_boundary_radius",
                    "data.fit_lr", "data.fscore_tau", "model.code_std", "model.encoding.lr_scale", "boundary.radius",
                    "boundary.half_height", "model.code_lr_scale", "data.sharpness_radius")
 NON_NEGATIVE_FLOATS = ("mesh.prune_delta", "data.shift", "data.rotation_deg", "optimizer.weight_decay")
@@ -53,7 +54,7 @@ FINITE_FLOATS = ("boundary.z",)
 # Shares of something, in [0, 1].
 FRACTIONS = ("data.boundary_weighted_fraction", "scheduler.final_fraction", "scheduler.gamma")
 # Shares in [0, 1): all of the samples near Σ would leave the rest of U unsampled (the weights need both parts).
-HALF_OPEN_FRACTIONS = ("data.near_surface_fraction",)
+HALF_OPEN_FRACTIONS = ("data.near_surface_fraction", "data.near_boundary_fraction")
 # Switches: true or false only (a string such as "yes" would otherwise pass as true).
 BOOLEANS = ("objective.surface_loss", "objective.code_penalty", "data.augment", "data.fit_to_box", "model.compile",
             "model.encoding.include_input")

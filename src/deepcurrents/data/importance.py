@@ -3,7 +3,8 @@
 The loss is E_{x∼U(U)} g(x) with g = w_x|B_x ω(x)|. Most of U is far from the target Σ, where ω only has to
 cancel α smoothly; the surface, its jump and its boundary live in a thin band. The sampler draws a fixed share
 β of each step's N points uniformly from M, the voxels of a coarse grid over U within `radius` of Σ, and the
-rest uniformly from U. With counts fixed, the balance-heuristic weight
+rest uniformly from U. Minimal surfaces have no target, only Γ: there M is the voxels within `radius` of the
+boundary curve, where α is singular and the sheet has to meet its rim (`NearSurfaceSampler.near_curve`). With counts fixed, the balance-heuristic weight
 
     ŵ(x) = u(x) / ((1 − β) u(x) + β m(x)) = 1 / ((1 − β) + β · vol(U)/vol(M) · [x ∈ M])
 
@@ -51,6 +52,26 @@ def _occupancy_by_samples(vertices, faces, lo: float, cell: float, resolution: i
     v, f = vertices.double().numpy(), faces.numpy()
     n = max(1, int(SAMPLES_PER_CELL_AREA * mesh_area(v, f) / cell**2))
     y, _ = sample_surface(v, f, n, seed=0)
+    return _occupancy_of_points(y, lo, cell, resolution, radius)
+
+
+# Points per voxel length along Γ for its occupancy: 4 puts several in every voxel a segment crosses.
+SAMPLES_PER_CELL_LENGTH = 4
+
+
+def _occupancy_of_curve(segments: torch.Tensor, lo: float, cell: float, resolution: int, radius: float) -> np.ndarray:
+    """Voxels that segments (S, 2, 3) pass through, dilated by ⌈radius / cell⌉ voxels along each axis."""
+    seg = segments.double().numpy()
+    a, b = seg[:, 0], seg[:, 1]
+    counts = np.maximum(1, np.ceil(SAMPLES_PER_CELL_LENGTH * np.linalg.norm(b - a, axis=1) / cell)).astype(int)
+    t = np.concatenate([np.arange(c + 1) / c for c in counts])
+    first = np.repeat(a, counts + 1, axis=0)
+    y = first + t[:, None] * (np.repeat(b, counts + 1, axis=0) - first)
+    return _occupancy_of_points(y, lo, cell, resolution, radius)
+
+
+def _occupancy_of_points(y: np.ndarray, lo: float, cell: float, resolution: int, radius: float) -> np.ndarray:
+    """Voxels holding a point of y (P, 3), dilated by ⌈radius / cell⌉ voxels along each axis. (R³,) bool."""
     ijk = np.clip(np.floor((y - lo) / cell).astype(np.int64), 0, resolution - 1)
     grid = torch.zeros(1, 1, resolution, resolution, resolution)
     grid[0, 0, ijk[:, 0], ijk[:, 1], ijk[:, 2]] = 1.0
@@ -78,20 +99,35 @@ class NearSurfaceSampler:
 
     def __init__(self, vertices: torch.Tensor, faces: torch.Tensor, domain=(-1.0, 1.0), fraction: float = 0.5,
                  radius: float = 0.05, resolution: int = OCCUPANCY_RESOLUTION, occupancy: str = "distance"):
-        if not 0 < fraction < 1:
-            raise ConfigError(f"data.near_surface_fraction={fraction}: must be in [0, 1) (0 = uniform sampling)")
-        if not radius > 0:
-            raise ConfigError(f"data.near_surface_radius={radius}: must be positive")
         if occupancy not in OCCUPANCY_METHODS:
             raise ConfigError(f"near-surface occupancy={occupancy!r}: one of {', '.join(OCCUPANCY_METHODS)}")
+        self._set_up(domain, fraction, radius, resolution, "near_surface",
+                     lambda lo, cell: OCCUPANCY_METHODS[occupancy](vertices, faces, lo, cell, resolution, radius))
+
+    @classmethod
+    def near_curve(cls, segments: torch.Tensor, domain=(-1.0, 1.0), fraction: float = 0.5, radius: float = 0.05,
+                   resolution: int = OCCUPANCY_RESOLUTION) -> NearSurfaceSampler:
+        """The sampler whose band M is the voxels within ~radius of a polygon Γ, segments (S, 2, 3): for minimal
+        surfaces, which have Γ and no target."""
+        sampler = cls.__new__(cls)
+        sampler._set_up(domain, fraction, radius, resolution, "near_boundary",
+                        lambda lo, cell: _occupancy_of_curve(segments, lo, cell, resolution, radius))
+        return sampler
+
+    def _set_up(self, domain, fraction: float, radius: float, resolution: int, key: str, occupancy) -> None:
+        """Checks the values (named as the config keys data.<key>_fraction / _radius) and finds M."""
+        if not 0 < fraction < 1:
+            raise ConfigError(f"data.{key}_fraction={fraction}: must be in [0, 1) (0 = uniform sampling)")
+        if not radius > 0:
+            raise ConfigError(f"data.{key}_radius={radius}: must be positive")
         lo, hi = (float(d) for d in domain)
         self.lo, self.hi, self.fraction = lo, hi, float(fraction)
         self.cell = (hi - lo) / resolution
-        near = OCCUPANCY_METHODS[occupancy](vertices, faces, lo, self.cell, resolution, radius)
+        near = occupancy(lo, self.cell)
         self.cells = torch.from_numpy(np.nonzero(near)[0])  # flat indices of M's voxels
         self.resolution = resolution
         if len(self.cells) == 0:
-            raise ConfigError("near-surface sampling: no voxel of U lies near the target")
+            raise ConfigError(f"{key.replace('_', '-')} sampling: no voxel of U lies near the target")
         self.volume_ratio = resolution**3 / len(self.cells)  # vol(U) / vol(M)
 
     @property
