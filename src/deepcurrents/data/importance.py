@@ -4,7 +4,8 @@ The loss is E_{x∼U(U)} g(x) with g = w_x|B_x ω(x)|. Most of U is far from the
 cancel α smoothly; the surface, its jump and its boundary live in a thin band. The sampler draws a fixed share
 β of each step's N points uniformly from M, the voxels of a coarse grid over U within `radius` of Σ, and the
 rest uniformly from U. Minimal surfaces have no target, only Γ: there M is the voxels within `radius` of the
-boundary curve, where α is singular and the sheet has to meet its rim (`NearSurfaceSampler.near_curve`). With counts fixed, the balance-heuristic weight
+boundary curve, where α is singular and the sheet has to meet its rim (`NearSurfaceSampler.near_curve`). With
+counts fixed, the balance-heuristic weight
 
     ŵ(x) = u(x) / ((1 − β) u(x) + β m(x)) = 1 / ((1 − β) + β · vol(U)/vol(M) · [x ∈ M])
 
@@ -85,7 +86,8 @@ OCCUPANCY_METHODS = {"distance": _occupancy_by_distance, "samples": _occupancy_b
 
 
 class NearSurfaceSampler:
-    """Draws N points of U, a share `fraction` of them uniformly in the voxels near a mesh, with their weights.
+    """Draws N points of U, a share `fraction` of them uniformly in the voxels near a mesh (or, built by
+    `near_curve`, near a polygon), with their weights.
 
     Args:
         vertices (V, 3), faces (F, 3): the target Σ.
@@ -101,7 +103,7 @@ class NearSurfaceSampler:
                  radius: float = 0.05, resolution: int = OCCUPANCY_RESOLUTION, occupancy: str = "distance"):
         if occupancy not in OCCUPANCY_METHODS:
             raise ConfigError(f"near-surface occupancy={occupancy!r}: one of {', '.join(OCCUPANCY_METHODS)}")
-        self._set_up(domain, fraction, radius, resolution, "near_surface",
+        self._set_up(domain, fraction, radius, resolution, "near_surface", "the target",
                      lambda lo, cell: OCCUPANCY_METHODS[occupancy](vertices, faces, lo, cell, resolution, radius))
 
     @classmethod
@@ -110,12 +112,14 @@ class NearSurfaceSampler:
         """The sampler whose band M is the voxels within ~radius of a polygon Γ, segments (S, 2, 3): for minimal
         surfaces, which have Γ and no target."""
         sampler = cls.__new__(cls)
-        sampler._set_up(domain, fraction, radius, resolution, "near_boundary",
+        sampler._set_up(domain, fraction, radius, resolution, "near_boundary", "Γ",
                         lambda lo, cell: _occupancy_of_curve(segments, lo, cell, resolution, radius))
         return sampler
 
-    def _set_up(self, domain, fraction: float, radius: float, resolution: int, key: str, occupancy) -> None:
-        """Checks the values (named as the config keys data.<key>_fraction / _radius) and finds M."""
+    def _set_up(self, domain, fraction: float, radius: float, resolution: int, key: str, what: str,
+                occupancy) -> None:
+        """Checks the values (named as the config keys data.<key>_fraction / _radius) and finds M, the voxels
+        `occupancy(lo, cell)` marks near `what`."""
         if not 0 < fraction < 1:
             raise ConfigError(f"data.{key}_fraction={fraction}: must be in [0, 1) (0 = uniform sampling)")
         if not radius > 0:
@@ -127,7 +131,7 @@ class NearSurfaceSampler:
         self.cells = torch.from_numpy(np.nonzero(near)[0])  # flat indices of M's voxels
         self.resolution = resolution
         if len(self.cells) == 0:
-            raise ConfigError(f"{key.replace('_', '-')} sampling: no voxel of U lies near the target")
+            raise ConfigError(f"{key.replace('_', '-')} sampling: no voxel of U lies near {what}")
         self.volume_ratio = resolution**3 / len(self.cells)  # vol(U) / vol(M)
 
     @property
