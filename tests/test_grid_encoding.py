@@ -124,3 +124,61 @@ def test_feature_lr_scale_makes_its_own_optimizer_group():
     groups = module.configure_optimizers().param_groups
     assert sorted(g["lr"] for g in groups) == [1e-3, 1e-2]
     assert any(p is enc.features for g in groups if g["lr"] == 1e-2 for p in g["params"])
+
+
+def test_coarse_to_fine_activation_switches_levels_on_in_order():
+    """a_l(k): only level 0 at step 0, level l fully on once α = 1 + (L − 1)k/K ≥ l + 1, all on from K; a level
+    at weight 0 contributes nothing (its features can change freely), and the closed-form Jacobian and the
+    parameter gradients still equal autograd's at partial weights."""
+    enc = MultiResolutionGrid(3, 4, 2, 4, 40, 12, coarse_to_fine_steps=30)
+    torch.testing.assert_close(enc.activation_at(0), torch.tensor([1.0, 0, 0, 0]))
+    torch.testing.assert_close(enc.activation_at(10), torch.tensor([1.0, 1, 0, 0]))  # α = 2
+    torch.testing.assert_close(enc.activation_at(15), torch.tensor([1.0, 1, 0.5, 0]))  # α = 2.5: half way
+    torch.testing.assert_close(enc.activation_at(30), torch.ones(4))
+    torch.testing.assert_close(enc.activation_at(10**6), torch.ones(4))
+    weights = torch.stack([enc.activation_at(k) for k in range(31)])
+    assert (weights.diff(dim=0) >= 0).all()  # never switched off again
+    assert MultiResolutionGrid(3, 4, 2, 4, 40, 12).level_weights is None  # off: no buffer, the old state dict
+    assert "level_weights" in enc.state_dict()
+
+    enc = _grid()
+    enc.coarse_to_fine_steps = 30
+    enc.register_buffer("level_weights", torch.zeros(4, dtype=torch.float64))
+    enc.set_training_step(15)
+    torch.testing.assert_close(enc.level_weights, torch.tensor([1.0, 1, 0.5, 0], dtype=torch.float64))
+    x = _points()
+    h, jac = enc.forward_with_jacobian(x)
+    last = slice(int(enc.offsets[3]), None)
+    with torch.no_grad():
+        enc.features[last] += 5.0
+    h2, jac2 = enc.forward_with_jacobian(x)
+    torch.testing.assert_close(h2, h, rtol=0, atol=0)
+    torch.testing.assert_close(jac2, jac, rtol=0, atol=0)
+    assert h[:, 3 + 6:].abs().max() == 0 and h[:, 3 + 4:3 + 6].abs().max() > 0  # level 3 off, level 2 at ½
+    xr = x.clone().requires_grad_(True)
+    rows = [torch.autograd.grad(enc(xr)[:, 3 + e].sum(), xr, retain_graph=True)[0] for e in range(enc.out_dim - 3)]
+    torch.testing.assert_close(jac, torch.stack(rows, 1), rtol=1e-10, atol=1e-10)
+    field = build_field(enc.float(), 16, 2, "softplus").double()
+    alpha = 1e-1 * torch.randn(64, 3, generator=torch.Generator().manual_seed(1), dtype=torch.float64)
+    ref, g_ref = _loss_and_grads(field, x, alpha, None, "autograd")
+    fast, g_fast = _loss_and_grads(field, x, alpha, None, "explicit")
+    torch.testing.assert_close(fast.grad_f, ref.grad_f, rtol=1e-10, atol=1e-12)
+    for a, b in zip(g_fast, g_ref):
+        torch.testing.assert_close(a, b, rtol=1e-9, atol=1e-12)
+    with pytest.raises(Exception, match="coarse_to_fine_steps=-1: must be a non-negative integer"):
+        MultiResolutionGrid(3, 4, 2, 4, 40, 12, coarse_to_fine_steps=-1)
+
+
+def test_training_sets_the_levels_from_the_step_and_saves_them(make_config, tmp_path):
+    """A short run with K = 40 stopped at step 10: the checkpoint's field has the weights of step 9 (the last
+    step trained), and evaluating it uses them."""
+    from deepcurrents.checkpoint import load_field
+    from deepcurrents.training import train
+
+    cfg = make_config(["model=grid", "model.encoding.levels=4", "model.encoding.max_resolution=64",
+                       "model.encoding.coarse_to_fine_steps=40", "trainer.max_steps=10", "data.points_per_step=128",
+                       "mesh.resolution=32", "num_threads=1"])
+    train(cfg)
+    field, _ = load_field(tmp_path / "checkpoints" / "last.ckpt")
+    torch.testing.assert_close(field.encoding.level_weights, field.encoding.activation_at(9))
+    assert 0 < float(field.encoding.level_weights[1]) < 1 and float(field.encoding.level_weights[3]) == 0

@@ -13,4 +13,5 @@ bounds: ${data.domain}      # the grid covers U
 interpolation: linear       # linear | smoothstep
 include_input: true         # x itself beside the features
 lr_scale: 10.0              # the features' lr = optimizer.lr × this
+coarse_to_fine_steps: 0     # K > 0: levels switched on one by one over the first K steps (0: all on throughout)
 seed: ${seed}

@@ -17,6 +17,11 @@ must equal −α, a smooth field; trilinear φ has a ∇ that jumps across cell 
 that vanishes at every vertex (so nested power-of-two levels all vanish together: the raw-x input keeps a
 gradient there, and the default growth factor is not a power of two).
 Points outside `bounds` are clamped to it (φ constant outside, ∂φ/∂x = 0 there): set bounds to U.
+
+Coarse-to-fine activation (`coarse_to_fine_steps` > 0; after BARF, Lin et al. 2021): level l enters as
+a_l(k) φ_l with a_l = (1 − cos(π · clamp(α − l, 0, 1))) / 2 and α = 1 + (L − 1) · min(k / K, 1) at training
+step k of K, so only the coarsest level is on at the start and every level is fully on from step K. The
+weights a live in a buffer saved with the checkpoint (the field evaluated after training is the one trained).
 """
 
 from __future__ import annotations
@@ -50,12 +55,14 @@ class MultiResolutionGrid(nn.Module):
         include_input: prepend x itself to the features (a smooth path for ∇f everywhere).
         lr_scale: learning-rate multiplier of the features (the optimiser reads `param._lr_scale`).
         seed: the features' initialisation.
+        coarse_to_fine_steps: K of the coarse-to-fine activation (module docstring); 0: every level on throughout.
     Shapes: x (..., 3) → (..., out_dim), out_dim = 3·include_input + L·F; Jacobian (..., out_dim, 3).
     """
 
     def __init__(self, in_dim: int = 3, levels: int = 8, features_per_level: int = 2, base_resolution: int = 16,
                  max_resolution: int = 256, log2_table_size: int = 19, bounds=(-1.0, 1.0),
-                 interpolation: str = "linear", include_input: bool = True, lr_scale: float = 1.0, seed: int = 0):
+                 interpolation: str = "linear", include_input: bool = True, lr_scale: float = 1.0, seed: int = 0,
+                 coarse_to_fine_steps: int = 0):
         super().__init__()
         from deepcurrents.errors import ConfigError
 
@@ -74,6 +81,9 @@ class MultiResolutionGrid(nn.Module):
             raise ConfigError(f"model.encoding.bounds={list(bounds)}: needs lo < hi")
         if not lr_scale > 0:
             raise ConfigError(f"model.encoding.lr_scale={lr_scale}: must be positive")
+        if not isinstance(coarse_to_fine_steps, int) or isinstance(coarse_to_fine_steps, bool) or coarse_to_fine_steps < 0:
+            raise ConfigError(f"model.encoding.coarse_to_fine_steps={coarse_to_fine_steps!r}: must be a "
+                              "non-negative integer (0: every level on from the start)")
         growth = math.exp((math.log(max_resolution) - math.log(base_resolution)) / max(levels - 1, 1))
         self.resolutions = [math.floor(base_resolution * growth**lv + 1e-9) for lv in range(levels)]
         table = 2**log2_table_size
@@ -92,6 +102,22 @@ class MultiResolutionGrid(nn.Module):
         self.lo, self.hi = lo, hi
         self.interpolation, self.include_input = interpolation, bool(include_input)
         self.out_dim = 3 * self.include_input + levels * features_per_level
+        self.coarse_to_fine_steps = coarse_to_fine_steps
+        # None (no entry in the state dict) unless used, so that a grid without it saves what it always saved
+        self.register_buffer("level_weights", self.activation_at(0) if coarse_to_fine_steps else None)
+
+    def activation_at(self, step: int) -> torch.Tensor:
+        """The level weights a_l at training step `step` (module docstring). (L,) float32."""
+        if not self.coarse_to_fine_steps:
+            return torch.ones(self.levels)
+        alpha = 1 + (self.levels - 1) * min(step / self.coarse_to_fine_steps, 1.0)
+        t = (alpha - torch.arange(self.levels, dtype=torch.float64)).clamp(0, 1)
+        return ((1 - torch.cos(torch.pi * t)) / 2).float()
+
+    def set_training_step(self, step: int) -> None:
+        """Called by the training loop before every step (`CurrentModule.on_train_batch_start`)."""
+        if self.level_weights is not None:
+            self.level_weights.copy_(self.activation_at(step))
 
     def _index(self, cell: torch.Tensor) -> torch.Tensor:
         """Rows of the feature table for integer vertex coordinates cell (..., L, 8, 3) → (..., L, 8)."""
@@ -150,6 +176,10 @@ class MultiResolutionGrid(nn.Module):
 
     def _encode(self, x: torch.Tensor, jacobian: bool):
         rows, w, dw = self._weights(x, jacobian)
+        if self.level_weights is not None:  # a_l φ_l and a_l ∂φ_l/∂x
+            a = self.level_weights.to(x.dtype)
+            w = w * a[:, None]
+            dw = None if dw is None else dw * a[:, None, None]
         feat = self.features[rows].to(x.dtype)  # (..., L, 8, F)
         phi = torch.einsum("...lc,...lcf->...lf", w, feat).flatten(-2)
         h = torch.cat([x, phi], -1) if self.include_input else phi

@@ -48,6 +48,12 @@ class CurrentModule(pl.LightningModule):
         cb = self.trainer.checkpoint_callback if self._trainer is not None else None
         return getattr(cb, "last_model_path", None) or None
 
+    def on_train_batch_start(self, batch: dict, batch_idx: int) -> None:
+        """Modules of the field whose behaviour follows the training step (the grid's coarse-to-fine levels)."""
+        for m in self.field.modules():
+            if hasattr(m, "set_training_step"):
+                m.set_training_step(self.global_step)
+
     def training_step(self, batch: dict, batch_idx: int) -> torch.Tensor | None:
         loss, terms = self.total_loss(batch)
         batch_size = batch["points"].shape[0] * batch["points"].shape[1]
