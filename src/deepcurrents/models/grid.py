@@ -15,7 +15,9 @@ gradient, φ and ∂φ/∂x are linear in the features and the whole current is 
 What a current asks of the interpolation (measured in docs/results.md § Time to quality): away from Σ, ∇f
 must equal −α, a smooth field; trilinear φ has a ∇ that jumps across cell faces and smoothstep φ has a ∇
 that vanishes at every vertex (so nested power-of-two levels all vanish together: the raw-x input keeps a
-gradient there, and the default growth factor is not a power of two).
+gradient there, and the default growth factor is not a power of two). On the disk: trilinear beats
+smoothstep, 8 levels up to 128 beat 12 up to 512, all levels from the start beat coarse-to-fine, and 1–4 features
+per level are level.
 Points outside `bounds` are clamped to it (φ constant outside, ∂φ/∂x = 0 there): set bounds to U.
 
 Coarse-to-fine activation (`coarse_to_fine_steps` > 0; after BARF, Lin et al. 2021): level l enters as
