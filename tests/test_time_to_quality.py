@@ -353,3 +353,65 @@ def test_metrics_json_is_strict_json():
     text = json.dumps(out, allow_nan=False)
     assert json.loads(text, parse_constant=lambda c: pytest.fail(f"non-strict constant {c}")) == {
         "a": 1.0, "b": None, "c": None, "d": 3, "nonfinite": ["b=nan", "c=inf"]}
+
+
+def _folded_square():
+    """grid_square folded along x = 0 (z = |x| / 2): 128 faces, 16 of them on the crease, all of one area."""
+    import numpy as np
+    from test_reconstruction import grid_square
+
+    v, f = grid_square()
+    v[:, 2] = 0.5 * np.abs(v[:, 0])
+    return torch.tensor(v, dtype=torch.float32), torch.tensor(f)
+
+
+def test_bend_sampler_puts_its_share_on_the_crease_and_keeps_the_area_mean():
+    """Faces are drawn with q = (1 − β) a/A + β a·b / Σ a·b: on the folded square the 16 crease faces (the only
+    ones with a bend) get (1 − β)·16/128 + β of the draws, and the weighted mean of any per-face g equals its area
+    mean; a flat mesh is plain area sampling (weights 1)."""
+    from deepcurrents.data.importance import BendSurfaceSampler
+
+    v, f = _folded_square()
+    sampler = BendSurfaceSampler(v, f, 0.5)
+    crease = sampler.probabilities > sampler.probabilities.min() * 1.5
+    assert int(crease.sum()) == 16
+    face, w = sampler.faces(200_000, torch.Generator().manual_seed(0))
+    share = float(crease[face].double().mean())
+    expected = 0.5 * 16 / 128 + 0.5
+    assert abs(share - expected) <= 4 * math.sqrt(expected * (1 - expected) / 200_000)
+    g = torch.arange(len(f), dtype=torch.float64) ** 2  # any function of the face
+    tri = v.double()[f]
+    area = torch.linalg.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]).norm(dim=1)
+    area = area / area.sum()
+    vals = w * g[face]
+    assert abs(float(vals.mean()) - float((area * g).sum())) <= 4 * float(vals.std()) / math.sqrt(len(vals))
+    from test_reconstruction import grid_square
+
+    vf, ff = grid_square()
+    flat = BendSurfaceSampler(torch.tensor(vf, dtype=torch.float32), torch.tensor(ff), 0.5)
+    torch.testing.assert_close(flat.face_weights, torch.ones(len(ff), dtype=torch.float64))
+    for bad in (1.0, -0.2):
+        with pytest.raises(ConfigError, match="^data.surface_bend_fraction="):
+            BendSurfaceSampler(v, f, bad)
+
+
+def test_the_surface_loss_reads_the_bend_weights():
+    """With f ≡ 0 every hinge is δ, so the weighted surface term is δ · mean(w) exactly."""
+    from test_reconstruction import target_of
+
+    from deepcurrents.data.reconstruction import ReconstructionStream
+    from deepcurrents.objectives import PAPER_SURFACE_MARGIN, ReconstructionObjective
+
+    v, f = _folded_square()
+    stream = ReconstructionStream(target_of(v.double().numpy(), f.numpy()), points_per_step=64,
+                                  surface_points_per_step=500, seed=0, surface_bend_fraction=0.5)
+    batch = stream.sample(torch.Generator().manual_seed(2))
+    w = batch["surface_weights"]
+    assert w.shape == (1, 500) and not torch.allclose(w, torch.ones_like(w))
+
+    class ZeroField(torch.nn.Module):
+        def forward(self, x, condition=None):
+            return 0.0 * x.sum(-1)
+
+    terms = ReconstructionObjective()(ZeroField(), batch)
+    torch.testing.assert_close(terms["surface"], PAPER_SURFACE_MARGIN * w.mean(), rtol=1e-6, atol=0)

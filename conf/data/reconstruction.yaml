@@ -18,3 +18,5 @@ near_surface_fraction: 0.0      # importance sampling (not the paper's): share o
 near_surface_radius: 0.05       #   to keep the loss unbiased (deepcurrents/data/importance.py); 0 = uniform (paper)
 seed: ${seed}
 num_workers: 0                  # DataLoader workers computing closest points (0: in the main process)
+surface_bend_fraction: 0.0      # importance sampling of the surface loss (not the paper's): share of its points drawn
+                                #   where Σ bends, reweighted (deepcurrents/data/importance.py); 0 = area sampling

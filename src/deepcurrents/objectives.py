@@ -144,7 +144,7 @@ class ReconstructionObjective(CurrentObjective):
         surface_loss: add the ``surface`` term (off for the "no surface loss" ablation of §5.4).
         margin: δ of eq. 24.
     Extra batch keys: surface_points (B, M, 3), surface_normals (B, M, 3) oriented like the loops,
-    surface_eps (B, M) (ε ~ U[0.0199, 0.0201], drawn by the datamodule).
+    surface_eps (B, M) (ε ~ U[0.0199, 0.0201], drawn by the datamodule), optionally surface_weights (B, M).
     """
 
     def __init__(self, metric=None, surface_loss: bool = True, margin: float = PAPER_SURFACE_MARGIN):
@@ -163,7 +163,8 @@ class ReconstructionObjective(CurrentObjective):
                                   self.margin, condition_of(field, batch),
                                   screen=self.active_share < SCREEN_BELOW_ACTIVE_SHARE)
             self.active_share = float((hinge.detach() > 0).float().mean())
-            terms["surface"] = hinge.mean()
+            w = batch.get("surface_weights")  # importance weights of the surface points (`BendSurfaceSampler`)
+            terms["surface"] = hinge.mean() if w is None else (w.to(hinge) * hinge).mean()
         return terms
 
     def state_dict(self) -> dict:

@@ -54,7 +54,7 @@ FINITE_FLOATS = ("boundary.z",)
 # Shares of something, in [0, 1].
 FRACTIONS = ("data.boundary_weighted_fraction", "scheduler.final_fraction", "scheduler.gamma")
 # Shares in [0, 1): all of the samples near Σ would leave the rest of U unsampled (the weights need both parts).
-HALF_OPEN_FRACTIONS = ("data.near_surface_fraction", "data.near_boundary_fraction")
+HALF_OPEN_FRACTIONS = ("data.near_surface_fraction", "data.near_boundary_fraction", "data.surface_bend_fraction")
 # Switches: true or false only (a string such as "yes" would otherwise pass as true).
 BOOLEANS = ("objective.surface_loss", "objective.code_penalty", "data.augment", "data.fit_to_box", "model.compile",
             "model.encoding.include_input")

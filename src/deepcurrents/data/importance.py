@@ -168,3 +168,38 @@ class NearSurfaceSampler:
         near = self.lo + self.cell * (ijk + torch.rand(n_near, 3, generator=generator, dtype=torch.float64))
         x = torch.cat([far, near])[torch.randperm(n, generator=generator)]
         return x.float(), self.weights(x, n_near / n)
+
+
+class BendSurfaceSampler:
+    """Surface-loss points with a share drawn where Σ bends, and the weights that keep the loss E_Σ.
+
+    The surface loss (eq. 24) is the mean of the hinge over area samples of Σ. Where Σ is flat a sharp jump is easy
+    to place; fingertips, the gaps between fingers and creases are where the learned surface is off. A face f
+    is drawn with probability q_f = (1 − β) a_f / A + β a_f b_f / Σ a b, with b_f the largest angle between f's
+    normal and a neighbour's (0 on a flat mesh, where this is area sampling), and a point drawn on it weighs
+    (a_f / A) / q_f, so the weighted mean is an unbiased estimate of the paper's E_Σ.
+
+    Args:
+        vertices (V, 3), faces (F, 3): Σ. fraction: β ∈ [0, 1).
+    """
+
+    def __init__(self, vertices: torch.Tensor, faces: torch.Tensor, fraction: float):
+        import trimesh
+
+        if not 0 <= fraction < 1:
+            raise ConfigError(f"data.surface_bend_fraction={fraction}: must be in [0, 1) (0 = area sampling)")
+        mesh = trimesh.Trimesh(vertices.double().numpy(), faces.numpy(), process=False)
+        area = torch.tensor(mesh.area_faces, dtype=torch.float64)
+        bend = np.zeros(len(faces))
+        if len(mesh.face_adjacency):
+            np.maximum.at(bend, mesh.face_adjacency[:, 0], mesh.face_adjacency_angles)
+            np.maximum.at(bend, mesh.face_adjacency[:, 1], mesh.face_adjacency_angles)
+        bent = area * torch.tensor(bend)
+        uniform = area / area.sum()
+        self.probabilities = uniform if not bent.sum() > 0 else (1 - fraction) * uniform + fraction * bent / bent.sum()
+        self.face_weights = torch.where(self.probabilities > 0, uniform / self.probabilities, torch.zeros_like(uniform))
+
+    def faces(self, m: int, generator: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
+        """m face indices (m,) drawn from q and their points' weights (m,) float64."""
+        face = torch.multinomial(self.probabilities, m, replacement=True, generator=generator)
+        return face, self.face_weights[face]

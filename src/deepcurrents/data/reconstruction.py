@@ -179,7 +179,7 @@ class ReconstructionStream(StepStream):
                  domain=(-1.0, 1.0), boundary_weighted_fraction: float = PAPER_BOUNDARY_WEIGHTED_FRACTION,
                  boundary_sigma: float = PAPER_BOUNDARY_SIGMA, surface_eps=PAPER_SURFACE_EPS_RANGE, seed: int = 0,
                  start: int = 0, near_surface_fraction: float = 0.0, near_surface_radius: float = 0.05,
-                 near_surface_occupancy: str = "distance"):
+                 near_surface_occupancy: str = "distance", surface_bend_fraction: float = 0.0):
         self.target = target
         self.segments = target.segments()
         self.n, self.m = points_per_step, surface_points_per_step
@@ -193,6 +193,11 @@ class ReconstructionStream(StepStream):
 
             self.near = NearSurfaceSampler(target.vertices, target.faces, self.domain, near_surface_fraction,
                                            near_surface_radius, occupancy=near_surface_occupancy)
+        self.bend = None
+        if surface_bend_fraction != 0:
+            from deepcurrents.data.importance import BendSurfaceSampler
+
+            self.bend = BendSurfaceSampler(target.vertices, target.faces, surface_bend_fraction)
 
     def _ambient_points(self, generator: torch.Generator) -> tuple[torch.Tensor, torch.Tensor | None]:
         """N points of U for the current loss and their importance weights (None: uniform, weight 1)."""
@@ -207,7 +212,10 @@ class ReconstructionStream(StepStream):
         if importance is not None:
             weights = weights * importance.to(weights.dtype)
         normals, _ = metric_normals(pts, t.vertices, t.faces, t.face_normals, seg)
-        face = torch.multinomial(self._areas, self.m, replacement=True, generator=generator)
+        if self.bend is None:
+            face, surface_weights = torch.multinomial(self._areas, self.m, replacement=True, generator=generator), None
+        else:
+            face, surface_weights = self.bend.faces(self.m, generator)
         uv = torch.rand(self.m, 2, generator=generator, dtype=torch.float64)
         flip = uv.sum(1) > 1
         uv[flip] = 1 - uv[flip]
@@ -217,6 +225,8 @@ class ReconstructionStream(StepStream):
         eps = lo + (hi - lo) * torch.rand(self.m, generator=generator)
         batch = {"points": pts, "segments": seg, "metric_normals": normals, "metric_weights": weights.float(),
                  "surface_points": surf.float(), "surface_normals": t.face_normals[face], "surface_eps": eps}
+        if surface_weights is not None:
+            batch["surface_weights"] = surface_weights.float()
         return {k: v[None] for k, v in batch.items()}
 
     def draw(self, generator: torch.Generator, step: int) -> dict:
@@ -243,6 +253,8 @@ class ReconstructionData(pl.LightningDataModule):
             (`deepcurrents.data.importance`): this share of the N points is drawn uniformly from the voxels
             within the radius of Σ (Γ lies on Σ), with weights that keep the loss an unbiased estimate of the
             paper's E_U; 0 (the default) is the paper's uniform sampling.
+        surface_bend_fraction: importance sampling of the surface loss (`BendSurfaceSampler`): this share of
+            its points is drawn on faces in proportion to area × bend angle, reweighted; 0 (default): area sampling.
     """
 
     def __init__(self, root: str = "data/prepared", category: str | None = "hands", index: int = 0,
@@ -252,7 +264,8 @@ class ReconstructionData(pl.LightningDataModule):
                  boundary_sigma: float = PAPER_BOUNDARY_SIGMA, surface_eps=PAPER_SURFACE_EPS_RANGE,
                  mesh_bounds=DEFAULT_MESH_BOUNDS, eval_samples: int = DEFAULT_SAMPLES,
                  fscore_tau: float = DEFAULT_FSCORE_TAU, seed: int = 0, num_workers: int = 0,
-                 near_surface_fraction: float = 0.0, near_surface_radius: float = 0.05):
+                 near_surface_fraction: float = 0.0, near_surface_radius: float = 0.05,
+                 surface_bend_fraction: float = 0.0):
         super().__init__()
         self.target = load_target(root, category, index, mesh_path, fit_to_box)
         self.domain, self.mesh_bounds = tuple(domain), tuple(mesh_bounds)
@@ -263,7 +276,8 @@ class ReconstructionData(pl.LightningDataModule):
         self.stream_kw = {"points_per_step": points_per_step, "surface_points_per_step": surface_points_per_step,
                           "domain": self.domain, "boundary_weighted_fraction": boundary_weighted_fraction,
                           "boundary_sigma": boundary_sigma, "surface_eps": surface_eps, "seed": seed,
-                          "near_surface_fraction": near_surface_fraction, "near_surface_radius": near_surface_radius}
+                          "near_surface_fraction": near_surface_fraction, "near_surface_radius": near_surface_radius,
+                          "surface_bend_fraction": surface_bend_fraction}
 
     def train_dataloader(self) -> DataLoader:
         start = self.trainer.global_step if self.trainer is not None else 0  # restored before this call
