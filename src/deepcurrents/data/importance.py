@@ -188,8 +188,10 @@ class BendSurfaceSampler:
 
         if not 0 <= fraction < 1:
             raise ConfigError(f"data.surface_bend_fraction={fraction}: must be in [0, 1) (0 = area sampling)")
+        from deepcurrents.geometry.mesh_ops import face_areas_torch
+
         mesh = trimesh.Trimesh(vertices.double().numpy(), faces.numpy(), process=False)
-        area = torch.tensor(mesh.area_faces, dtype=torch.float64)
+        area = face_areas_torch(vertices.double(), faces)  # the areas the stream's plain area sampling draws by
         bend = np.zeros(len(faces))
         if len(mesh.face_adjacency):
             np.maximum.at(bend, mesh.face_adjacency[:, 0], mesh.face_adjacency_angles)
