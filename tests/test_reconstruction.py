@@ -376,6 +376,32 @@ def test_each_ablation_changes_exactly_its_setting(ablation, tmp_path):
     assert ablation in sweep.split("ablation:")[-1]
 
 
+@pytest.mark.parametrize("ablation", list(ABLATIONS))
+def test_each_ablation_of_the_fast_preset_builds_its_network(ablation, tmp_path):
+    """The fast preset's network is the grid with coarse-to-fine levels (model=grid_c2f); an ablation that
+    replaces the encoding must replace the grid's settings too, not leave them for a class that has no such
+    argument, and `model=paper` must give back exactly the paper's RFF network."""
+    import hydra
+    from conftest import compose_config
+    from omegaconf import OmegaConf
+
+    from deepcurrents.models.grid import MultiResolutionGrid
+
+    cfg = compose_config(["exp=recon_hand_fast", f"ablation={ablation}"], tmp_path)
+    for key, value in ABLATIONS[ablation].items():
+        assert OmegaConf.select(cfg, key) == value
+    field = hydra.utils.instantiate(cfg.model)
+    grids = [m for m in field.modules() if isinstance(m, MultiResolutionGrid)]
+    if ablation == "no_rff":
+        assert not grids and "coarse_to_fine_steps" not in cfg.model.encoding
+    else:
+        assert len(grids) == 1 and grids[0].coarse_to_fine_steps == 2000
+    paper = compose_config(["exp=recon_hand"], tmp_path).model
+    back = compose_config(["exp=recon_hand_fast", "model=paper"], tmp_path).model
+    assert {k: v for k, v in OmegaConf.to_container(back).items() if k != "precision"} == \
+        {k: v for k, v in OmegaConf.to_container(paper).items() if k != "precision"}
+
+
 RECON_EXPERIMENTS = sorted(p.stem for p in (REPO / "conf" / "exp").glob("recon_*.yaml"))
 
 

@@ -5,6 +5,7 @@
 defaults:
   - recon_hand_fast
   - override /data: body_part
+  - override /model: paper      # the RFF network the parts were measured with (the preset's grid is not checked here)
   - _self_
 task_name: stitch_part
 data:
@@ -15,5 +16,6 @@ mesh:
   level: boundary               # s = mean f over Γ (the paper's rule), as the seams need
   resolution: 128               # the paper's ε leaves a jump wider than a 128³ cell: no need for recon_hand_fast's 256³
   adaptive: false
+  prune_relative: 0.0           # the paper's δ alone, as the parts were measured
 budget:
   train_seconds: 150            # ~2.5 min of training per part: 14 parts ≈ 45 min with evaluation on 2 cores
