@@ -5,7 +5,9 @@ The run config saved in the checkpoint rebuilds the network and the datamodule; 
 reconstruction, the exact surface for minimal surfaces). Options (key=value): out_dir (default: <ckpt dir>/../eval_<ckpt stem>),
 resolution, prune_delta, trim_outside_boundary, mass_samples, adaptive, level (default: the run's `mesh` settings;
 adaptive=true meshes at full resolution only near the level set, e.g. resolution=256 adaptive=true; level=surface
-takes the level s as the mean of f over the target's area samples instead of over Γ, where there is a target).
+takes the level s as the mean of f over the target's area samples instead of over Γ, where there is a target;
+prune_relative=ρ also drops each piece of the level set whose median |ω| is below ρ × the whole's, reconstructions
+only).
 """
 
 import sys
@@ -23,7 +25,7 @@ APPLICATIONS = {
 }
 KEYS = {"ckpt": "text", "out_dir": "text", "resolution": "resolution", "prune_delta": "length",
         "trim_outside_boundary": "bool", "mass_samples": "samples", "adaptive": "bool",
-        "level": "text"}
+        "level": "text", "prune_relative": "share"}
 
 
 def parse(argv: list[str]) -> dict:
@@ -34,7 +36,9 @@ def evaluate(argv: list[str]) -> dict:
     import hydra
 
     from deepcurrents.checkpoint import load_field
+    from deepcurrents.errors import ConfigError
     from deepcurrents.evaluation import MeshSettings, evaluate_run
+    from deepcurrents.validation import RECONSTRUCTION_DATA
 
     args = parse(argv)
     ckpt = Path(args["ckpt"])
@@ -43,6 +47,9 @@ def evaluate(argv: list[str]) -> dict:
     application = APPLICATIONS.get(target, f"an application with datamodule {target}")
     given = {k: args[k] for k in MeshSettings.__dataclass_fields__ if k in args}
     mesh = MeshSettings.from_config(cfg.get("mesh"), **given)
+    if mesh.prune_relative and target not in RECONSTRUCTION_DATA:
+        raise ConfigError(f"prune_relative={mesh.prune_relative:g}: the relative threshold is read by the "
+                          f"reconstruction evaluator only, and {ckpt} is a checkpoint of a {application} run")
     out = Path(args.get("out_dir") or ckpt.parent.parent / f"eval_{ckpt.stem}")
     print(f"{ckpt}: a checkpoint of a {application} run ({cfg.get('task_name', '?')}); evaluating into {out}")
     datamodule = hydra.utils.instantiate(cfg.data)

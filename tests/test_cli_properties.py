@@ -109,7 +109,7 @@ def _assert_contract(code, stderr, argv):
 
 
 TOOLS = {
-    "evaluate": ("resolution", "prune_delta", "trim_outside_boundary", "mass_samples", "adaptive"),
+    "evaluate": ("resolution", "prune_delta", "trim_outside_boundary", "mass_samples", "adaptive", "prune_relative"),
     "interpolate": ("a", "b", "steps", "resolution", "loop", "scales", "view"),
     "fit_shape": ("index", "steps", "lr", "resolution"),
 }

@@ -13,7 +13,7 @@ import torch
 
 from deepcurrents.geometry.biot_savart import loops_to_segments
 from deepcurrents.geometry.curves import circle
-from deepcurrents.meshing import DEFAULT_TRIM_RADIUS, extract_surface, outer_rim
+from deepcurrents.meshing import DEFAULT_TRIM_RADIUS, extract_surface, faint_components, outer_rim
 
 RADIUS = 0.5
 # A sphere beside the wire: its centre 0.12 from the circle's point (0.5, 0, 0), so part of it lies within the
@@ -95,3 +95,53 @@ def test_outer_rim_unmarks_only_the_pieces_that_stay_away_from_the_curve():
     np.testing.assert_array_equal(far, np.r_[np.full(7, 0.1), side[7]])
     none = outer_rim(np.abs(side), dist, faces, radius=0.1, touch=0.005)
     np.testing.assert_array_equal(none, np.abs(side))
+
+
+class PlaneAndFaintSphereField(PlaneField):
+    """f = −K·z·min(|x − c|² − r², CAP)·(1 − DIP·exp(−|x − p|²/σ²)) with c = (0, 0, 0.5), r = 0.1: zero on the
+    plane z = 0, where |∇f| = K·CAP (|x − c|² ≥ 0.25 there) except for a weak spot around p = (0.2, 0, 0) where it
+    dips to (1 − DIP)·K·CAP, and zero on a sphere above the disk, where |∇f| = 2·K·r·|z| ≤ 0.12·K: a sheet with a
+    jump and a faint crossing of the level, like the residue a grid leaves inside a closed part."""
+
+    CENTRE, R, K, CAP = torch.tensor([0.0, 0.0, 0.5]), 0.1, 20.0, 0.24
+    SPOT, SIGMA, DIP = torch.tensor([0.2, 0.0, 0.0]), 0.05, 0.9
+
+    def forward(self, x, condition=None):
+        g = ((x - self.CENTRE.to(x)) ** 2).sum(-1) - self.R ** 2
+        dip = 1 - self.DIP * torch.exp(-((x - self.SPOT.to(x)) ** 2).sum(-1) / self.SIGMA ** 2)
+        return self.w * self.K * x[..., 2] * g.clamp_max(self.CAP) * dip
+
+
+def test_the_relative_prune_drops_a_faint_piece_and_keeps_the_sheet_whole():
+    """|ω| is K·CAP ± |α| ≈ 4.8 on the plane and 1.6-2.4 on the sphere: ρ = 0.7 of the level set's median (the
+    plane's) is ~3.4, so the sphere, a piece of its own, goes; the disk stays whole, its weak spot (|ω| below
+    the threshold there) included; the paper's δ keeps both."""
+    field, seg = PlaneAndFaintSphereField(), _segments()
+    paper = extract_surface(field, seg, RESOLUTION, (-1, 1))
+    relative = extract_surface(field, seg, RESOLUTION, (-1, 1), prune_relative=0.7)
+
+    def parts(mesh):
+        c = mesh.triangles_center
+        above, inner = c[:, 2] > 0.2, np.hypot(c[:, 0], c[:, 1]) < 0.45
+        return mesh.area_faces[above].sum(), mesh.area_faces[~above & inner].sum()
+
+    sphere, disk = parts(paper.mesh)
+    assert sphere == pytest.approx(4 * np.pi * field.R ** 2, rel=0.02)
+    assert disk == pytest.approx(np.pi * 0.45 ** 2, rel=5e-3)
+    v = np.asarray(paper.mesh.vertices)
+    spot = np.linalg.norm(v - field.SPOT.numpy(), axis=1) < field.SIGMA / 4
+    threshold = 0.7 * np.median(paper.omega_norm)  # δ removed nothing: the same vertices
+    assert paper.omega_norm[spot].max() < threshold  # a vertex-by-vertex cut would punch a hole here
+    sphere_after, disk_after = parts(relative.mesh)
+    assert sphere_after == 0.0
+    assert disk_after == pytest.approx(disk, rel=1e-9)
+    assert len(relative.mesh.vertices) == len(v) - (v[:, 2] > 0.2).sum()  # nothing else went
+
+
+def test_faint_components_on_two_triangles_of_known_strength():
+    """Two separate triangles, |ω| 1 on one and 0.1 on the other, and a vertex no face uses: ρ = 0.5 of the
+    median over the used vertices (0.55) marks the faint triangle only; ρ = 0.05 marks nothing."""
+    faces = np.array([[0, 1, 2], [3, 4, 5]])
+    omega = np.array([1.0, 1.0, 1.0, 0.1, 0.1, 0.1, 0.0])
+    assert faint_components(faces, omega, 0.5).tolist() == [False] * 3 + [True] * 3 + [False]
+    assert not faint_components(faces, omega, 0.05).any()

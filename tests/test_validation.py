@@ -31,6 +31,11 @@ from deepcurrents.validation import validate_config
     ("boundary.n=2", "boundary.n=2: must be an integer >= 3 (vertices per loop)"),
     ("mesh.prune_delta=-1e-3", "mesh.prune_delta=-0.001: must be a non-negative finite number"),
     ("mesh.level=middle", "mesh.level='middle': must be one of boundary, surface"),
+    ("mesh.prune_relative=1.0", "mesh.prune_relative=1.0: must be a number in [0, 1) (0: the paper's absolute δ alone)"),
+    ("mesh.prune_relative=abc", ("mesh.prune_relative='abc': must be a number in [0, 1) (0: the paper's absolute δ "
+     "alone)")),
+    ("mesh.prune_relative=0.5", ("mesh.prune_relative=0.5: must be 0 here: the relative threshold is read by the "
+     "reconstruction evaluator only")),
     ("mesh.level=surface", ("mesh.level='surface': must be boundary for a minimal surface (surface averages f over a "
      "target mesh, and this run has none)")),
     ("data.domain=[1,-1]", "data.domain=[1, -1]: must be [lo, hi] with lo < hi"),

@@ -85,6 +85,7 @@ ARGUMENT_KINDS = {
     "resolution": (_numeric(int, lambda v: v >= MIN_MESH_RESOLUTION), f"an integer >= {MIN_MESH_RESOLUTION}"),
     "rate": (_numeric(float, lambda v: v > 0), "a positive number"),
     "length": (_numeric(float, lambda v: v >= 0), "a non-negative number"),
+    "share": (_numeric(float, lambda v: 0 <= v < 1), "a number in [0, 1)"),
     "bool": (lambda s: {"true": True, "false": False}.get(s.lower()), "true or false"),
     "numbers": (lambda s: (vs if s and None not in (vs := [_number(x, float) for x in s.split(",")]) else None),
                 "comma-separated numbers"),

@@ -45,8 +45,8 @@ class ExtractedSurface:
     """The extracted open surface and what it was cut from.
 
     mesh: the pruned surface. level: s. omega_norm: |ω| at the pruned mesh's vertices.
-    removed: with `keep_removed`, the rest of the level set (trimmed outside Γ, then pruned at |ω| < δ), cut
-    along the same curves, so that mesh and removed together are the level set; else None.
+    removed: with `keep_removed`, the rest of the level set (trimmed outside Γ, then pruned at |ω| < δ or the
+    relative threshold), cut along the same curves, so that mesh and removed together are the level set; else None.
     """
 
     mesh: trimesh.Trimesh
@@ -182,11 +182,29 @@ def outer_rim(side: np.ndarray, dist: np.ndarray, faces: np.ndarray, radius: flo
     return out
 
 
+def faint_components(faces: np.ndarray, omega_norm: np.ndarray, relative: float) -> np.ndarray:
+    """Vertices (V,) bool of the connected pieces of a mesh (faces (F, 3) into V vertices) whose median |ω|
+    (omega_norm (V,)) is below `relative` × the median over all vertices: crossings of the level without the
+    sheet's jump. Vertices used by no face are never faint."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    n = len(omega_norm)
+    rows, cols = faces[:, [0, 1, 2]].ravel(), faces[:, [1, 2, 0]].ravel()
+    _, label = connected_components(coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n)), directed=False)
+    used = np.zeros(n, bool)
+    used[faces.ravel()] = True
+    threshold = relative * float(np.median(omega_norm[used]))
+    faint_label = [c for c in np.unique(label[used]) if np.median(omega_norm[label == c]) < threshold]
+    return used & np.isin(label, faint_label)
+
+
 def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds: tuple[float, float] = (-1, 1),
                     prune_delta: float = PAPER_PRUNE_DELTA, trim_outside_boundary: bool = True,
                     trim_radius: float = DEFAULT_TRIM_RADIUS, condition: torch.Tensor | None = None,
                     level_points: torch.Tensor | None = None, chunk: int = DEFAULT_CHUNK,
-                    adaptive: bool = False, keep_removed: bool = False) -> ExtractedSurface:
+                    adaptive: bool = False, keep_removed: bool = False,
+                    prune_relative: float = 0.0) -> ExtractedSurface:
     """Mesh the surface a current ∇f + α_Γ represents.
 
     Args:
@@ -201,6 +219,11 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds
             resolution is rounded up by `adaptive_resolution`): 256³ costs about 1.5× what 128³ costs densely;
             parts thinner than about two fine cells' worth of coarse grid may be missed (see ADAPTIVE_COARSENING).
         keep_removed: also return the trimmed and pruned parts of the level set (`ExtractedSurface.removed`).
+        prune_relative: ρ; also remove each connected piece of the level set whose median |ω| is below ρ ×
+            the median over the whole level set (`faint_components`): where f crosses s without its jump (a
+            residue of ∇f ≠ −α inside a closed part, say) |ω| is a fraction of a sheet's. Whole pieces, so a
+            weak spot inside the sheet is not punched out (a departure from the paper's absolute δ, used by the
+            reconstruction presets; 0: δ only).
     Returns:
         `ExtractedSurface`; raises `MeshingError` when f has no level set at s inside the box.
     """
@@ -253,6 +276,10 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds
         verts, faces, (omega_np,) = cut(verts, faces, rim, omega_np)
     if prune_delta > 0:
         verts, faces, (omega_np,) = cut(verts, faces, omega_np - prune_delta, omega_np)
+    if prune_relative > 0 and len(faces):
+        faint = faint_components(faces, omega_np, prune_relative)
+        if faint.any():
+            verts, faces, (omega_np,) = cut(verts, faces, np.where(faint, -1.0, 1.0), omega_np)
     mesh = trimesh.Trimesh(verts, faces, process=False)
     rest = None
     if keep_removed:

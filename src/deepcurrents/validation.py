@@ -68,6 +68,9 @@ POSITIVE_RANGES = ("data.surface_eps", "data.loop_scale")
 LEVEL_RULES = ("boundary", "surface")
 # The datamodules with no target mesh to average over.
 NO_TARGET_SURFACE = ("deepcurrents.data.minimal.MinimalSurfaceData", "deepcurrents.data.planar.PlanarPairData")
+# The datamodules whose evaluator reads mesh.prune_relative (single-surface reconstructions).
+RECONSTRUCTION_DATA = ("deepcurrents.data.reconstruction.ReconstructionData",
+                       "deepcurrents.data.reconstruction.BodyPartData")
 # The identity encoding (the no-RFF ablation) takes null for the RFF's settings.
 IDENTITY_ENCODING = "deepcurrents.models.fourier.IdentityEncoding"
 RFF_ONLY_KEYS = ("model.encoding.num_frequencies", "model.encoding.sigma")
@@ -163,6 +166,13 @@ def validate_config(cfg: DictConfig) -> None:
         data = _select(cfg, "data._target_")[1]
         _rule("mesh.level", level, level == "boundary" or data not in NO_TARGET_SURFACE,
               "boundary for a minimal surface (surface averages f over a target mesh, and this run has none)")
+    present, rho = _select(cfg, "mesh.prune_relative")
+    if present:
+        _rule("mesh.prune_relative", rho, _is_number(rho) and 0 <= rho < 1,
+              "a number in [0, 1) (0: the paper's absolute δ alone)")
+        data = _select(cfg, "data._target_")[1]
+        _rule("mesh.prune_relative", rho, rho == 0 or data in RECONSTRUCTION_DATA,
+              "0 here: the relative threshold is read by the reconstruction evaluator only")
     present, threads = _select(cfg, "num_threads")
     if present and threads is not None:
         cores = os.cpu_count() or 1

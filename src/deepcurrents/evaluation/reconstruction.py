@@ -105,7 +105,7 @@ def compare_with_target(field, target: TargetSurface, mesh_bounds, eval_samples:
     try:
         surf = extract_surface(field, seg, mesh.resolution, tuple(mesh_bounds), mesh.prune_delta,
                                mesh.trim_outside_boundary, level_points=level_points(mesh, t.vertices, t.faces, t.loops),
-                               adaptive=mesh.adaptive)
+                               adaptive=mesh.adaptive, prune_relative=mesh.prune_relative)
         rv = np.asarray(surf.mesh.vertices)
         rf = orient_like_current(field, seg, rv, np.asarray(surf.mesh.faces))
         metrics.update(level=surf.level, level_set_faces=surf.level_set_faces)

@@ -22,7 +22,8 @@ class MeshSettings:
     resolution: marching-cubes grid per axis; prune_delta: δ, vertices with |ω| < δ dropped (paper §5.2);
     trim_outside_boundary: also drop the level set's rim outside Γ; mass_samples: Sobol samples of the
     mass-derived area (0 skips it; reconstructions measure area on the mesh); adaptive: full resolution only
-    near the level set; level: where f is averaged for the level s (`LEVEL_RULES`).
+    near the level set; level: where f is averaged for the level s (`LEVEL_RULES`); prune_relative: ρ, also drop
+    each piece of the level set whose median |ω| is below ρ × the whole's (reconstructions only; 0: δ alone).
     """
 
     resolution: int = DEFAULT_RESOLUTION
@@ -31,6 +32,7 @@ class MeshSettings:
     mass_samples: int = DEFAULT_MASS_SAMPLES
     adaptive: bool = False
     level: str = "boundary"
+    prune_relative: float = 0.0
 
     def __post_init__(self):
         if self.level not in LEVEL_RULES:

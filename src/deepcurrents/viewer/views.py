@@ -146,6 +146,7 @@ class CurrentView:
         self.run_dir = self.ckpt.resolve().parent.parent  # <run>/checkpoints/last.ckpt
         mesh = cfg.get("mesh") or {}
         self.prune_delta = float(mesh.get("prune_delta", PAPER_PRUNE_DELTA))
+        self.prune_relative = float(mesh.get("prune_relative", 0.0))  # reconstruction presets (meshing.py)
         self.trim = bool(mesh.get("trim_outside_boundary", True))
         self.run_metrics = read_run_metrics(self.run_dir)
         self.name = str(cfg.get("task_name", self.ckpt.parent.parent.name))
@@ -175,7 +176,8 @@ class CurrentView:
         empty = np.zeros((0, 3)), np.zeros((0, 3), np.int64)
         try:
             surf = extract_surface(one, seg, resolution, self.bounds, self.prune_delta, self.trim,
-                                   level_points=bverts, adaptive=adaptive, keep_removed=True)
+                                   level_points=bverts, adaptive=adaptive, keep_removed=True,
+                                   prune_relative=self.prune_relative)
         except MeshingError as e:
             return ViewMesh(*empty, *empty, loops, resolution, time.perf_counter() - t0, note=str(e))
         v, f = np.asarray(surf.mesh.vertices), np.asarray(surf.mesh.faces)
@@ -183,7 +185,7 @@ class CurrentView:
             f = orient_like_current(one, seg, v, f)
         rv, rf = np.asarray(surf.removed.vertices), np.asarray(surf.removed.faces)
         err = boundary_error(v, f, seg.detach().cpu().numpy())["boundary_error"] if len(f) else math.nan
-        note = "" if len(f) else f"empty: |ω| < δ = {self.prune_delta:g} on the whole level set"
+        note = "" if len(f) else f"empty: |ω| below δ = {self.prune_delta:g} (or the relative threshold) everywhere"
         return ViewMesh(v, f, rv, rf, loops, resolution, time.perf_counter() - t0, err, note)
 
     def slice(self, state: ViewState, axis: int, offset: float, n: int) -> SliceImage:
