@@ -22,6 +22,8 @@ defaults:
   - debug: null             # debug=tiny: a few steps of a tiny network, for tests and smoke runs (conf/debug)
   # debug=tiny's sample counts for the chosen data group (conf/debug/data/tiny_<data>.yaml); absent otherwise.
   - optional debug/data@_global_: ${debug}_${data}
+  # and for the chosen encoding (conf/debug/encoding/tiny_<encoding>.yaml: the RFF's 16 features).
+  - optional debug/encoding@_global_: ${debug}_${model/encoding}
 
 task_name: train            # names the output folder outputs/<task_name>/<time>
 seed: 0                     # seeds torch, numpy, python and the sample stream
@@ -41,6 +43,7 @@ budget:                     # time-to-quality (python -m deepcurrents.benchmark.
 mesh:
   resolution: 128           # marching-cubes grid per axis over the domain
   prune_delta: 5.0e-3       # δ: drop vertices with |ω| < δ (paper §5.2)
+  prune_relative: 0.0       # ρ: also drop each piece of the level set whose median |ω| < ρ × the whole's (recon; 0: δ alone)
   trim_outside_boundary: true  # also drop the level set's rim outside Γ (off = the paper's rule only)
   mass_samples: 262144      # Sobol samples for the mass-derived area (0 skips it)
   adaptive: false           # true: full resolution only near the level set (256³ for the cost of ~128³ dense)

@@ -166,6 +166,18 @@ def test_debug_tiny_shrinks_any_application_and_is_absent_otherwise(make_config,
     assert tiny.optimizer == full.optimizer and tiny.boundary == full.boundary and tiny.seed == full.seed
 
 
+@pytest.mark.parametrize("exp", ["recon_hand_fast", "minimal_fast"])
+def test_debug_tiny_shrinks_a_grid_preset_without_giving_the_grid_rff_settings(make_config, exp):
+    """The RFF's feature count is debug=tiny's only for the RFF encoding (conf/debug/encoding/): a grid given
+    `num_frequencies` could not be built."""
+    import hydra
+
+    full, tiny = make_config([f"exp={exp}"]), make_config([f"exp={exp}", "debug=tiny"])
+    assert tiny.model.width == 16 and tiny.trainer.max_steps == 3
+    assert tiny.model.encoding == full.model.encoding and "num_frequencies" not in tiny.model.encoding
+    hydra.utils.instantiate(tiny.model)
+
+
 def test_each_shape_space_category_is_the_shared_base_with_its_category(make_config):
     from omegaconf import OmegaConf
 
