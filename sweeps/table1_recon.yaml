@@ -7,7 +7,7 @@
 #       trainer.max_steps=600 scheduler.step_size=200 data.points_per_step=1000 data.surface_points_per_step=1000 \
 #       mesh.resolution=96 data.eval_samples=20000 callbacks.surface.every_n_steps=0 num_threads=1 logger=csv
 # With the CPU fast preset instead (issue 13; a documented departure: the multiresolution grid instead of the RFF
-# network, 1000 + 1000 points, warm-up + cosine over 15k steps; ~15-18 min per shape on one EPYC core):
+# network, 1000 + 1000 points, warm-up + cosine over 15k steps; ~15-21 min per shape on one EPYC core):
 #   python src/train.py -m --config-dir sweeps --config-name table1_recon exp=recon_hand_fast task_name=recon_table1_fast
 # or for a time per shape: add budget.train_seconds=480 trainer.max_steps=-1 (measured, one thread of an EPYC
 # without AMX: Σ→Σ* hands 0.00072, heads 0.00127, feet 0.00074, torsos 0.00094; docs/results.md § Table 1 with the grid).

@@ -9,7 +9,7 @@
 # loss probed at ε ≈ 0.005 instead of 0.02 (f must drop by δ within ±0.005 of Σ: a jump half as wide), and the
 # level s meshed at the mean of f over the target's area samples instead of over Γ (mesh.level=surface), at 256³
 # near the level set (mesh.adaptive) instead of 128³, dropping pieces of it fainter than half its median |ω|.
-# 15k steps take ~15-18 min on one core of an AMD EPYC (14-18 steps/s with the grid); on any machine a time
+# 15k steps take ~15-21 min on one core of an AMD EPYC (12-18 steps/s with the grid); on any machine a time
 # can be given instead: budget.train_seconds=600 fits the cosine to those seconds (whichever of the two ends first).
 # Written out rather than derived from recon_hand (whose StepLR keys would leak into the cosine schedule).
 # Curves it was chosen from: docs/results.md § Time to quality. Other meshes: data.category=..., data.index=...
