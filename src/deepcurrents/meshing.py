@@ -186,16 +186,18 @@ def faint_components(faces: np.ndarray, omega_norm: np.ndarray, relative: float)
     """Vertices (V,) bool of the connected pieces of a mesh (faces (F, 3) into V vertices) whose median |ω|
     (omega_norm (V,)) is below `relative` × the median over all vertices: crossings of the level without the
     sheet's jump. Vertices used by no face are never faint."""
+    from scipy.ndimage import median
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
     n = len(omega_norm)
-    rows, cols = faces[:, [0, 1, 2]].ravel(), faces[:, [1, 2, 0]].ravel()
+    rows, cols = faces.ravel(), faces[:, [1, 2, 0]].ravel()  # each face's three edges
     _, label = connected_components(coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n)), directed=False)
     used = np.zeros(n, bool)
-    used[faces.ravel()] = True
+    used[rows] = True
     threshold = relative * float(np.median(omega_norm[used]))
-    faint_label = [c for c in np.unique(label[used]) if np.median(omega_norm[label == c]) < threshold]
+    pieces = np.unique(label[used])
+    faint_label = pieces[np.asarray(median(omega_norm, label, pieces)) < threshold]  # one pass, not one per piece
     return used & np.isin(label, faint_label)
 
 
