@@ -36,9 +36,7 @@ def evaluate(argv: list[str]) -> dict:
     import hydra
 
     from deepcurrents.checkpoint import load_field
-    from deepcurrents.errors import ConfigError
     from deepcurrents.evaluation import MeshSettings, evaluate_run
-    from deepcurrents.validation import RECONSTRUCTION_DATA
 
     args = parse(argv)
     ckpt = Path(args["ckpt"])
@@ -47,9 +45,6 @@ def evaluate(argv: list[str]) -> dict:
     application = APPLICATIONS.get(target, f"an application with datamodule {target}")
     given = {k: args[k] for k in MeshSettings.__dataclass_fields__ if k in args}
     mesh = MeshSettings.from_config(cfg.get("mesh"), **given)
-    if mesh.prune_relative and target not in RECONSTRUCTION_DATA:
-        raise ConfigError(f"prune_relative={mesh.prune_relative:g}: the relative threshold is read by the "
-                          f"reconstruction evaluator only, and {ckpt} is a checkpoint of a {application} run")
     out = Path(args.get("out_dir") or ckpt.parent.parent / f"eval_{ckpt.stem}")
     print(f"{ckpt}: a checkpoint of a {application} run ({cfg.get('task_name', '?')}); evaluating into {out}")
     datamodule = hydra.utils.instantiate(cfg.data)

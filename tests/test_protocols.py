@@ -89,12 +89,38 @@ def test_each_application_has_its_evaluator_and_an_unknown_datamodule_is_one_cle
 
     from deepcurrents import evaluation
 
-    before = list(evaluation._EVALUATORS)
+    before, reads = list(evaluation._EVALUATORS), set(evaluation._READS_PRUNE_RELATIVE)
     try:
         register_evaluator(MyData, mine)
         assert evaluation.evaluate_run(MyData(), None) == {"mine": 1.0}
+        faint = evaluation.MeshSettings(prune_relative=0.5)
+        with pytest.raises(ConfigError, match=r"mesh.prune_relative=0.5: .* this is a MyData run; use 0"):
+            evaluation.evaluate_run(MyData(), None, mesh=faint)
+        register_evaluator(MyData, mine, reads_prune_relative=True)
+        assert evaluation.evaluate_run(MyData(), None, mesh=faint) == {"mine": 1.0}
     finally:
         evaluation._EVALUATORS[:] = before
+        evaluation._READS_PRUNE_RELATIVE.clear()
+        evaluation._READS_PRUNE_RELATIVE.update(reads)
+
+
+def test_the_relative_pruning_is_refused_before_anything_is_written_by_every_evaluator_but_reconstructions(tmp_path):
+    from deepcurrents import evaluation
+    from deepcurrents.data.minimal import MinimalSurfaceData
+    from deepcurrents.data.planar import PlanarPairData
+    from deepcurrents.data.reconstruction import ReconstructionData
+    from deepcurrents.data.shape_space import ShapeSpaceData
+    from deepcurrents.evaluation.reconstruction import evaluate_reconstruction
+
+    table = dict(evaluation._EVALUATORS)
+    assert evaluation._READS_PRUNE_RELATIVE == {evaluate_reconstruction} == {table[ReconstructionData]}
+    assert table[ShapeSpaceData] not in evaluation._READS_PRUNE_RELATIVE
+    faint = evaluation.MeshSettings(prune_relative=0.25)
+    for data in (MinimalSurfaceData({"name": "circle"}), PlanarPairData()):
+        out = tmp_path / type(data).__name__
+        with pytest.raises(ConfigError, match=rf"prune_relative=0.25: .* {type(data).__name__} run; use 0"):
+            evaluation.evaluate_run(data, None, out, mesh=faint)
+        assert not out.exists()
 
 
 def test_mesh_settings_are_the_configs_mesh_group_with_named_defaults(make_config):

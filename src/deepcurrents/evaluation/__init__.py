@@ -9,7 +9,9 @@
 
 Each takes (datamodule, field, out_dir=None, title="", mesh: MeshSettings) and returns its metrics (numbers), and
 writes its files (meshes, pictures, metrics.json) to out_dir. A new application registers its own with
-`register_evaluator(DataModuleClass, fn)`.
+`register_evaluator(DataModuleClass, fn)`. `mesh.prune_relative` (dropping faint pieces of the level set) is read
+by the reconstruction evaluator only; `evaluate_run` refuses a non-zero value for any other, for every caller
+(training callbacks, `src/evaluate.py`), in one line.
 """
 
 from __future__ import annotations
@@ -35,11 +37,16 @@ _EVALUATORS: list[tuple[type, Evaluator]] = [
     (MinimalSurfaceData, evaluate_minimal),
     (PlanarPairData, evaluate_planar),
 ]
+# The evaluators that read mesh.prune_relative; the others mesh with the paper's absolute δ alone.
+_READS_PRUNE_RELATIVE: set[Evaluator] = {evaluate_reconstruction}
 
 
-def register_evaluator(datamodule_class: type, evaluator: Evaluator) -> None:
-    """Evaluate runs whose datamodule is a `datamodule_class` with `evaluator` (ahead of the built-in ones)."""
+def register_evaluator(datamodule_class: type, evaluator: Evaluator, reads_prune_relative: bool = False) -> None:
+    """Evaluate runs whose datamodule is a `datamodule_class` with `evaluator` (ahead of the built-in ones);
+    reads_prune_relative: the evaluator passes mesh.prune_relative on to the meshing (else a non-zero one is refused)."""
     _EVALUATORS.insert(0, (datamodule_class, evaluator))
+    if reads_prune_relative:
+        _READS_PRUNE_RELATIVE.add(evaluator)
 
 
 def evaluator_for(datamodule) -> Evaluator:
@@ -53,7 +60,11 @@ def evaluator_for(datamodule) -> Evaluator:
 
 def evaluate_run(datamodule, field, out_dir=None, title: str = "", mesh: MeshSettings = DEFAULT_MESH) -> dict:
     """Evaluate `field` with the evaluator of `datamodule`'s application (see the module docstring)."""
-    return evaluator_for(datamodule)(datamodule, field, out_dir, title, mesh)
+    evaluator = evaluator_for(datamodule)
+    if mesh.prune_relative and evaluator not in _READS_PRUNE_RELATIVE:
+        raise ConfigError(f"mesh.prune_relative={mesh.prune_relative:g}: the relative threshold is read by the "
+                          f"reconstruction evaluator only, and this is a {type(datamodule).__name__} run; use 0")
+    return evaluator(datamodule, field, out_dir, title, mesh)
 
 
 __all__ = ["DEFAULT_MESH", "MeshSettings", "evaluate_run", "evaluator_for", "register_evaluator"]

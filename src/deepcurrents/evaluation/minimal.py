@@ -144,8 +144,6 @@ def evaluate_minimal(data: MinimalSurfaceData, field, out_dir=None, title: str =
     if settings.pop("level") != "boundary":
         raise ConfigError(f"mesh.level={mesh.level!r}: a minimal surface has no target mesh to average f over; "
                           "use mesh.level=boundary")
-    if settings.pop("prune_relative"):
-        raise ConfigError(f"mesh.prune_relative={mesh.prune_relative!r}: the relative threshold is read by the "
-                          "reconstruction evaluator only; use mesh.prune_relative=0 for a minimal surface")
+    settings.pop("prune_relative")  # refused when non-zero by `evaluate_run`; not a setting of evaluate_surface
     return evaluate_surface(field, data.boundary, data.domain, exact_surface_for(data.boundary_cfg), out_dir,
                             title=title, **settings)
