@@ -113,6 +113,25 @@ def test_near_surface_sampler_is_unbiased_for_the_uniform_expectation():
     check(lambda p: torch.exp(-p[:, 2] ** 2 / (2 * s * s)), s * math.sqrt(2 * math.pi) * math.erf(1 / (s * math.sqrt(2))) / 2)
 
 
+@pytest.mark.parametrize("k", [0, 1, 2, 5])
+def test_the_band_dilation_equals_the_dense_max_pool_at_the_grid_edges_and_with_repeated_voxels(k):
+    import numpy as np
+
+    from deepcurrents.data.importance import dilate_cube, dilate_cube_dense
+
+    rng = np.random.default_rng(k)
+    resolution = 16
+    occupied = rng.integers(0, resolution, (40, 3))
+    corners = np.array([[0, 0, 0], [resolution - 1] * 3, [0, resolution - 1, 3]])  # cubes cut by the grid's faces
+    occupied = np.concatenate([occupied, occupied[:10], corners])  # repeats: a voxel holding several samples
+    fast, dense = dilate_cube(occupied, resolution, k), dilate_cube_dense(occupied, resolution, k)
+    assert fast.shape == (resolution**3,) and fast.dtype == bool
+    assert np.array_equal(fast, dense)
+    # one voxel in the middle: exactly its (2k+1)³ cube
+    one = dilate_cube(np.array([[8, 8, 8]]), resolution, k).reshape(resolution, resolution, resolution)
+    assert one.sum() == (2 * k + 1) ** 3 and one[8 - k:9 + k, 8 - k:9 + k, 8 - k:9 + k].all()
+
+
 def test_near_surface_sampler_refuses_bad_values():
     v, f = _plane()
     for kw in ({"fraction": 1.0}, {"fraction": -0.1}, {"radius": 0.0}):

@@ -7,6 +7,9 @@ For the experiment's batch (paper: 8 augmented hands × (4000 + 4000) points), t
    for the metric, boundary weights, surface samples: `ShapeSpaceStream.sample`), in this process;
 2. training steps fed by the real DataLoader with `--workers` worker processes, measuring how long each step
    waits in `next()` for its batch (the data wait) besides the step itself.
+3. the near-surface band of the first training mesh (its voxels within data.near_surface_radius, built for
+   every augmented mesh of every step when data.near_surface_fraction > 0) dilated by `dilate_cube` and by its
+   dense max-pool reference, `dilate_cube_dense` (the same voxels, checked).
 Writes bench_results/data_supply_<exp>_<time>.json and prints the wait as a share of the step time.
 """
 
@@ -31,14 +34,42 @@ def build(exp: str, overrides: list[str]):
     with initialize_config_dir(str(REPO / "conf"), version_base="1.3"):
         cfg = compose("train", overrides=[f"exp={exp}", f"paths.root_dir={REPO}", "logger=none", *overrides])
     dm = hydra.utils.instantiate(cfg.data)
-    module = CurrentModule(hydra.utils.instantiate(cfg.model), hydra.utils.instantiate(cfg.objective),
-                           hydra.utils.instantiate(cfg.optimizer))
+    field = hydra.utils.instantiate(cfg.model)
+    if getattr(field, "needs_frame_template", False):  # model.frame=loops (the fast presets), as training sets it
+        field.set_frame_template(dm.frame_template())
+    module = CurrentModule(field, hydra.utils.instantiate(cfg.objective), hydra.utils.instantiate(cfg.optimizer))
     return cfg, dm, module
+
+
+def band_dilation_ms(item: dict, domain, radius: float, reps: int = 5) -> dict:
+    """Milliseconds (median of reps) to find the band of one prepared mesh from its area samples, with the fast
+    dilation and with its dense reference; raises if their voxels differ."""
+    from deepcurrents.data import importance
+    from deepcurrents.mesh_comparison import mesh_area, sample_surface
+
+    lo, hi = (float(d) for d in domain)
+    cell = (hi - lo) / importance.OCCUPANCY_RESOLUTION
+    v, f = item["vertices"].double().numpy(), item["faces"].numpy()
+    y, _ = sample_surface(v, f, max(1, int(importance.SAMPLES_PER_CELL_AREA * mesh_area(v, f) / cell**2)), seed=0)
+    out, bands = {}, []
+    for name, dilate in (("fast", importance.dilate_cube), ("dense", importance.dilate_cube_dense)):
+        times = []
+        for _ in range(reps):
+            t = time.perf_counter()
+            band = importance._occupancy_of_points(y, lo, cell, importance.OCCUPANCY_RESOLUTION, radius, dilate)
+            times.append(time.perf_counter() - t)
+        out[f"band_{name}_ms"] = 1e3 * statistics.median(times)
+        bands.append(band)
+    if not (bands[0] == bands[1]).all():
+        raise AssertionError("dilate_cube and dilate_cube_dense found different bands")
+    out["band_voxels"] = int(bands[0].sum())
+    return out
 
 
 def run(exp: str = "hands", workers: int = 1, steps: int = 6, overrides: list[str] | None = None) -> dict:
     cfg, dm, module = build(exp, overrides or [])
     stream = dm.stream()
+    band = band_dilation_ms(stream.items[0], cfg.data.domain, cfg.data.get("near_surface_radius", 0.05))
     sample_s = []
     for k in range(3):
         t = time.perf_counter()
@@ -66,7 +97,7 @@ def run(exp: str = "hands", workers: int = 1, steps: int = 6, overrides: list[st
             "augmentation_batch_s": sample, "augmented_shapes_per_s": d.shapes_per_batch / sample,
             "train_step_s": step, "data_wait_s": wait, "data_wait_share_of_step": wait / step,
             "supply_over_demand": workers * step / sample if workers else None,
-            "sample_s_all": sample_s, "step_s_all": step_s, "wait_s_all": wait_s}
+            "sample_s_all": sample_s, "step_s_all": step_s, "wait_s_all": wait_s, **band}
 
 
 def main(argv=None) -> dict:
@@ -87,7 +118,8 @@ def main(argv=None) -> dict:
     print(f"[data] {a.exp}: {r['batch_shapes']} shapes × ({r['points_per_shape']} + {r['surface_points_per_shape']}) "
           f"points; augmentation {r['augmentation_batch_s']:.2f} s/batch ({r['augmented_shapes_per_s']:.1f} shapes/s), "
           f"step {r['train_step_s']:.2f} s, data wait {r['data_wait_s'] * 1e3:.0f} ms = "
-          f"{100 * r['data_wait_share_of_step']:.1f}% of the step with {a.workers} worker(s)")
+          f"{100 * r['data_wait_share_of_step']:.1f}% of the step with {a.workers} worker(s); near-surface band "
+          f"{r['band_fast_ms']:.1f} ms ({r['band_dense_ms']:.1f} ms by the dense max-pool)")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"data_supply_{a.exp}_{time.strftime('%Y%m%d_%H%M%S')}.json"
