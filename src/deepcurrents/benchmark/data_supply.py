@@ -45,12 +45,10 @@ def band_dilation_ms(item: dict, domain, radius: float, reps: int = 5) -> dict:
     """Milliseconds (median of reps) to find the band of one prepared mesh from its area samples, with the fast
     dilation and with its dense reference; raises if their voxels differ."""
     from deepcurrents.data import importance
-    from deepcurrents.mesh_comparison import mesh_area, sample_surface
 
     lo, hi = (float(d) for d in domain)
     cell = (hi - lo) / importance.OCCUPANCY_RESOLUTION
-    v, f = item["vertices"].double().numpy(), item["faces"].numpy()
-    y, _ = sample_surface(v, f, max(1, int(importance.SAMPLES_PER_CELL_AREA * mesh_area(v, f) / cell**2)), seed=0)
+    y = importance.surface_samples(item["vertices"], item["faces"], cell)
     out, bands = {}, []
     for name, dilate in (("fast", importance.dilate_cube), ("dense", importance.dilate_cube_dense)):
         times = []
@@ -69,7 +67,7 @@ def band_dilation_ms(item: dict, domain, radius: float, reps: int = 5) -> dict:
 def run(exp: str = "hands", workers: int = 1, steps: int = 6, overrides: list[str] | None = None) -> dict:
     cfg, dm, module = build(exp, overrides or [])
     stream = dm.stream()
-    band = band_dilation_ms(stream.items[0], cfg.data.domain, cfg.data.get("near_surface_radius", 0.05))
+    band = band_dilation_ms(stream.items[0], cfg.data.domain, cfg.data.near_surface_radius)
     sample_s = []
     for k in range(3):
         t = time.perf_counter()

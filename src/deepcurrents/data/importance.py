@@ -48,12 +48,17 @@ def _occupancy_by_samples(vertices, faces, lo: float, cell: float, resolution: i
     About a hundred times faster than `_occupancy_by_distance` (no closest-point queries): for meshes that
     change every step, such as the augmented meshes of a shape space.
     """
+    return _occupancy_of_points(surface_samples(vertices, faces, cell), lo, cell, resolution, radius)
+
+
+def surface_samples(vertices, faces, cell: float) -> np.ndarray:
+    """The area samples `_occupancy_by_samples` marks voxels with: SAMPLES_PER_CELL_AREA per voxel-sized patch of
+    Σ (vertices (V, 3), faces (F, 3) tensors), a fixed seed. (P, 3) float64."""
     from deepcurrents.mesh_comparison import mesh_area, sample_surface
 
     v, f = vertices.double().numpy(), faces.numpy()
-    n = max(1, int(SAMPLES_PER_CELL_AREA * mesh_area(v, f) / cell**2))
-    y, _ = sample_surface(v, f, n, seed=0)
-    return _occupancy_of_points(y, lo, cell, resolution, radius)
+    y, _ = sample_surface(v, f, max(1, int(SAMPLES_PER_CELL_AREA * mesh_area(v, f) / cell**2)), seed=0)
+    return y
 
 
 # Points per voxel length along Γ for its occupancy: 4 puts several in every voxel a segment crosses.
