@@ -249,6 +249,8 @@ def test_fast_presets_are_the_paper_objective_plus_the_documented_departures(exp
     assert paper.data.interpolant_points == 0 and paper.data.near_surface_fraction == 0 and paper.model.code_lr_scale == 1
     assert cfg.model.frame == "loops" and paper.model.frame == "none"
     assert cfg.data.fit_init == "best_training" and paper.data.fit_init == "mean"  # the paper starts at the mean
+    # hands_fast is 4 x 128 (measured at 110 min); the other categories keep the 3 x 128 they were measured with
+    assert (cfg.model.width, cfg.model.hidden_layers) == (128, 4 if exp == "hands_fast" else 3)
 
 
 def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread):

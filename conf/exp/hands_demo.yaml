@@ -11,3 +11,5 @@ data:
   heldout_shapes: [8]
   fit_steps: 100
   code_usage_pairs: [[0, 3]]
+model:
+  hidden_layers: 3              # at 13 min 4 x 128 fit held-out hand 8 to 0.022 (3 x 128: 0.012)

@@ -1,8 +1,8 @@
 # @package _global_
 # A hand shape space for 2 CPU cores, trained for a time budget (issue 14): a documented departure from §5.3.
-# hands_cpu's network and 8 training hands, with what the time-to-quality work (issue 13) found for single
-# shapes: a quarter of the paper's points per mesh, half of the current-loss points drawn near each augmented
-# mesh (unbiased importance weights), lr 1e-3 with warm-up + cosine fitted to the time budget, bf16 where the
+# hands_cpu's network one layer deeper (4 x 128) and 8 training hands, with what the time-to-quality work (issue 13)
+# found for single shapes: a quarter of the paper's points per mesh, half of the current-loss points drawn near
+# each augmented mesh (unbiased importance weights), lr 1e-3 with warm-up + cosine fitted to the time budget, bf16 where the
 # CPU has fast bf16 (precision=auto). Added: the interpolant regulariser (the Euclidean mass of random code /
 # loop mixtures of the batch, weight 0.1, from step 1500; ablation=no_interpolant_mass removes it), and the
 # field reads points and loops in the rigid frame of its loops (model.frame=loops), so that the augmentation's
@@ -49,7 +49,7 @@ model:
   encoding:
     num_frequencies: 256        # 512 features
   width: 128
-  hidden_layers: 3
+  hidden_layers: 4              # measured at 110 min: training 0.0053 (3 x 128 in 2 h: 0.0072), held-out level
   latent_dim: 64
   boundary_channels: 64
   frame: loops                  # measured: 50 min 0.0087 vs 0.034 (world coordinates, docs/results.md)

@@ -11,6 +11,7 @@ defaults:
 task_name: stitch_space
 model:
   frame: none                   # hands_fast reads the loops' frame; the stitched bodies were measured without it
+  hidden_layers: 3              # and with 3 x 128 (hands_fast is 4 x 128 since 2026-12-21)
 budget:
   train_seconds: 420            # 7 min per part: the 14 parts in about an hour on 2 cores (two jobs at once)
 data:
