@@ -2,8 +2,8 @@
 # A hand shape space for 2 CPU cores, trained for a time budget (issue 14): a documented departure from §5.3.
 # hands_cpu's network one layer deeper (4 x 128) and 8 training hands, with what the time-to-quality work (issue 13)
 # found for single shapes: a quarter of the paper's points per mesh, half of the current-loss points drawn near
-# each augmented mesh (unbiased importance weights), lr 1e-3 with warm-up + cosine fitted to the time budget, bf16 where the
-# CPU has fast bf16 (precision=auto). Added: the interpolant regulariser (the Euclidean mass of random code /
+# each augmented mesh (unbiased importance weights), lr 1e-3 with warm-up + cosine fitted to the time budget, bf16
+# where the CPU has fast bf16 (precision=auto). Added: the interpolant regulariser (the Euclidean mass of random code /
 # loop mixtures of the batch, weight 0.1, from step 1500; ablation=no_interpolant_mass removes it), and the
 # field reads points and loops in the rigid frame of its loops (model.frame=loops), so that the augmentation's
 # rotations and shifts need not be learnt. The §5.3 augmentation and losses are the paper's. Evaluated at the

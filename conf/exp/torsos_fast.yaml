@@ -1,5 +1,6 @@
 # @package _global_
-# The torsos shape space at the 2-core time budget of hands_fast (same batch and schedule, 3 x 128; see hands_fast.yaml).
+# The torsos shape space at the 2-core time budget of hands_fast (same batch and schedule, 3 x 128; see
+# hands_fast.yaml).
 defaults:
   - hands_fast
   - _self_
