@@ -6,7 +6,7 @@ interpolants against that of the training shapes (`deepcurrents.evaluation.shape
 the checkpoint; the options override its data.* settings for this evaluation only.
 
 Options (key=value): shapes (training shapes to decode: all, or e.g. 0,3; default all), heldout (held-out meshes
-to fit: all, none, or e.g. 8,9; default: the run's data.heldout_shapes), pairs (code-usage pairs, e.g. 0:3,1:5;
+to fit: all, none, or e.g. 8,9; default: the run's data.heldout_shapes), pairs (code-usage pairs, e.g. 0:3,1:5, or none;
 default: the run's), fit_steps (the run's), fit_init (where each fitted code starts: mean or best_training; the
 run's), sharpness_samples (the run's; 0 skips sharpness), resolution (the run's mesh.resolution), level (the
 run's mesh.level: boundary, the paper's mean of f over Γ, or surface, the mean over the target's area samples; it
@@ -48,11 +48,14 @@ def _indices(key: str, text: str):
 
 
 def _pairs(text: str) -> list[list[int]]:
+    """'none' or comma-separated a:b pairs of training shapes."""
+    if text == "none":
+        return []
     out = []
     for part in text.split(","):
         a, sep, b = part.partition(":")
         if not sep or not a.strip().isdigit() or not b.strip().isdigit():
-            raise ConfigError(f"pairs={text!r}: must be pairs of training shapes a:b, comma-separated (e.g. 0:3,1:5)")
+            raise ConfigError(f"pairs={text!r}: must be none or pairs of training shapes a:b, comma-separated (e.g. 0:3,1:5)")
         out.append([int(a), int(b)])
     return out
 

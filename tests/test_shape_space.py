@@ -320,7 +320,7 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread):
     assert 0 <= sm["stray_area_share"] <= sm["worst/stray_area_share"] < 1 and sm["components"] >= 1
     # level=surface meshes the training shapes at the mean of f over their own meshes, not over their loops
     ss = ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "shapes=0",
-                                  "heldout=none", "pairs=0:2", "resolution=20", "sharpness_samples=0",
+                                  "heldout=none", "pairs=none", "resolution=20", "sharpness_samples=0",
                                   "level=surface", f"out={tmp_path / 'measures_surface'}"])
     import hydra
 
@@ -337,6 +337,7 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread):
         f = FixedCondition(field, shape_condition(dm, field, 0))(on_mesh.to(next(field.parameters())))
     assert ss["shape0/level"] == pytest.approx(float(f.mean()), rel=1e-4, abs=1e-6)
     assert math.isfinite(ss["shape0/level"]) and ss["shape0/level"] != sm["shape0/level"]
+    assert "code_usage" not in ss and not any(k.startswith("pair") for k in ss)  # pairs=none: no code usage
     with pytest.raises(ConfigError, match="mesh.level='gamma'"):
         ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "level=gamma"])
     with pytest.raises(ConfigError, match="pairs="):
