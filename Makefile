@@ -35,7 +35,7 @@ prep-body: install-data  ## every part of 4 whole bodies, both sides, and their 
 DEMO_STAMP := $(shell date +%Y-%m-%d_%H-%M-%S)
 DEMO_DIR ?= outputs/demo/$(DEMO_STAMP)
 
-demo: install-data  ## the main job: Anny hands -> a hand shape space on 2 CPU cores (13 min of training, ~25 min in all) -> its Figure 5 grid
+demo: install-data  ## the main job: Anny hands -> a hand shape space on 2 CPU cores (17 min of training, ~23 min in all) -> its Figure 5 grid
 	$(PY) -m data_prep 'categories=[hands]'
 	$(PY) src/train.py exp=hands_demo hydra.run.dir=$(DEMO_DIR)
 	$(PY) src/interpolate.py ckpt=$(DEMO_DIR)/checkpoints/last.ckpt a=0 b=3

@@ -1,12 +1,12 @@
 # @package _global_
-# `make demo`: hands_fast cut to a ~25-minute job on 2 CPU cores including set-up (issue 14): 13 minutes of
+# `make demo`: hands_fast cut to a ~25-minute job on 2 CPU cores including set-up (issue 14): 17 minutes of
 # training, then an evaluation sized to match (every training hand, one held-out hand, one code-usage pair).
 defaults:
   - hands_fast
   - _self_
 task_name: shape_space_hands_demo
 budget:
-  train_seconds: 780
+  train_seconds: 1020          # 17 min; measured, two side by side: training hands 0.0151 (13 min alone: 0.0150-0.0187)
 data:
   heldout_shapes: [8]
   fit_steps: 100
