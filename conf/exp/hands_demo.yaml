@@ -6,7 +6,7 @@ defaults:
   - _self_
 task_name: shape_space_hands_demo
 budget:
-  train_seconds: 1020          # 17 min; measured, two side by side: training hands 0.0151 (13 min alone: 0.0150-0.0187)
+  train_seconds: 1020          # measured alone: make demo 22 min 18 s, training hands 0.0134 (13 min: 0.0150-0.0187)
 data:
   heldout_shapes: [8]
   fit_steps: 100
