@@ -55,7 +55,8 @@ def _pairs(text: str) -> list[list[int]]:
     for part in text.split(","):
         a, sep, b = part.partition(":")
         if not sep or not a.strip().isdigit() or not b.strip().isdigit():
-            raise ConfigError(f"pairs={text!r}: must be none or pairs of training shapes a:b, comma-separated (e.g. 0:3,1:5)")
+            raise ConfigError(f"pairs={text!r}: must be none or pairs of training shapes a:b, comma-separated "
+                              "(e.g. 0:3,1:5)")
         out.append([int(a), int(b)])
     return out
 
