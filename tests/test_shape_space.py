@@ -253,6 +253,38 @@ def test_fast_presets_are_the_paper_objective_plus_the_documented_departures(exp
     assert (cfg.model.width, cfg.model.hidden_layers) == (128, 4 if exp == "hands_fast" else 3)
 
 
+def _leaves(cfg, prefix=""):
+    """Every leaf of a composed config as {dotted key: value}, interpolations left unresolved."""
+    node = OmegaConf.to_container(cfg, resolve=False) if prefix == "" else cfg
+    if isinstance(node, dict):
+        return {k: v for key, sub in node.items() for k, v in _leaves(sub, f"{prefix}{key}.").items()}
+    return {prefix.rstrip("."): node}
+
+
+# What each preset on the shared 2-core recipe (conf/exp/shape_space_fast.yaml) writes over it, and nothing else.
+RECIPE_OVERRIDES = {
+    "hands_fast": {"model.hidden_layers"},
+    "heads_fast": {"data.category"},
+    "feet_fast": {"data.category"},
+    "torsos_fast": {"data.category", "data.num_loops"},
+    "hands_demo": {"budget.train_seconds", "data.heldout_shapes", "data.fit_steps", "data.code_usage_pairs"},
+    "stitch_space": {"model.frame", "budget.train_seconds", "data.root", "data.category", "data.num_loops",
+                     "data.num_shapes", "data.heldout_shapes", "data.code_usage_pairs", "data.sharpness_samples",
+                     "data.interpolant_points", "data.num_workers"},
+}
+
+
+@pytest.mark.parametrize("exp", sorted(RECIPE_OVERRIDES))
+def test_presets_on_the_shared_recipe_change_only_what_they_write(exp, tmp_path):
+    from conftest import compose_config
+
+    recipe = _leaves(compose_config(["exp=shape_space_fast"], tmp_path))
+    preset = _leaves(compose_config([f"exp={exp}"], tmp_path))
+    assert set(preset) == set(recipe)
+    changed = {k for k in recipe if preset[k] != recipe[k]} - {"task_name"}
+    assert changed == RECIPE_OVERRIDES[exp]
+    assert recipe["model.hidden_layers"] == 3 and recipe["task_name"] == "shape_space_fast"
+
 def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread):
     prepared_or_skip()
     from conftest import compose_config

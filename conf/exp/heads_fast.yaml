@@ -1,11 +1,9 @@
 # @package _global_
-# The heads shape space at the 2-core time budget of hands_fast (same batch and schedule, 3 x 128; see hands_fast.yaml).
+# The heads shape space on the shared 2-core recipe (3 x 128, time budget; see shape_space_fast.yaml).
 defaults:
-  - hands_fast
+  - shape_space_fast
   - _self_
 task_name: shape_space_heads_fast
 data:
   category: heads
   num_loops: 1
-model:
-  hidden_layers: 3              # measured with 3 x 128; hands_fast's 4 x 128 not yet run for this category

@@ -1,17 +1,16 @@
 # @package _global_
-# One part's shape space for a stitched body (issue 19, item 3): hands_fast (a documented departure from §5.3; see
-# that file) over the same part of every prepared body in data/body (make prep-body), its boundary encoders reading
-# the part's loops, which are the seams it shares with its neighbours. One code per body, no held-out shapes. The
-# loop count comes from the category's manifest, so one sweep runs parts with 1, 2 and 5 loops
-# (sweeps/stitch_space.yaml). Then src/edit_body.py spaces=... edits a seam and src/blend_bodies.py interpolates two
-# bodies part by part, decoding each part at the new loops with no refit.
+# One part's shape space for a stitched body (issue 19, item 3): the shared 2-core recipe (a documented departure
+# from §5.3; see shape_space_fast.yaml, 3 x 128) over the same part of every prepared body in data/body (make
+# prep-body), its boundary encoders reading the part's loops, which are the seams it shares with its neighbours.
+# One code per body, no held-out shapes. The loop count comes from the category's manifest, so one sweep runs parts
+# with 1, 2 and 5 loops (sweeps/stitch_space.yaml). Then src/edit_body.py spaces=... edits a seam and
+# src/blend_bodies.py interpolates two bodies part by part, decoding each part at the new loops with no refit.
 defaults:
-  - hands_fast
+  - shape_space_fast
   - _self_
 task_name: stitch_space
 model:
-  frame: none                   # hands_fast reads the loops' frame; the stitched bodies were measured without it
-  hidden_layers: 3              # and with 3 x 128 (hands_fast is 4 x 128 since 2026-12-21)
+  frame: none                   # the recipe reads the loops' frame; the stitched bodies were measured without it
 budget:
   train_seconds: 420            # 7 min per part: the 14 parts in about an hour on 2 cores (two jobs at once)
 data:
@@ -23,7 +22,7 @@ data:
   eval_shapes: all
   code_usage_pairs: [[0, 1]]
   sharpness_samples: 0          # the interpolant-sharpness measure is for shape spaces of many meshes
-  interpolant_points: 0         # off: the interpolant regulariser starts at step 1500 in hands_fast, after this budget
+  interpolant_points: 0         # off: the interpolant regulariser starts at step 1500 in the recipe, after this budget
   num_workers: 0                # one process per job: the sweep runs two jobs on two cores
 mesh:
   resolution: 96
