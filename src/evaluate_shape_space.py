@@ -5,13 +5,16 @@ meshes fitted by code optimisation with the network frozen: mean and worst), cod
 interpolants against that of the training shapes (`deepcurrents.evaluation.shape_space`). The config comes from
 the checkpoint; the options override its data.* settings for this evaluation only.
 
-Options (key=value): shapes (training shapes to decode: all, or e.g. 0,3; default all), heldout (held-out meshes
-to fit: all, none, or e.g. 8,9; default: the run's data.heldout_shapes), pairs (code-usage pairs, e.g. 0:3,1:5, or none;
-default: the run's), fit_steps (the run's), fit_init (where each fitted code starts: mean or best_training; the
-run's), sharpness_samples (the run's; 0 skips sharpness), resolution (the run's mesh.resolution), level (the
-run's mesh.level: boundary, the paper's mean of f over Γ, or surface, the mean over the target's area samples; it
-applies to training and held-out shapes, which have a target, while interpolated cells always use Γ), out
-(<ckpt dir>/../shape_space_eval). Writes per-shape folders and summary.json.
+Options (key=value): shapes (training shapes to decode: all, or e.g. 0,3; default all), heldout (held-out
+meshes to fit: all, none, or e.g. 8,9; default: the run's data.heldout_shapes), pairs (code-usage pairs, e.g.
+0:3,1:5, or none; default: the run's), fit_steps (the run's), fit_init (where each fitted code starts: mean or
+best_training; the run's), fit_points (points per fitting step for the current loss and for the surface loss
+each: the run's data.points_per_shape and data.surface_points_per_shape; set it to compare runs trained on
+other batch compositions with the same fits), sharpness_samples (the run's; 0 skips sharpness), resolution
+(the run's mesh.resolution), level (the run's mesh.level: boundary, the paper's mean of f over Γ, or surface,
+the mean over the target's area samples; it applies to training and held-out shapes, which have a target,
+while interpolated cells always use Γ), out (<ckpt_dir>/../shape_space_eval). Writes per-shape folders and
+summary.json.
 """
 
 import sys
@@ -23,7 +26,7 @@ from deepcurrents.cli import parse_key_values, run_script
 from deepcurrents.errors import ConfigError
 
 KEYS = {"ckpt": "text", "shapes": "text", "heldout": "text", "pairs": "text", "fit_steps": "count",
-        "fit_init": "text", "sharpness_samples": "index", "resolution": "resolution", "level": "text",
+        "fit_init": "text", "fit_points": "count", "sharpness_samples": "index", "resolution": "resolution", "level": "text",
         "out": "text"}
 USAGE = "python src/evaluate_shape_space.py ckpt=path/to/last.ckpt [shapes=all heldout=8,9 pairs=0:3]"
 # The summary lines printed at the end (all keys are in summary.json).
@@ -79,6 +82,8 @@ def evaluate_shape_space(argv: list[str]) -> dict:
     for key in ("fit_steps", "fit_init", "sharpness_samples"):
         if key in args:
             over[key] = args[key]
+    if "fit_points" in args:  # the fit samples as the training stream does (data.sample_kw), so set both counts
+        over["points_per_shape"] = over["surface_points_per_shape"] = args["fit_points"]
     dm = hydra.utils.instantiate(cfg.data, **over)
     mesh = MeshSettings.from_config(cfg.get("mesh"), resolution=args.get("resolution"),
                                     level=args.get("level"))

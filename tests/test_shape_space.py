@@ -285,7 +285,7 @@ def test_presets_on_the_shared_recipe_change_only_what_they_write(exp, tmp_path)
     assert changed == RECIPE_OVERRIDES[exp]
     assert recipe["model.hidden_layers"] == 3 and recipe["task_name"] == "shape_space_fast"
 
-def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread):
+def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread, monkeypatch):
     prepared_or_skip()
     from conftest import compose_config
 
@@ -370,6 +370,25 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread):
     assert ss["shape0/level"] == pytest.approx(float(f.mean()), rel=1e-4, abs=1e-6)
     assert math.isfinite(ss["shape0/level"]) and ss["shape0/level"] != sm["shape0/level"]
     assert "code_usage" not in ss and not any(k.startswith("pair") for k in ss)  # pairs=none: no code usage
+    # fit_points=N: the held-out fit draws N current and N surface points per step, the run's others unchanged
+    import deepcurrents.evaluation.shape_space as space_eval
+
+    seen, original_fit = [], space_eval.fit_condition
+
+    def recording_fit(field, item, sample_kw, *args, **kwargs):
+        seen.append(sample_kw)
+        return original_fit(field, item, sample_kw, *args, **kwargs)
+
+    monkeypatch.setattr(space_eval, "fit_condition", recording_fit)
+    fp = ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "shapes=none",
+                                  "heldout=3", "pairs=none", "fit_steps=2", "fit_points=37", "resolution=20",
+                                  "sharpness_samples=0", f"out={tmp_path / 'measures_fit_points'}"])
+    assert len(seen) == 1 and (seen[0]["points_per_step"], seen[0]["surface_points_per_step"]) == (37, 37)
+    assert {k: v for k, v in seen[0].items() if "points" not in k} == \
+        {k: v for k, v in dm.sample_kw.items() if "points" not in k} and "heldout3/fit_loss_last" in fp
+    for bad in ("fit_points=0", "fit_points=-5", "fit_points=many"):
+        with pytest.raises(ConfigError, match="fit_points"):
+            ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", bad])
     with pytest.raises(ConfigError, match="mesh.level='gamma'"):
         ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "level=gamma"])
     with pytest.raises(ConfigError, match="pairs="):
