@@ -1,9 +1,10 @@
 """Measure a trained shape space: `python src/evaluate_shape_space.py ckpt=path/to/last.ckpt`.
 
-Training fidelity (every training shape decoded from its code: mean and worst Chamfer), generalisation (held-out
-meshes fitted by code optimisation with the network frozen: mean and worst), code usage and the sharpness of
-interpolants against that of the training shapes (`deepcurrents.evaluation.shape_space`). The config comes from
-the checkpoint; the options override its data.* settings for this evaluation only.
+Training fidelity (every training shape decoded from its code: mean and worst Chamfer), generalisation
+(held-out meshes fitted by code optimisation with the network frozen: mean and worst, beside the nearest
+training mesh moved onto their loops), code usage and the sharpness of interpolants against that of the
+training shapes (`deepcurrents.evaluation.shape_space`). The config comes from the checkpoint; the options
+override its data.* settings for this evaluation only.
 
 Options (key=value): shapes (training shapes to decode: all, or e.g. 0,3; default all), heldout (held-out
 meshes to fit: all, none, or e.g. 8,9; default: the run's data.heldout_shapes), pairs (code-usage pairs, e.g.
@@ -31,7 +32,8 @@ KEYS = {"ckpt": "text", "shapes": "text", "heldout": "text", "pairs": "text", "f
 USAGE = "python src/evaluate_shape_space.py ckpt=path/to/last.ckpt [shapes=all heldout=8,9 pairs=0:3]"
 # The summary lines printed at the end (all keys are in summary.json).
 HEADLINE = ("chamfer_target_to_recon", "worst/chamfer_target_to_recon", "heldout/chamfer_target_to_recon",
-            "heldout_worst/chamfer_target_to_recon", "code_usage", "sharpness/train/mass_near_mesh_share",
+            "heldout_worst/chamfer_target_to_recon", "heldout/lookup_chamfer_target_to_recon",
+            "heldout/fit_to_lookup", "code_usage", "sharpness/train/mass_near_mesh_share",
             "sharpness/interp/mass_near_mesh_share", "sharpness/train/mass_to_mesh_area",
             "sharpness/interp/mass_to_mesh_area", "sharpness/interp_to_train", "sharpness/train/stray_area_share",
             "sharpness/interp/stray_area_share", "boundary_error")

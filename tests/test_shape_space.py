@@ -386,6 +386,20 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread, monkeypat
     assert len(seen) == 1 and (seen[0]["points_per_step"], seen[0]["surface_points_per_step"]) == (37, 37)
     assert {k: v for k, v in seen[0].items() if "points" not in k} == \
         {k: v for k, v in dm.sample_kw.items() if "points" not in k} and "heldout3/fit_loss_last" in fp
+    # beside each fit, the nearest training mesh moved onto its loops (the lookup baseline), and their ratio
+    from deepcurrents.shape_space_measures import lookup_baseline
+
+    def flat(it):
+        v = it["vertices"].double().numpy()
+        return v, it["faces"].numpy(), np.concatenate([v[np.asarray(lp)] for lp in it["loops"]])
+
+    v3, f3, l3 = flat(dm.category[3])
+    lookup = lookup_baseline((v3, f3), l3, [flat(it) for it in dm.items], dm.eval_samples)
+    assert fp["heldout3/lookup_chamfer_target_to_recon"] == pytest.approx(lookup["lookup_chamfer_target_to_recon"])
+    assert fp["heldout3/lookup_shape"] == lookup["lookup_shape"] and 0 <= lookup["lookup_shape"] < len(dm.items)
+    assert fp["heldout/fit_to_lookup"] == pytest.approx(fp["heldout3/chamfer_target_to_recon"]
+                                                        / fp["heldout3/lookup_chamfer_target_to_recon"])
+    assert "heldout/lookup_shape" not in fp and "heldout/fit_to_lookup" in metrics  # also at the end of training
     for bad in ("fit_points=0", "fit_points=-5", "fit_points=many"):
         with pytest.raises(ConfigError, match="fit_points"):
             ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", bad])

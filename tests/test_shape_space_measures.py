@@ -7,7 +7,8 @@ import pytest
 import torch
 
 from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE
-from deepcurrents.shape_space_measures import code_usage, fragments, sharpness
+from deepcurrents.mesh_comparison import compare_meshes
+from deepcurrents.shape_space_measures import code_usage, fragments, lookup_baseline, sharpness
 
 HALF = 0.4  # the test sheet is the square [-HALF, HALF]² × {z0}: area exactly 0.64
 JUMP = 4 * math.pi * BIOT_SAVART_SCALE  # |ω| integrated across a converged sheet (mass_to_area's unit)
@@ -104,3 +105,59 @@ def test_code_usage_is_undefined_for_an_empty_decoded_shape_or_identical_meshes(
     empty = (np.zeros((0, 3)), np.zeros((0, 3), np.int64))
     assert math.isnan(code_usage(empty, square(0.1), square(0.0), square(0.2))["code_usage"])
     assert math.isnan(code_usage(square(0.0), square(0.1), square(0.0), square(0.0))["code_usage"])
+
+
+def border(v: np.ndarray, n: int = 12) -> np.ndarray:
+    """The border ring of `square`'s vertices (4(n-1), 3), in order around the square."""
+    idx = np.arange(n * n).reshape(n, n)
+    ring = np.concatenate([idx[:-1, 0], idx[-1, :-1], idx[:0:-1, -1], idx[0, :0:-1]])
+    return v[ring]
+
+
+def rigid(v: np.ndarray, angle: float, axis: int, shift) -> np.ndarray:
+    """v (n, 3) rotated by `angle` about a coordinate axis, then shifted."""
+    c, s = math.cos(angle), math.sin(angle)
+    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    r = np.eye(3)
+    r[i, i], r[i, j], r[j, i], r[j, j] = c, -s, s, c
+    return v @ r.T + np.asarray(shift, np.float64)
+
+
+def test_lookup_baseline_of_sheets_at_known_heights_above_the_loops():
+    """Training sheets at heights 0.3, 0.1, 0.2 over loops at z = 0 (aligning the loops is the identity): every
+    point of the target sheet (z = 0) is exactly h from sheet h, so the lookup is 0.1, training mesh 1."""
+    target_v, target_f = square(0.0)
+    loops = border(target_v)
+    training = [(*square(h), loops) for h in (0.3, 0.1, 0.2)]
+    m = lookup_baseline((target_v, target_f), loops, training, n_samples=4000)
+    assert m["lookup_shape"] == 1 and m["lookup_chamfer_target_to_recon"] == pytest.approx(0.1, rel=1e-9)
+    # the target and its loops moved rigidly: each sheet is moved with the loops, the distances stay
+    moved = lookup_baseline((rigid(target_v, 0.7, 0, [0.1, -0.2, 0.3]), target_f),
+                            rigid(loops, 0.7, 0, [0.1, -0.2, 0.3]), training, n_samples=4000)
+    assert moved["lookup_shape"] == 1 and moved["lookup_chamfer_target_to_recon"] == pytest.approx(0.1, rel=1e-9)
+
+
+def test_lookup_baseline_finds_a_rigid_copy_of_the_target_among_farther_meshes():
+    """A training mesh that is the target moved rigidly (loops with it) is at distance 0 once moved back; the
+    others stay where they are, and the value is the one compare_meshes gives on the same samples."""
+    v, f = square(0.0)
+    bumped = v.copy()
+    # a bump of height 0.2 that vanishes on the border: the sheet's loops are the bump's, aligning them is the
+    # identity, and the bump is not a rigid copy of the sheet
+    bumped[:, 2] = 0.2 * (HALF**2 - v[:, 0] ** 2) * (HALF**2 - v[:, 1] ** 2) / HALF**4
+    copy = rigid(bumped, -1.1, 2, [0.5, 0.0, -0.4])
+    training = [(v, f, border(v)), (copy, f, border(copy))]
+    m = lookup_baseline((bumped, f), border(bumped), training, n_samples=4000, seed=3)
+    assert m["lookup_shape"] == 1 and m["lookup_chamfer_target_to_recon"] == pytest.approx(0.0, abs=1e-9)
+    alone = lookup_baseline((bumped, f), border(bumped), training[:1], n_samples=4000, seed=3)
+    flat = compare_meshes(bumped, f, v, f, n_samples=4000, seed=3)["chamfer_target_to_recon"]
+    assert alone["lookup_shape"] == 0 and alone["lookup_chamfer_target_to_recon"] == pytest.approx(flat, rel=1e-12)
+    assert flat > 0.01  # the bump is far enough from the flat sheet for the choice above to mean something
+
+
+def test_lookup_baseline_needs_corresponding_loops_and_a_training_mesh():
+    v, f = square(0.0)
+    with pytest.raises(ValueError, match="training mesh 0 has loops of 8 vertices, the target 44"):
+        lookup_baseline((v, f), border(v), [(v, f, border(v)[:8])])
+    with pytest.raises(ValueError, match="at least one training mesh"):
+        lookup_baseline((v, f), border(v), [])

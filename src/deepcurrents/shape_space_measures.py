@@ -26,6 +26,14 @@ loose pieces floating off it are what the two current-based measures above rewar
 
 (symmetric Chamfer). 1: the codes carry all the identity difference of the two meshes; 0: the decoder ignores
 them and the shape follows Γ alone. Γ = Γ_a and Γ = Γ_b are both used and the two ratios averaged.
+
+**Lookup baseline** of a held-out mesh M with loops Γ: what a perfect lookup table of the training meshes M_j
+would give it, each moved by the rigid motion T_j that best takes its loops onto Γ (Kabsch on corresponding loop
+vertices, as ``model.frame=loops`` reads a shape in its loops' frame):
+
+    lookup = min_j E_{y∼U(M)} dist(y, T_j M_j)        (Σ→Σ*, as the held-out fits are measured)
+
+A fitted code whose shape is farther from M than this has not generalised beyond its training meshes.
 """
 
 from __future__ import annotations
@@ -38,6 +46,7 @@ import torch
 from deepcurrents.current import field_device_dtype, mass_to_area
 from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE
 from deepcurrents.geometry.mesh_ops import closest_points_on_mesh, face_areas, face_components
+from deepcurrents.geometry.rigid import kabsch_rotation
 from deepcurrents.mesh_comparison import compare_meshes, face_normals, mesh_area, sample_surface
 
 # Half-width r of the band counted as "on the mesh": the surface loss's offset ε (0.02) — a current whose jump
@@ -48,6 +57,9 @@ DEFAULT_SHARPNESS_RADIUS = 0.02
 DEFAULT_SHARPNESS_SAMPLES = 2**15
 # Points per mesh for the Chamfer distances of code usage.
 DEFAULT_USAGE_SAMPLES = 20_000
+# Points on a held-out mesh for its distance to each training mesh of the lookup baseline (as many as a fit's
+# Chamfer is measured with, data.eval_samples in the presets).
+DEFAULT_LOOKUP_SAMPLES = 20_000
 # Two training meshes closer than this (symmetric Chamfer) coincide: closest-point rounding is ~1e-16, and a
 # ratio to it would be noise.
 COINCIDENT_CHAMFER = 1e-9
@@ -138,3 +150,32 @@ def code_usage(decoded_a: tuple, decoded_b: tuple, mesh_a: tuple, mesh_b: tuple,
     data = compare_meshes(*mesh_a, *mesh_b, n_samples, seed=seed)["chamfer_symmetric"]
     usage = decoded / data if data > COINCIDENT_CHAMFER and math.isfinite(decoded) else math.nan
     return {"decoded_chamfer": decoded, "data_chamfer": data, "code_usage": usage}
+
+
+def lookup_baseline(target: tuple, target_loops: np.ndarray, training: list[tuple],
+                    n_samples: int = DEFAULT_LOOKUP_SAMPLES, seed: int = 0) -> dict:
+    """The lookup baseline of the module docstring for one held-out mesh.
+
+    Args:
+        target: (vertices (V, 3), faces (F, 3)); target_loops: its loops' vertices (n, 3), loops concatenated in
+            order; training: [(vertices (V_j, 3), faces (F_j, 3), loop vertices (n, 3))], loops numbered alike.
+        n_samples, seed: the target's area-uniform points (the same as `compare_meshes(…, seed=seed)` draws).
+    Returns lookup_chamfer_target_to_recon and lookup_shape (the position in `training` of the nearest mesh).
+    """
+    tv, tf = np.asarray(target[0], np.float64), np.asarray(target[1], np.int64)
+    q = np.asarray(target_loops, np.float64)
+    if not training:
+        raise ValueError("the lookup baseline needs at least one training mesh")
+    y, _ = sample_surface(tv, tf, n_samples, seed)
+    best, best_j = math.inf, -1
+    for j, (v, f, loops) in enumerate(training):
+        p = np.asarray(loops, np.float64)
+        if p.shape != q.shape:
+            raise ValueError(f"training mesh {j} has loops of {p.shape[0]} vertices, the target {q.shape[0]}: the "
+                             "lookup baseline needs corresponding loops")
+        r = kabsch_rotation(p - p.mean(0), q - q.mean(0))
+        moved = (np.asarray(v, np.float64) - p.mean(0)) @ r.T + q.mean(0)
+        d = float(np.sqrt(np.maximum(closest_points_on_mesh(y, moved, np.asarray(f, np.int64))[0], 0)).mean())
+        if d < best:
+            best, best_j = d, j
+    return {"lookup_chamfer_target_to_recon": best, "lookup_shape": best_j}

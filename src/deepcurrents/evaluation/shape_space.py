@@ -6,7 +6,9 @@ For a `ShapeSpaceData` datamodule and its field:
   its mesh (`deepcurrents.evaluation.reconstruction`'s metrics, and the decoded mesh's `fragments`), mean under
   the plain names and worst under ``worst/``;
 - **generalisation**: every mesh of `heldout_shapes` fitted by code optimisation (network frozen), mean under
-  ``heldout/`` and worst under ``heldout_worst/``;
+  ``heldout/`` and worst under ``heldout_worst/``, beside its lookup baseline (the nearest training mesh moved
+  onto its loops, `deepcurrents.shape_space_measures.lookup_baseline`) under ``heldout/lookup_…`` and the
+  ratio ``heldout/fit_to_lookup`` of the two means (below 1: the fits beat every training mesh);
 - for every pair (a, b) of `code_usage_pairs`: **code usage** (`deepcurrents.shape_space_measures.code_usage`,
   at Γ_a and at Γ_b) and the **sharpness of interpolants** — the cells (code ½, Γ_a), (code a, Γ ½) and
   (code ½, Γ ½) of the a → b grid — beside the sharpness of the training shapes a and b themselves.
@@ -35,7 +37,7 @@ from deepcurrents.evaluation.settings import MeshSettings
 from deepcurrents.geometry.biot_savart import loops_to_segments
 from deepcurrents.meshing import MeshingError, extract_surface
 from deepcurrents.models.shape_space import FixedCondition
-from deepcurrents.shape_space_measures import code_usage, field_omega, fragments, sharpness
+from deepcurrents.shape_space_measures import code_usage, field_omega, fragments, lookup_baseline, sharpness
 from deepcurrents.utils.atomic import write_metrics_json
 from deepcurrents.utils.modes import evaluates
 
@@ -43,7 +45,7 @@ log = logging.getLogger(__name__)
 
 # Metrics whose worst value over shapes is the largest (distances, loose area); the rest are scores (worst = smallest).
 DISTANCE_METRICS = ("chamfer_target_to_recon", "chamfer_recon_to_target", "chamfer_symmetric", "boundary_error",
-                    "stray_area_share")
+                    "stray_area_share", "lookup_chamfer_target_to_recon")
 SCORE_METRICS = ("normal_consistency", "oriented_normal_consistency")
 SHARPNESS_KEYS = ("mass_to_mesh_area", "mass_near_mesh_share", "stray_area_share")
 # The interpolated cells measured per pair: (code ½, Γ_a), (code a, Γ ½), (code ½, Γ ½).
@@ -124,6 +126,15 @@ def compare_item(dm: ShapeSpaceData, field, item: dict, condition: torch.Tensor,
                                dm.fscore_tau, out_dir, title, mesh)
 
 
+def _mesh_and_loops(item: dict, flat: bool = False):
+    """A prepared mesh item as ((vertices (V, 3), faces (F, 3)), loop vertices (n, 3)) in float64, or with
+    flat=True as (vertices, faces, loop vertices): the arguments of `lookup_baseline`."""
+    v = item["vertices"].double().numpy()
+    f = item["faces"].numpy()
+    loops = np.concatenate([v[np.asarray(lp)] for lp in item["loops"]])
+    return (v, f, loops) if flat else ((v, f), loops)
+
+
 def fit_item(dm: ShapeSpaceData, field, item: dict, steps: int | None = None, lr: float | None = None):
     """(condition (1, C), loss history) of a mesh item (prepared, or `deepcurrents.user_mesh`'s with its
     ``encoder_loops``) fitted by code optimisation with the network frozen, with `dm`'s samples and fit settings."""
@@ -160,10 +171,17 @@ def evaluate_shape_space(dm: ShapeSpaceData, field, out_dir=None, title: str = "
                                  sub, title, mesh)
         m.update(fragments(*fitted))
         m["fit_loss_first"], m["fit_loss_last"] = history[0], history[-1]
+        lookup = lookup_baseline(*_mesh_and_loops(dm.category[i]), [_mesh_and_loops(it, True) for it in dm.items],
+                                 dm.eval_samples)
+        m["lookup_chamfer_target_to_recon"] = lookup["lookup_chamfer_target_to_recon"]
         heldout.append(m)
         metrics.update({f"heldout{i}/{k}": v for k, v in m.items()})
+        metrics[f"heldout{i}/lookup_shape"] = lookup["lookup_shape"]  # an index: kept out of the means
     _summarise(metrics, train, "", "worst/")
     _summarise(metrics, heldout, "heldout/", "heldout_worst/")
+    if heldout and metrics["heldout/lookup_chamfer_target_to_recon"] > 0:
+        metrics["heldout/fit_to_lookup"] = (metrics["heldout/chamfer_target_to_recon"]
+                                            / metrics["heldout/lookup_chamfer_target_to_recon"])
     usages, sharp = [], {(group, k): [] for group in ("train", "interp") for k in SHARPNESS_KEYS}
     for a, b in dm.code_usage_pairs:
         pm = _pair_measures(field, dm, a, b, decoded, mesh_kw, sharp_n, radius, domain)
