@@ -400,6 +400,20 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread, monkeypat
     assert fp["heldout/fit_to_lookup"] == pytest.approx(fp["heldout3/chamfer_target_to_recon"]
                                                         / fp["heldout3/lookup_chamfer_target_to_recon"])
     assert "heldout/lookup_shape" not in fp and "heldout/fit_to_lookup" in metrics  # also at the end of training
+    # training loops that do not correspond to the held-out mesh's: the fit is reported without a baseline
+    mesh_and_loops = space_eval._mesh_and_loops
+
+    def fewer_loop_vertices(item, flat=False):
+        out = mesh_and_loops(item, flat)
+        return (*out[:2], out[2][:-1]) if flat else out
+
+    monkeypatch.setattr(space_eval, "_mesh_and_loops", fewer_loop_vertices)
+    nb = ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "shapes=none",
+                                  "heldout=3", "pairs=none", "fit_steps=2", "resolution=20", "sharpness_samples=0",
+                                  f"out={tmp_path / 'measures_no_lookup'}"])
+    assert "heldout3/chamfer_target_to_recon" in nb and not any("lookup" in k for k in nb)
+    assert "heldout/fit_to_lookup" not in nb
+    monkeypatch.setattr(space_eval, "_mesh_and_loops", mesh_and_loops)
     for bad in ("fit_points=0", "fit_points=-5", "fit_points=many"):
         with pytest.raises(ConfigError, match="fit_points"):
             ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", bad])

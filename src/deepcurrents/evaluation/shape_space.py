@@ -171,15 +171,22 @@ def evaluate_shape_space(dm: ShapeSpaceData, field, out_dir=None, title: str = "
                                  sub, title, mesh)
         m.update(fragments(*fitted))
         m["fit_loss_first"], m["fit_loss_last"] = history[0], history[-1]
-        lookup = lookup_baseline(*_mesh_and_loops(dm.category[i]), [_mesh_and_loops(it, True) for it in dm.items],
-                                 dm.eval_samples)
-        m["lookup_chamfer_target_to_recon"] = lookup["lookup_chamfer_target_to_recon"]
+        target, target_loops = _mesh_and_loops(dm.category[i])
+        training = [_mesh_and_loops(it, True) for it in dm.items]
+        lookup = None
+        if all(t[2].shape == target_loops.shape for t in training):
+            lookup = lookup_baseline(target, target_loops, training, dm.eval_samples)
+            m["lookup_chamfer_target_to_recon"] = lookup["lookup_chamfer_target_to_recon"]
+        else:  # loops that do not correspond vertex by vertex cannot be aligned: no baseline, the fit stands
+            log.warning("held-out mesh %d: its loops do not correspond to the training meshes' vertex by vertex; "
+                        "no lookup baseline", i)
         heldout.append(m)
         metrics.update({f"heldout{i}/{k}": v for k, v in m.items()})
-        metrics[f"heldout{i}/lookup_shape"] = lookup["lookup_shape"]  # an index: kept out of the means
+        if lookup is not None:
+            metrics[f"heldout{i}/lookup_shape"] = lookup["lookup_shape"]  # an index: kept out of the means
     _summarise(metrics, train, "", "worst/")
     _summarise(metrics, heldout, "heldout/", "heldout_worst/")
-    if heldout and metrics["heldout/lookup_chamfer_target_to_recon"] > 0:
+    if metrics.get("heldout/lookup_chamfer_target_to_recon", 0) > 0:
         metrics["heldout/fit_to_lookup"] = (metrics["heldout/chamfer_target_to_recon"]
                                             / metrics["heldout/lookup_chamfer_target_to_recon"])
     usages, sharp = [], {(group, k): [] for group in ("train", "interp") for k in SHARPNESS_KEYS}
