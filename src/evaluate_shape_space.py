@@ -27,8 +27,8 @@ from deepcurrents.cli import parse_key_values, run_script
 from deepcurrents.errors import ConfigError
 
 KEYS = {"ckpt": "text", "shapes": "text", "heldout": "text", "pairs": "text", "fit_steps": "count",
-        "fit_init": "text", "fit_points": "count", "sharpness_samples": "index", "resolution": "resolution", "level": "text",
-        "out": "text"}
+        "fit_init": "text", "fit_points": "count", "sharpness_samples": "index", "resolution": "resolution",
+        "level": "text", "out": "text"}
 USAGE = "python src/evaluate_shape_space.py ckpt=path/to/last.ckpt [shapes=all heldout=8,9 pairs=0:3]"
 # The summary lines printed at the end (all keys are in summary.json).
 HEADLINE = ("chamfer_target_to_recon", "worst/chamfer_target_to_recon", "heldout/chamfer_target_to_recon",

@@ -164,6 +164,7 @@ def evaluate_shape_space(dm: ShapeSpaceData, field, out_dir=None, title: str = "
         m.update(fragments(*decoded[i]))
         train.append(m)
         metrics.update({f"shape{i}/{k}": v for k, v in m.items()})
+    training = [_mesh_and_loops(it, True) for it in dm.items] if dm.heldout_shapes else []  # the lookup's table
     for i in dm.heldout_shapes:
         cond, history = fit_item(dm, field, dm.category[i])
         sub = None if out_dir is None else Path(out_dir) / f"heldout{i}"
@@ -172,7 +173,6 @@ def evaluate_shape_space(dm: ShapeSpaceData, field, out_dir=None, title: str = "
         m.update(fragments(*fitted))
         m["fit_loss_first"], m["fit_loss_last"] = history[0], history[-1]
         target, target_loops = _mesh_and_loops(dm.category[i])
-        training = [_mesh_and_loops(it, True) for it in dm.items]
         lookup = None
         if all(t[2].shape == target_loops.shape for t in training):
             lookup = lookup_baseline(target, target_loops, training, dm.eval_samples)
