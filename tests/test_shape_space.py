@@ -403,9 +403,9 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread, monkeypat
     # training loops that do not correspond to the held-out mesh's: the fit is reported without a baseline
     mesh_and_loops = space_eval._mesh_and_loops
 
-    def fewer_loop_vertices(item, flat=False):
-        out = mesh_and_loops(item, flat)
-        return (*out[:2], out[2][:-1]) if flat else out
+    def fewer_loop_vertices(item):  # the held-out mesh's loops one vertex short
+        v, f, loops = mesh_and_loops(item)
+        return (v, f, loops[:-1]) if item["name"] == dm.category[3]["name"] else (v, f, loops)
 
     monkeypatch.setattr(space_eval, "_mesh_and_loops", fewer_loop_vertices)
     nb = ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "shapes=none",

@@ -126,13 +126,11 @@ def compare_item(dm: ShapeSpaceData, field, item: dict, condition: torch.Tensor,
                                dm.fscore_tau, out_dir, title, mesh)
 
 
-def _mesh_and_loops(item: dict, flat: bool = False):
-    """A prepared mesh item as ((vertices (V, 3), faces (F, 3)), loop vertices (n, 3)) in float64, or with
-    flat=True as (vertices, faces, loop vertices): the arguments of `lookup_baseline`."""
+def _mesh_and_loops(item: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A prepared mesh item as float64 vertices (V, 3), faces (F, 3) and its loop vertices (n, 3), loops
+    concatenated in order: a training entry of `lookup_baseline`."""
     v = item["vertices"].double().numpy()
-    f = item["faces"].numpy()
-    loops = np.concatenate([v[np.asarray(lp)] for lp in item["loops"]])
-    return (v, f, loops) if flat else ((v, f), loops)
+    return v, item["faces"].numpy(), np.concatenate([v[np.asarray(lp)] for lp in item["loops"]])
 
 
 def fit_item(dm: ShapeSpaceData, field, item: dict, steps: int | None = None, lr: float | None = None):
@@ -164,7 +162,7 @@ def evaluate_shape_space(dm: ShapeSpaceData, field, out_dir=None, title: str = "
         m.update(fragments(*decoded[i]))
         train.append(m)
         metrics.update({f"shape{i}/{k}": v for k, v in m.items()})
-    training = [_mesh_and_loops(it, True) for it in dm.items] if dm.heldout_shapes else []  # the lookup's table
+    training = [_mesh_and_loops(it) for it in dm.items] if dm.heldout_shapes else []  # the lookup's table
     for i in dm.heldout_shapes:
         cond, history = fit_item(dm, field, dm.category[i])
         sub = None if out_dir is None else Path(out_dir) / f"heldout{i}"
@@ -172,10 +170,10 @@ def evaluate_shape_space(dm: ShapeSpaceData, field, out_dir=None, title: str = "
                                  sub, title, mesh)
         m.update(fragments(*fitted))
         m["fit_loss_first"], m["fit_loss_last"] = history[0], history[-1]
-        target, target_loops = _mesh_and_loops(dm.category[i])
+        tv, tf, target_loops = _mesh_and_loops(dm.category[i])
         lookup = None
         if all(t[2].shape == target_loops.shape for t in training):
-            lookup = lookup_baseline(target, target_loops, training, dm.eval_samples)
+            lookup = lookup_baseline((tv, tf), target_loops, training, dm.eval_samples)
             m["lookup_chamfer_target_to_recon"] = lookup["lookup_chamfer_target_to_recon"]
         else:  # loops that do not correspond vertex by vertex cannot be aligned: no baseline, the fit stands
             log.warning("held-out mesh %d: its loops do not correspond to the training meshes' vertex by vertex; "
