@@ -229,9 +229,10 @@ def _check_train(files, data, tmp_path):
     if r.returncode == 0:
         metrics = _strict_json(out / "metrics.json")
         # the one non-finite result a finished run may report: the distances of an empty surface (a δ that prunes
-        # everything, a current without a level set), null in strict JSON, named, and warned about
+        # everything, a current without a level set), null in strict JSON, named, and warned about (in Hydra's job
+        # log, which is written to stdout)
         if "nonfinite" in metrics:
-            assert metrics["mesh_faces"] == 0 and "extracted surface is empty" in r.stderr, (arg, metrics)
+            assert metrics["mesh_faces"] == 0 and "extracted surface is empty" in r.stdout + r.stderr, (arg, metrics)
             assert all(k.split("=")[0] in ("mean_distance", "max_distance") for k in metrics["nonfinite"]), metrics
         assert not (out / "error.txt").exists()
         return

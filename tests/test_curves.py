@@ -32,6 +32,21 @@ def test_alpha_has_the_papers_scale_at_the_center_of_a_circle():
     assert torch.allclose(a, torch.tensor([0, 0, -2 * math.pi * 1e-3], dtype=torch.float64), rtol=1e-5)
 
 
+def test_a_boundary_too_large_for_memory_is_refused_before_it_is_built(monkeypatch):
+    """boundary.n of 10⁹ would fill the machine while its loops are built (and its Biot–Savart blocks need ~30
+    fp32 values per segment): refused first, naming the key and the loop count; a size that fits is built."""
+    from deepcurrents.utils import memory
+    from deepcurrents.utils.memory import OutOfMemoryEstimate
+
+    monkeypatch.setattr(memory, "available_memory_bytes", lambda: 2 * 2**30)
+    with pytest.raises(OutOfMemoryEstimate, match=r"3 loop\(s\) of boundary.n=1000000000 vertices.*lower boundary.n"):
+        Boundary.from_config("borromean", n=10**9)
+    # 1 GiB usable / (30 × 4 bytes per segment) ≈ 8.9e6 segments: three loops of 3e6 do not fit, one loop does
+    with pytest.raises(OutOfMemoryEstimate):
+        Boundary.from_config("borromean", n=3 * 10**6)
+    assert [lp.shape[0] for lp in Boundary.from_config("circle", n=3 * 10**6).loops] == [3 * 10**6]
+
+
 def test_txt_and_npy_round_trip(tmp_path):
     loops = hopf_link(20)
     save_polyline_txt(loops, tmp_path / "hopf.txt")

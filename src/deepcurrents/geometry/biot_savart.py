@@ -28,6 +28,15 @@ _EPS = 1e-12
 # Points per chunk × segments per call bounds the (chunk, S, 3) temporaries; 2**22 entries ≈ 48 MiB fp32
 # per temporary, small enough for a laptop and large enough to keep a GPU busy.
 DEFAULT_MAX_PAIRS = 2**22
+# fp32 values per point–segment pair alive at once in one block, from measured peaks of one evaluation with
+# S = 2·10⁷ segments (one point per block): fused 19, reference 29.
+PAIR_COPIES = 30
+
+
+def biot_savart_peak_bytes(num_segments: int, max_pairs: int = DEFAULT_MAX_PAIRS) -> int:
+    """Estimated peak bytes of one `biot_savart` call over `num_segments` segments: a block holds at least one
+    point, so beyond `max_pairs` segments the temporaries grow with S alone (PAIR_COPIES fp32 planes)."""
+    return PAIR_COPIES * 4 * max(int(num_segments), max_pairs)
 
 
 def loops_to_segments(loops: list[torch.Tensor]) -> torch.Tensor:

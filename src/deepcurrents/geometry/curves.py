@@ -15,7 +15,8 @@ import numpy as np
 import torch
 
 from deepcurrents.errors import DeepCurrentsError
-from deepcurrents.geometry.biot_savart import loops_to_segments
+from deepcurrents.geometry.biot_savart import biot_savart_peak_bytes, loops_to_segments
+from deepcurrents.utils.memory import require_memory
 
 # The paper samples each analytic loop at t = 2πk/100, k = 0..99 (§5.1).
 PAPER_VERTICES_PER_LOOP = 100
@@ -83,7 +84,13 @@ def named_boundary(name: str, **kwargs) -> list[torch.Tensor]:
     if name not in NAMED_BOUNDARIES:
         raise BoundaryError(f"unknown boundary {name!r}; known: {', '.join(sorted(NAMED_BOUNDARIES))}, "
                             f"or a polyline file (boundary=file boundary.path=...)")
-    return NAMED_BOUNDARIES[name](**kwargs)
+    build = NAMED_BOUNDARIES[name]
+    n = kwargs.get("n")
+    if isinstance(n, int) and n > PAPER_VERTICES_PER_LOOP:  # refused before anything of size n is allocated
+        loops = len(build(**{**kwargs, "n": 3}))
+        require_memory(biot_savart_peak_bytes(loops * n), f"a boundary of {loops} loop(s) of boundary.n={n} vertices "
+                       "(its Biot–Savart field's temporaries)", "lower boundary.n")
+    return build(**kwargs)
 
 
 # Two consecutive vertices closer than this (relative to the loop's bounding-box diagonal) are "repeated".
