@@ -246,7 +246,7 @@ class ShapeSpaceData(pl.LightningDataModule):
     def frame_template(self) -> torch.Tensor:
         """The training meshes' mean loops (n, 3), loops concatenated in order (every mesh of a prepared category
         numbers its loops' vertices alike): what a field with model.frame=loops aligns each shape's loops to."""
-        loops = [torch.cat([item["vertices"][lp] for lp in item["loops"]]).to(torch.float64) for item in self.items]
+        loops = [item["vertices"][item["loop_vertices"]].to(torch.float64) for item in self.items]
         sizes = {len(lp) for lp in loops}
         if len(sizes) != 1:
             raise ShapeSpaceDataError(f"the training meshes of {self.category_name} have loops of {sorted(sizes)} "

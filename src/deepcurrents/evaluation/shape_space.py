@@ -130,7 +130,7 @@ def _mesh_and_loops(item: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A prepared mesh item as float64 vertices (V, 3), faces (F, 3) and its loop vertices (n, 3), loops
     concatenated in order: a training entry of `lookup_baseline`."""
     v = item["vertices"].double().numpy()
-    return v, item["faces"].numpy(), np.concatenate([v[np.asarray(lp)] for lp in item["loops"]])
+    return v, item["faces"].numpy(), v[item["loop_vertices"].numpy()]
 
 
 def fit_item(dm: ShapeSpaceData, field, item: dict, steps: int | None = None, lr: float | None = None):
