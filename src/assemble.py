@@ -54,9 +54,9 @@ def write_assembly(assembly, out: Path) -> dict:
 
 
 def assemble(argv: list[str]) -> dict:
+    args = parse(argv)
     from deepcurrents.stitching.assembly import assemble_body, find_part_runs
 
-    args = parse(argv)
     paths = [Path(p) for p in args["runs"].split(",") if p]
     runs = find_part_runs(paths)
     out = Path(args.get("out") or paths[0] / "assembled")

@@ -76,6 +76,7 @@ def render_strip(path: Path, bodies: list, seams: list, titles: list[str], capti
 
 
 def blend(argv: list[str]) -> dict:
+    args = parse(argv)  # the arguments first: a refused one costs no imports
     import numpy as np
     import trimesh
 
@@ -92,7 +93,6 @@ def blend(argv: list[str]) -> dict:
     from deepcurrents.stitching.weld import mesh_report, weld_parts
     from deepcurrents.utils.atomic import export_mesh_atomic, write_metrics_json
 
-    args = parse(argv)
     paths = [Path(p) for p in args["spaces"].split(",") if p]
     spaces = find_part_spaces(paths)
     a, b = args.get("a", 0), args.get("b", 1)

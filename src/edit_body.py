@@ -138,6 +138,7 @@ def crop(vertices, faces, center, radius):
 
 
 def edit_body(argv: list[str]) -> dict:
+    args = parse(argv)  # the arguments first: a refused one costs no imports
     import numpy as np
     import trimesh
 
@@ -162,7 +163,6 @@ def edit_body(argv: list[str]) -> dict:
     )
     from deepcurrents.utils.atomic import export_mesh_atomic
 
-    args = parse(argv)
     edit = args["edit"]
     spaces = None
     if "spaces" in args:  # the body is decoded once the edit and out= are known to be good

@@ -33,13 +33,15 @@ def parse(argv: list[str]) -> dict:
 
 
 def evaluate(argv: list[str]) -> dict:
+    from deepcurrents.checkpoint import check_checkpoint_file
+
+    args = parse(argv)
+    ckpt = check_checkpoint_file(args["ckpt"])  # before the imports of torch and the evaluators
     import hydra
 
     from deepcurrents.checkpoint import load_field
     from deepcurrents.evaluation import MeshSettings, evaluate_run
 
-    args = parse(argv)
-    ckpt = Path(args["ckpt"])
     field, cfg = load_field(ckpt)
     target = cfg.data.get("_target_", "?")
     application = APPLICATIONS.get(target, f"an application with datamodule {target}")

@@ -67,14 +67,16 @@ def _pairs(text: str) -> list[list[int]]:
 
 
 def evaluate_shape_space(argv: list[str]) -> dict:
+    from deepcurrents.checkpoint import check_checkpoint_file
+
+    args = parse_key_values(argv, KEYS, ("ckpt",), USAGE)
+    ckpt = check_checkpoint_file(args["ckpt"])  # before the imports of torch and the evaluation
     import hydra
 
     from deepcurrents.checkpoint import load_shape_space
     from deepcurrents.evaluation.settings import MeshSettings
     from deepcurrents.evaluation.shape_space import evaluate_shape_space as evaluate_space
 
-    args = parse_key_values(argv, KEYS, ("ckpt",), USAGE)
-    ckpt = Path(args["ckpt"])
     field, cfg = load_shape_space(ckpt)
     over = {"num_workers": 0, "eval_shapes": _indices("shapes", args.get("shapes", "all"))}
     if "heldout" in args:

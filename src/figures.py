@@ -29,7 +29,6 @@ USAGE = ("python src/figures.py fig1|fig3|fig4|fig5|fig6|all [preset=cpu|paper|t
 
 def main(argv: list[str]) -> list[Path]:
     from deepcurrents.errors import ConfigError
-    from deepcurrents.figures.paper import make_figure
 
     if not argv or "=" in argv[0]:
         raise ConfigError(f"which figure? usage: {USAGE}")
@@ -37,6 +36,8 @@ def main(argv: list[str]) -> list[Path]:
     figures = FIGURES if which == "all" else (which,)
     if any(f not in FIGURES for f in figures):
         raise ConfigError(f"unknown figure {which!r}; usage: {USAGE}")
+    from deepcurrents.figures.paper import make_figure  # matplotlib and torch: once the arguments are valid
+
     out, runs = Path(opts.get("out", REPO / "docs" / "figures")), Path(opts.get("runs", REPO / "outputs" / "figures"))
     written = []
     for fig in figures:

@@ -31,6 +31,14 @@ LENGTH_METRICS = ("chamfer_target_to_recon", "chamfer_recon_to_target", "chamfer
 
 
 def fit_shape(argv: list[str]) -> dict:
+    from deepcurrents.checkpoint import check_checkpoint_file
+
+    args = parse_key_values(argv, KEYS, ("ckpt",), USAGE)
+    if ("index" in args) == ("mesh" in args):
+        raise ConfigError(f"give exactly one of index= and mesh=; usage: {USAGE}")
+    if "units" in args and "mesh" not in args:
+        raise ConfigError("units= applies to a mesh file (mesh=...), not to a prepared mesh")
+    ckpt = check_checkpoint_file(args["ckpt"])  # before the imports of torch and the fitting
     import hydra
     import trimesh
 
@@ -40,12 +48,6 @@ def fit_shape(argv: list[str]) -> dict:
     from deepcurrents.user_mesh import prepare_user_mesh
     from deepcurrents.utils.atomic import export_mesh_atomic, write_metrics_json
 
-    args = parse_key_values(argv, KEYS, ("ckpt",), USAGE)
-    if ("index" in args) == ("mesh" in args):
-        raise ConfigError(f"give exactly one of index= and mesh=; usage: {USAGE}")
-    if "units" in args and "mesh" not in args:
-        raise ConfigError("units= applies to a mesh file (mesh=...), not to a prepared mesh")
-    ckpt = Path(args["ckpt"])
     field, cfg = load_shape_space(ckpt, args.get("category"))
     over = {"fit_init": args["init"]} if "init" in args else {}
     dm = hydra.utils.instantiate(cfg.data, heldout_shapes=[], eval_shapes=[0], num_workers=0, **over)

@@ -33,6 +33,10 @@ def parse(argv: list[str]) -> dict:
 
 
 def interpolate(argv: list[str]) -> dict:
+    from deepcurrents.checkpoint import check_checkpoint_file
+
+    args = parse(argv)
+    ckpt = check_checkpoint_file(args["ckpt"])  # before the imports of torch and the renderer
     import numpy as np
 
     from deepcurrents.checkpoint import load_shape_space
@@ -46,8 +50,6 @@ def interpolate(argv: list[str]) -> dict:
     )
     from deepcurrents.shape_space_measures import DEFAULT_SHARPNESS_SAMPLES
 
-    args = parse(argv)
-    ckpt = Path(args["ckpt"])
     field, cfg = load_shape_space(ckpt, args.get("category"))
     a, b, steps = args.get("a", 0), args.get("b", 1), args.get("steps", DEFAULT_STEPS)
     resolution, which = args.get("resolution", DEFAULT_RESOLUTION), args.get("loop", 0)

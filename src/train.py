@@ -9,7 +9,7 @@ import hydra
 from omegaconf import DictConfig
 
 from deepcurrents.cli import canonical_overrides, precheck_overrides, run_reporting_errors
-from deepcurrents.training import train_for_sweep, validate_run_config
+from deepcurrents.validation import validate_run_config
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "conf"
 # What a bare `python src/train.py` runs: the few-minute disk of `make demo-disk`, not the 10⁵-step default.
@@ -30,6 +30,8 @@ def with_default_run(argv: list[str]) -> list[str]:
 @hydra.main(version_base="1.3", config_path="../conf", config_name="train")
 def main(cfg: DictConfig):
     """Train; return `optimized_metric` of the final metrics (what a sweeper such as Optuna minimises)."""
+    from deepcurrents.training import train_for_sweep  # torch and Lightning: only once the config has passed
+
     return run_reporting_errors(train_for_sweep, cfg)
 
 

@@ -28,10 +28,13 @@ USAGE = "python src/view.py ckpt=path/to/last.ckpt [port=8080] [host=127.0.0.1] 
 def view(argv: list[str]) -> None:
     import time
 
+    from deepcurrents.checkpoint import check_checkpoint_file
+
+    args = parse_key_values(argv, KEYS, ("ckpt",), USAGE)
+    check_checkpoint_file(args["ckpt"])  # before the imports of torch and the viewer
     from deepcurrents.viewer.app import DEFAULT_COARSE_RESOLUTION, DEFAULT_FINE_RESOLUTION, Viewer
     from deepcurrents.viewer.views import open_view
 
-    args = parse_key_values(argv, KEYS, ("ckpt",), USAGE)
     v = open_view(args["ckpt"])
     host, port = args.get("host", "127.0.0.1"), args.get("port", 8080)
     viewer = Viewer(v, host, port, args.get("coarse", DEFAULT_COARSE_RESOLUTION),

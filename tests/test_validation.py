@@ -194,7 +194,8 @@ def test_a_checkpoint_naming_a_foreign_class_is_refused(tmp_path, make_config):
 def test_a_warm_start_loads_the_network_only_and_refuses_what_does_not_fit(tmp_path, make_config):
     """init_from: the checkpoint's field weights, exactly, in a fresh module (another boundary is fine: a warm start
     is for another problem); a network of another shape, a missing file, or init_from with a resume: one error."""
-    from deepcurrents.training import build, validate_run_config, warm_start
+    from deepcurrents.training import build, warm_start
+    from deepcurrents.validation import validate_run_config
 
     ckpt, _ = _tiny_checkpoint(tmp_path, make_config)
     saved = torch.load(ckpt, weights_only=True)["state_dict"]

@@ -117,25 +117,10 @@ class TrainingClock(pl.Callback):
     """
 
     def __init__(self, out_dir: str, train_seconds: float | None = None, eval_at_seconds=(), mesh=None):
-        from deepcurrents.errors import ConfigError
         from deepcurrents.evaluation.settings import MeshSettings
+        from deepcurrents.validation import budget_seconds
 
-        def seconds(v, key: str, allowed: str) -> float:
-            try:
-                t = float(v)
-            except (TypeError, ValueError):
-                raise ConfigError(f"{key}={v!r}: must be {allowed}") from None
-            if not t > 0:
-                raise ConfigError(f"{key}={v!r}: must be {allowed}")
-            return t
-
-        if train_seconds is not None:
-            train_seconds = seconds(train_seconds, "budget.train_seconds", "a positive number of seconds or null")
-        if isinstance(eval_at_seconds, (str, int, float)):
-            raise ConfigError(f"budget.eval_at_seconds={eval_at_seconds!r}: must be a list of increasing positive seconds")
-        times = [seconds(t, "budget.eval_at_seconds", "increasing positive seconds") for t in (eval_at_seconds or ())]
-        if times != sorted(set(times)):
-            raise ConfigError(f"budget.eval_at_seconds={list(eval_at_seconds)}: must be increasing positive seconds")
+        train_seconds, times = budget_seconds(train_seconds, eval_at_seconds)
         self.out_dir = Path(out_dir)
         self.budget = None if train_seconds is None else float(train_seconds)
         self.eval_at = times

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import hydra
-import torch
 from omegaconf import OmegaConf
 
 from deepcurrents.errors import DeepCurrentsError
@@ -37,10 +35,9 @@ def _short(e: BaseException) -> str:
     return f"{type(e).__name__}: {line[:160]}" if line else type(e).__name__
 
 
-def load_checkpoint(path: str | Path) -> dict:
-    """torch.load with weights_only=True (a checkpoint from elsewhere cannot run code when loaded), checked to be
-    a deepcurrents checkpoint whose config names only the project's classes (after `upgraded_config`).
-    `CheckpointError` otherwise."""
+def check_checkpoint_file(path: str | Path) -> Path:
+    """The path of an existing file that starts like a torch checkpoint, else `CheckpointError` naming the problem:
+    the cheap part of `load_checkpoint`, which the scripts run before importing torch."""
     path = Path(path)
     if not str(path) or not path.is_file():
         raise CheckpointError(f"checkpoint {path} does not exist" if not path.is_dir()
@@ -50,6 +47,16 @@ def load_checkpoint(path: str | Path) -> dict:
     if magic != TORCH_ZIP_MAGIC:
         raise CheckpointError(f"{path}: not a loadable checkpoint (not a torch zip archive: another format, or "
                               "corrupt)")
+    return path
+
+
+def load_checkpoint(path: str | Path) -> dict:
+    """torch.load with weights_only=True (a checkpoint from elsewhere cannot run code when loaded), checked to be
+    a deepcurrents checkpoint whose config names only the project's classes (after `upgraded_config`).
+    `CheckpointError` otherwise."""
+    import torch
+
+    path = check_checkpoint_file(path)
     try:
         ckpt = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as e:  # noqa: BLE001 - every unreadable file becomes one clear error
@@ -122,6 +129,8 @@ def upgraded_config(node):
 
 def load_field(path: str | Path, device: str = "cpu"):
     """(field, config) from a checkpoint: the network is rebuilt from the saved config, then loaded."""
+    import hydra
+
     ckpt = load_checkpoint(path)
     cfg = OmegaConf.create(ckpt["config"])
     try:

@@ -23,7 +23,7 @@ from deepcurrents.errors import DeepCurrentsError
 from deepcurrents.geometry.biot_savart import biot_savart
 from deepcurrents.geometry.clip import clip_mesh
 from deepcurrents.geometry.polyline_distance import closest_point_on_segments
-from deepcurrents.utils.memory import require_memory
+from deepcurrents.utils.memory import estimate_grid_bytes, require_memory
 
 # The paper's pruning threshold δ on |ω| (§5.2).
 PAPER_PRUNE_DELTA = 5e-3
@@ -54,15 +54,6 @@ class ExtractedSurface:
     omega_norm: np.ndarray
     level_set_faces: int
     removed: trimesh.Trimesh | None = None
-
-
-# Marching cubes holds the float32 grid plus work arrays of about the same size (measured: ≈ 4 grids).
-_GRID_COPIES = 4
-
-
-def estimate_grid_bytes(resolution: int) -> int:
-    """Peak memory of meshing at a resolution: the float32 f grid and marching-cubes work arrays."""
-    return _GRID_COPIES * 4 * resolution**3
 
 
 @torch.no_grad()

@@ -17,7 +17,7 @@ from deepcurrents.systems.current_module import CurrentModule
 from deepcurrents.systems.safety import AtomicCheckpointIO
 from deepcurrents.utils.atomic import write_metrics_json, write_text_atomic
 from deepcurrents.utils.memory import points_per_training_step, require_memory, training_step_bytes
-from deepcurrents.validation import network_sizes, validate_config
+from deepcurrents.validation import network_sizes, validate_run_config
 
 log = logging.getLogger(__name__)
 
@@ -27,33 +27,6 @@ def _instantiate_dict(group: DictConfig | None) -> list:
     if not group:
         return []
     return [hydra.utils.instantiate(c) for c in group.values() if c is not None and "_target_" in c]
-
-
-def check_schedule_length(cfg: DictConfig) -> None:
-    """trainer.max_steps: a positive step count, or -1 (endless) only with a training-time budget that ends it."""
-    steps = cfg.trainer.get("max_steps")
-    budget = (cfg.get("budget") or {}).get("train_seconds")
-    if not isinstance(steps, int) or isinstance(steps, bool) or steps == 0 or steps < -1:
-        raise ConfigError(f"trainer.max_steps={steps!r}: must be a positive number of steps "
-                          "(or -1 with budget.train_seconds set)")
-    if steps == -1 and budget is None:
-        raise ConfigError("trainer.max_steps=-1 would train forever: give a step count, or end the run by time "
-                          "with budget.train_seconds=<seconds>")
-
-
-def validate_run_config(cfg: DictConfig) -> None:
-    """Every rule of `deepcurrents.validation` and the schedule's length: one line naming the first bad key."""
-    validate_config(cfg)
-    check_schedule_length(cfg)
-    init = cfg.get("init_from")
-    if init is not None and not (isinstance(init, str) and Path(init).is_file()):
-        raise ConfigError(f"init_from={init!r}: no such checkpoint file (give the path of a last.ckpt to start from)")
-    resolution = (cfg.get("mesh") or {}).get("resolution")
-    if resolution:  # the final extraction's grid, refused now rather than after training
-        from deepcurrents.meshing import estimate_grid_bytes
-
-        require_memory(estimate_grid_bytes(int(resolution)), f"meshing at mesh.resolution={resolution}",
-                       "lower mesh.resolution")
 
 
 def build(cfg: DictConfig):

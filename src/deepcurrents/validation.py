@@ -11,10 +11,13 @@ from __future__ import annotations
 
 import math
 import os
+from pathlib import Path
 
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
+from deepcurrents.choices import ACTIVATIONS, FIT_INITS, FRAMES
 from deepcurrents.errors import ConfigError
+from deepcurrents.utils.memory import estimate_grid_bytes, require_memory
 
 # A marching-cubes grid coarser than this resolves no surface of the method's scenes (U's width / 8 = 0.25).
 MIN_MESH_RESOLUTION = 8
@@ -147,18 +150,12 @@ def validate_config(cfg: DictConfig) -> None:
         _rule(f"loss_weights.{name}", w, _is_number(w) and w >= 0, "a non-negative finite number")
     present, activation = _select(cfg, "model.activation")
     if present:
-        from deepcurrents.models.mlp import ACTIVATIONS
-
         _rule("model.activation", activation, activation in ACTIVATIONS, f"one of {', '.join(ACTIVATIONS)}")
     present, frame = _select(cfg, "model.frame")
     if present:
-        from deepcurrents.models.loop_frame import FRAMES
-
         _rule("model.frame", frame, frame in FRAMES, f"one of {', '.join(FRAMES)}")
     present, init = _select(cfg, "data.fit_init")
     if present:
-        from deepcurrents.code_fitting import FIT_INITS
-
         _rule("data.fit_init", init, init in FIT_INITS, f"one of {', '.join(FIT_INITS)}")
     present, level = _select(cfg, "mesh.level")
     if present:
@@ -210,8 +207,6 @@ def parameter_count(cfg: DictConfig) -> int:
 
 def require_parameter_memory(cfg: DictConfig) -> None:
     """Refuse a network whose parameters, gradients and optimiser state cannot fit (model.width=30000 ...)."""
-    from deepcurrents.utils.memory import require_memory
-
     n = parameter_count(cfg)
     if n:
         require_memory(TRAINING_COPIES_PER_PARAMETER * 4 * n, f"a network of {n:.3g} parameters ({network_sizes(cfg)})",
@@ -226,3 +221,60 @@ def network_sizes(cfg: DictConfig) -> str:
     sizes += [f"model.encoding.{k}={enc[k]}" for k in ("num_frequencies", "levels", "features_per_level",
                                                        "log2_table_size") if enc.get(k) is not None]
     return ", ".join(sizes)
+
+
+def check_schedule_length(cfg: DictConfig) -> None:
+    """trainer.max_steps: a positive step count, or -1 (endless) only with a training-time budget that ends it."""
+    steps = cfg.trainer.get("max_steps")
+    budget = (cfg.get("budget") or {}).get("train_seconds")
+    if not isinstance(steps, int) or isinstance(steps, bool) or steps == 0 or steps < -1:
+        raise ConfigError(f"trainer.max_steps={steps!r}: must be a positive number of steps "
+                          "(or -1 with budget.train_seconds set)")
+    if steps == -1 and budget is None:
+        raise ConfigError("trainer.max_steps=-1 would train forever: give a step count, or end the run by time "
+                          "with budget.train_seconds=<seconds>")
+
+
+def budget_seconds(train_seconds, eval_at_seconds) -> tuple[float | None, list[float]]:
+    """budget.train_seconds (> 0, or None) and budget.eval_at_seconds (increasing, > 0) as numbers, else
+    `ConfigError` naming the key."""
+    def seconds(v, key: str, allowed: str) -> float:
+        t = _number_or_none(v)
+        if t is None or not t > 0:
+            raise ConfigError(f"{key}={v!r}: must be {allowed}")
+        return t
+
+    if train_seconds is not None:
+        train_seconds = seconds(train_seconds, "budget.train_seconds", "a positive number of seconds or null")
+    if isinstance(eval_at_seconds, (str, int, float)):
+        raise ConfigError(f"budget.eval_at_seconds={eval_at_seconds!r}: must be a list of increasing positive seconds")
+    times = [seconds(t, "budget.eval_at_seconds", "increasing positive seconds") for t in (eval_at_seconds or ())]
+    if times != sorted(set(times)):
+        raise ConfigError(f"budget.eval_at_seconds={list(eval_at_seconds)}: must be increasing positive seconds")
+    return train_seconds, times
+
+
+def _number_or_none(v) -> float | None:
+    """v as a float (a number or numeric text; bools are not numbers), else None."""
+    if isinstance(v, bool):
+        return None
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return None
+
+
+def validate_run_config(cfg: DictConfig) -> None:
+    """Every rule of `deepcurrents.validation`, the schedule's length and the time budget: one line naming the
+    first bad key."""
+    validate_config(cfg)
+    check_schedule_length(cfg)
+    budget = cfg.get("budget") or {}
+    budget_seconds(budget.get("train_seconds"), budget.get("eval_at_seconds"))
+    init = cfg.get("init_from")
+    if init is not None and not (isinstance(init, str) and Path(init).is_file()):
+        raise ConfigError(f"init_from={init!r}: no such checkpoint file (give the path of a last.ckpt to start from)")
+    resolution = (cfg.get("mesh") or {}).get("resolution")
+    if resolution:  # the final extraction's grid, refused now rather than after training
+        require_memory(estimate_grid_bytes(int(resolution)), f"meshing at mesh.resolution={resolution}",
+                       "lower mesh.resolution")

@@ -31,6 +31,7 @@ import pytorch_lightning as pl
 import torch
 from torch.utils.data import DataLoader
 
+from deepcurrents.choices import FIT_INITS
 from deepcurrents.data.augmentation import (
     DEFAULT_MAX_EXTENT,
     PAPER_LOOP_SCALE,
@@ -223,8 +224,6 @@ class ShapeSpaceData(pl.LightningDataModule):
         self.code_usage_pairs, self.interpolant_points = pairs, int(interpolant_points)
         self.interpolant_start_step = int(interpolant_start_step)
         self.sharpness_samples, self.sharpness_radius = int(sharpness_samples), float(sharpness_radius)
-        from deepcurrents.code_fitting import FIT_INITS  # here: code_fitting imports this module
-
         if fit_init not in FIT_INITS:
             raise ShapeSpaceDataError(f"data.fit_init={fit_init!r}: must be one of {', '.join(FIT_INITS)}")
         self.heldout_shapes, self.fit_steps, self.fit_lr, self.fit_init = heldout_shapes, fit_steps, fit_lr, fit_init

@@ -19,8 +19,6 @@ from __future__ import annotations
 
 import torch
 
-FRAMES = ("none", "loops")  # none: the paper's (world coordinates); loops: the loops' rigid frame
-
 
 def kabsch(points: torch.Tensor, template: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """The rigid motion taking `template` (n, 3) onto `points` (Bt, n, 3) in least squares, vertex by vertex.

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from torch import nn
 
-ACTIVATIONS = {"softplus": nn.Softplus, "relu": nn.ReLU, "silu": nn.SiLU, "tanh": nn.Tanh}
+from deepcurrents.choices import ACTIVATIONS as ACTIVATION_NAMES
+
+ACTIVATIONS = dict(zip(ACTIVATION_NAMES, (nn.Softplus, nn.ReLU, nn.SiLU, nn.Tanh), strict=True))
 
 # Paper network: 2048 → 256 → 256 → 256 → 256 → 1 with softplus; with the 3×1024 RFF matrix that is the
 # 725,249 weights quoted in §5.1.

@@ -32,6 +32,15 @@ def require_memory(nbytes: int, what: str, hint: str) -> None:
                                   f"{avail / 2**30:.1f} GiB is available ({MEMORY_HEADROOM:.0%} usable); {hint}")
 
 
+# Marching cubes holds the float32 grid plus work arrays of about the same size (measured: ≈ 4 grids).
+_GRID_COPIES = 4
+
+
+def estimate_grid_bytes(resolution: int) -> int:
+    """Peak memory of meshing at a resolution: the float32 f grid and marching-cubes work arrays."""
+    return _GRID_COPIES * 4 * resolution**3
+
+
 # fp32 values kept per network unit per point by one training step, from measured peaks (bench_results/README.md):
 # a current-loss point (f and ∇f, then the backward) 5.8 (explicit ∇f) and 10.9 (autograd) copies on §5.1, 3.5–5.5
 # on §5.3; a surface-loss evaluation is first order (f only), about a quarter of that.
