@@ -1,7 +1,7 @@
 """The names a config chooses among, apart from the modules that implement them: checking a config imports no torch.
 
-Each implementing module builds its table from these names (and a test holds the two together), so a name is
-written once.
+Each implementing module reads its names from here (the activation table zips them with its classes, strictly), so
+a name is written once.
 """
 
 # model.activation: the decoder's nonlinearity (`deepcurrents.models.mlp`).
