@@ -178,6 +178,24 @@ def test_float32_error_against_float64(method, min_dist, tol):
     assert float(rel.max()) < tol, float(rel.max())
 
 
+@pytest.mark.parametrize("dist", [1e-4, 3e-5])
+def test_float32_beside_a_segment_is_as_accurate_as_the_formula_as_written(dist):
+    """Beside a segment's middle r⁰ and r¹ point almost opposite ways and |r⁰||r¹| + r⁰·r¹ cancels; the fused form
+    must not lose more to that in fp32 than eq. 15 as written does (measured: both 2e-4 at 1e-4 from Γ, 7e-4 at
+    3e-5; the sum taken as it stands: 5e-3 and 6e-2)."""
+    seg = loops_to_segments(trefoil(100))
+    g = torch.Generator().manual_seed(2)
+    t = seg[:, 1] - seg[:, 0]
+    t = t / t.norm(dim=1, keepdim=True)
+    n = torch.randn(len(seg), 3, generator=g)
+    n = n - (n * t).sum(1, keepdim=True) * t
+    x = seg.mean(1) + dist * n / n.norm(dim=1, keepdim=True)  # off each segment's midpoint, across it
+    exact = biot_savart(x, seg, method="reference")
+    err = {m: float(((biot_savart(x.float(), seg.float(), method=m).double() - exact).norm(dim=1)
+                     / exact.norm(dim=1)).max()) for m in ("reference", "fused")}
+    assert err["fused"] < 1.5 * err["reference"], err
+
+
 def test_unknown_method_is_named():
     with pytest.raises(ValueError, match="unknown Biot–Savart method 'fast'"):
         biot_savart(torch.zeros(1, 3), loops_to_segments(circle(8)), method="fast")

@@ -111,6 +111,19 @@ def test_affine_loop_displacement_on_a_planar_mesh_is_carried_exactly():
                           atol=1e-14)
 
 
+def test_euler_angles_turn_about_x_then_y_then_z():
+    """R = R_z(γ) R_y(β) R_x(α), as documented: a quarter turn about x takes e_y to e_z, then one about y takes e_z
+    to e_x (composed the other way, e_y would end on e_z); each factor alone is the right-hand rotation."""
+    q = math.pi / 2
+    e = torch.eye(3, dtype=torch.float64)
+    assert torch.allclose(euler_rotation(torch.tensor([q, q, 0.0], dtype=torch.float64)) @ e[1], e[0], atol=1e-12)
+    assert torch.allclose(euler_rotation(torch.tensor([0.0, q, q], dtype=torch.float64)) @ e[2], e[1], atol=1e-12)
+    for axis, (src, dst) in enumerate(((1, 2), (2, 0), (0, 1))):
+        angles = torch.zeros(3, dtype=torch.float64)
+        angles[axis] = q
+        assert torch.allclose(euler_rotation(angles) @ e[src], e[dst], atol=1e-12), axis
+
+
 def test_identity_augmentation_and_domain_clamp():
     from data_prep.harmonic import harmonic_weights
 

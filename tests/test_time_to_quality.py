@@ -111,6 +111,13 @@ def test_near_surface_sampler_is_unbiased_for_the_uniform_expectation():
     # g = exp(-z²/(2s²)) on [-1, 1]³: E_U g = s √(2π) erf(1/(s√2)) / 2
     s = 0.02
     check(lambda p: torch.exp(-p[:, 2] ** 2 / (2 * s * s)), s * math.sqrt(2 * math.pi) * math.erf(1 / (s * math.sqrt(2))) / 2)
+    # the weights are the density ratio of U's uniform law to the mixture drawn: q = (1 − β) + β 1_M / |M| (in units
+    # of 1/|U|), so ŵ q = 1 exactly on both sides of M; and the mixture is what is drawn (its share in M, to 4 σ)
+    beta, share = 0.5, sampler.band_share
+    torch.testing.assert_close(w[inside] * ((1 - beta) + beta / share), torch.ones(int(inside.sum()), dtype=w.dtype))
+    torch.testing.assert_close(w[~inside] * (1 - beta), torch.ones(int((~inside).sum()), dtype=w.dtype))
+    p_in = beta + (1 - beta) * share
+    assert abs(float(inside.double().mean()) - p_in) <= 4 * math.sqrt(p_in * (1 - p_in) / len(x))
 
 
 @pytest.mark.parametrize("k", [0, 1, 2, 5])
@@ -265,20 +272,17 @@ def test_a_time_horizon_schedule_decays_to_its_end_at_the_budget(make_config, tm
     assert ckpt["global_step"] > 10  # and by many steps, none of which was a step horizon
 
 
-@pytest.mark.parametrize("value", ["0", "-5"])
-def test_the_clock_refuses_a_bad_budget_with_one_line(tmp_path, value):
-    import subprocess
-    import sys
+@pytest.mark.parametrize("override,key", [("budget.train_seconds=0", "budget.train_seconds"),
+                                          ("budget.train_seconds=-5", "budget.train_seconds"),
+                                          ("budget.train_seconds=abc", "budget.train_seconds"),
+                                          ("budget.eval_at_seconds=[1,x]", "budget.eval_at_seconds"),
+                                          ("budget.eval_at_seconds=[5,2]", "budget.eval_at_seconds")])
+def test_the_clock_refuses_a_bad_budget_with_one_line(tmp_path, override, key):
+    from conftest import run_script_in_process
 
-    from test_reconstruction import REPO
-
-    for override, key in ((f"budget.train_seconds={value}", "budget.train_seconds"),
-                          ("budget.train_seconds=abc", "budget.train_seconds"),
-                          ("budget.eval_at_seconds=[1,x]", "budget.eval_at_seconds"),
-                          ("budget.eval_at_seconds=[5,2]", "budget.eval_at_seconds")):
-        proc = subprocess.run([sys.executable, str(REPO / "src" / "train.py"), override, "logger=none",
-                               f"hydra.run.dir={tmp_path}"], capture_output=True, text=True, cwd=REPO, check=False)
-        assert proc.returncode == 2 and key in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+    r = run_script_in_process("train.py", override, "logger=none", f"hydra.run.dir={tmp_path / 'run'}")
+    assert r.returncode == 2 and key in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "run").exists(), r.stderr
 
 
 def test_benchmark_configurations_compose_and_the_plot_draws(tmp_path, make_config):
@@ -311,7 +315,7 @@ def test_benchmark_configurations_compose_and_the_plot_draws(tmp_path, make_conf
 @pytest.mark.parametrize("steps,budget,ok", [(0, None, False), (-3, None, False), (-1, None, False), (-1, 10, True),
                                              (5, None, True)])
 def test_max_steps_must_end_the_run(make_config, steps, budget, ok):
-    from deepcurrents.training import check_schedule_length
+    from deepcurrents.validation import check_schedule_length
 
     cfg = make_config([f"trainer.max_steps={steps}"] + ([f"budget.train_seconds={budget}"] if budget else []))
     if ok:

@@ -182,6 +182,11 @@ def test_a_checkpoint_naming_a_foreign_class_is_refused(tmp_path, make_config):
     torch.save(state, evil)
     with pytest.raises(CheckpointError, match="names 'os.system', not a class of this project"):
         load_field(evil)
+    # reached through a project module that imports os: still os.system, still refused
+    state["config"]["model"]["_target_"] = "deepcurrents.utils.atomic.os.system"
+    torch.save(state, evil)
+    with pytest.raises(CheckpointError, match="names 'deepcurrents.utils.atomic.os.system', not a class of this"):
+        load_field(evil)
     state["config"]["model"]["_target_"] = "deepcurrents.models.field.build_field"
     state["config"]["model"]["width"] = 7  # weights of another shape than the config says
     torch.save(state, evil)
