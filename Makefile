@@ -1,16 +1,21 @@
 # deepcurrents: common tasks. `make help` lists them.
 PY ?= python
-# CPU build of torch from this machine's local disk; GPU users install their CUDA torch first and
-# run `make install TORCH_SPEC=` to keep it.
+# The torch installed where none is yet: the CPU build (from this machine's local disk). GPU users install their CUDA
+# torch first; an importable torch is never replaced (TORCH_SPEC= also installs none).
 TORCH_SPEC ?= torch==2.13.0
+# pytest workers of `make test` (pytest-xdist): one per core of a 2-core machine; a module whose fixtures train
+# (marked xdist_group) runs whole on one worker.
+TEST_WORKERS ?= 2
 
-.PHONY: help install install-data install-browser prep prep-body demo demo-disk train view test test-full bench figures lint clean
+.PHONY: help install install-data install-browser prep prep-body demo demo-disk train view test test-full mutants bench figures lint clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-12s %s\n", $$1, $$2}'
 
-install:  ## install torch (CPU build), the package and the test tools
-	$(PY) -m pip install -q $(TORCH_SPEC)
+install:  ## install torch (CPU build) unless one is installed, the package and the test tools
+	@$(PY) -c "import torch" 2>/dev/null || { test -n "$(strip $(TORCH_SPEC))" || { echo "make install: no torch \
+	is installed and TORCH_SPEC is empty: install your torch build first"; exit 2; }; \
+	$(PY) -m pip install -q $(TORCH_SPEC); }
 	$(PY) -m pip install -q -e ".[dev]"
 
 install-data: install  ## also install the default dataset source (anny)
@@ -51,13 +56,19 @@ view: install  ## the browser viewer of a checkpoint: make view CKPT=outputs/...
 	$(PY) -m pip install -q -e ".[viewer]"
 	$(PY) src/view.py ckpt=$(CKPT) $(ARGS)
 
-test: install-data install-browser  ## the test suite (CPU, a few minutes); prepares the default data first (no-op if done)
-	$(PY) -m data_prep
-	$(PY) -m pytest -q -m "not slow"
+test: install-data install-browser  ## the test suite (CPU, ~8 min on 2 cores); prepares the default data first (no-op if done)
+	@start=$$(date +%s); $(PY) -m data_prep && \
+	$(PY) -m pytest -q -m "not slow" -n $(TEST_WORKERS) --dist loadgroup; rc=$$?; \
+	echo "make test: $$(( $$(date +%s) - start )) s"; exit $$rc
 
 test-full: install-data install-browser  ## every test, slow ones included
+	@start=$$(date +%s); $(PY) -m data_prep && \
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadgroup; rc=$$?; \
+	echo "make test-full: $$(( $$(date +%s) - start )) s"; exit $$rc
+
+mutants: install-data  ## seeded bugs against the suite: which it kills (tests/mutation; ARGS="--quick", "--only ID,...")
 	$(PY) -m data_prep
-	$(PY) -m pytest -q
+	$(PY) tests/mutation/run.py $(ARGS)
 
 bench: install  ## benchmarks; results in bench_results/*.json and a table on stdout
 	$(PY) src/bench.py

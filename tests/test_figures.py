@@ -124,20 +124,28 @@ def test_figure_command_explains_bad_arguments(args, expect, tmp_path):
     assert r.returncode == 2 and expect in r.stderr and "Traceback" not in r.stderr, r.stderr
 
 
-def test_every_figure_command_runs_end_to_end_at_the_tiny_preset(tmp_path):
-    """`make figures` in miniature: each figure trains its runs (3 steps, tiny networks), evaluates and draws."""
+# What each figure's tiny run leaves besides its picture (`make figures` in miniature).
+FIGURE_RUN_FILES = {"fig1": ["planar_semicircle/surface/field.npz"], "fig3": ["minimal_trefoil/surface/mesh.ply"],
+                    "fig4": ["recon_hand/surface/mesh.ply"], "fig5": ["shape_space_hands/interpolation/grid.png"],
+                    "fig6": ["ablation_full/metrics.json", "ablation_no_rff/metrics.json"]}
+
+
+@pytest.mark.parametrize("fig", sorted(FIGURE_RUN_FILES))
+def test_every_figure_command_runs_end_to_end_at_the_tiny_preset(tmp_path, fig):
+    """Each figure trains its runs (3 steps, tiny networks), evaluates and draws; one test per figure, so that the
+    test workers share them (`python src/figures.py all` runs the same commands one after another)."""
     if not (ROOT / "data" / "prepared" / "hands" / "manifest.json").is_file():
         pytest.skip("data/prepared/hands missing: run `python -m data_prep` (make prep)")
-    r = subprocess.run([sys.executable, str(ROOT / "src" / "figures.py"), "all", "preset=tiny", "threads=1",
+    r = subprocess.run([sys.executable, str(ROOT / "src" / "figures.py"), fig, "preset=tiny", "threads=1",
                         f"out={tmp_path / 'out'}", f"runs={tmp_path / 'runs'}"], capture_output=True, text=True,
                        cwd=ROOT, timeout=900, check=False)
     assert r.returncode == 0, r.stderr[-4000:]
-    for fig in ("fig1", "fig3", "fig4", "fig5", "fig6"):
-        assert (tmp_path / "out" / f"{fig}.png").stat().st_size > 20_000, fig
+    assert (tmp_path / "out" / f"{fig}.png").stat().st_size > 20_000, fig
     runs = tmp_path / "runs" / "tiny"
-    assert (runs / "planar_semicircle" / "surface" / "field.npz").is_file()
-    assert (runs / "shape_space_hands" / "interpolation" / "grid.png").is_file()
-    assert sorted(p.name for p in runs.glob("ablation_*")) == ["ablation_full", "ablation_no_rff"]
+    for rel in FIGURE_RUN_FILES[fig]:
+        assert (runs / rel).is_file(), rel
+    if fig == "fig6":
+        assert sorted(p.name for p in runs.glob("ablation_*")) == ["ablation_full", "ablation_no_rff"]
 
 
 def test_group_table_gives_mean_std_min_max_per_value_and_counts_failed_runs(tmp_path):

@@ -7,7 +7,8 @@ paper's RFF network (`model=paper`). Measured on an AMD EPYC: the grid meshes th
 mean distance 0.0052, mass-derived area 1.28·π/4, axial flux −0.83…−0.94 (units of 4π·scale); the paper's network to
 +0.013 %, 0.0048, 1.38·π/4, −0.82…−0.92. The bounds below hold the mesh to 2 % and 0.01 and the current to a mass
 area below 1.45·π/4 and a flux in (−1.05, −0.75); each is checked to *fail* for a zero network, a flipped α, a
-missing α and α scaled by 2, by 1/2 and by 10, for both networks.
+missing α and α scaled by 2, by 1/2 and by 10, for both networks. `make test` trains the grid (seconds); the paper's
+network (minutes of fp32 steps) runs in `make test-full`.
 """
 
 import math
@@ -23,11 +24,15 @@ from deepcurrents.geometry.biot_savart import biot_savart
 from deepcurrents.geometry.curves import Boundary
 from deepcurrents.training import train
 
+# one worker runs this module: its module-scoped fixtures train once (pytest-xdist --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("minimal_disk")
+
 DISK_AREA = math.pi / 4
 STEPS = 600
 # The fast preset's schedule; fp32 forced so that machines with AMX train the same numbers. The two networks are
-# the preset's and §5.1's (`model=tiny` reaches only +62..98 % area error in 1000 steps: measured).
-NETWORKS = ("grid_coarse", "paper")
+# the preset's and §5.1's (`model=tiny` reaches only +62..98 % area error in 1000 steps: measured); the paper's
+# takes ten times the grid's seconds, so it is a slow test.
+NETWORKS = ("grid_coarse", pytest.param("paper", marks=pytest.mark.slow))
 CI_OVERRIDES = ["exp=minimal_fast", "model.precision=fp32", "boundary=circle", f"trainer.max_steps={STEPS}",
                 "mesh.resolution=64"]
 

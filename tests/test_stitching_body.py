@@ -10,6 +10,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import assert_refused_in_one_line
+
+# one worker runs this module: its module-scoped fixtures train once (pytest-xdist --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("stitching_body")
 
 ROOT = Path(__file__).resolve().parents[1]
 # A body's parts and the seams that join them: neck, 2 shoulders, 2 elbows, 2 wrists, 2 hips, 2 knees, 2 ankles.
@@ -149,10 +153,7 @@ def test_assemble_and_edit_body_scripts_refuse_bad_arguments_in_one_line(body_ro
         (["src/edit_body.py", f"runs={tmp_path / 'runs'}", "seam=forearms_R-hands_R", "t=0.5"], "give towards="),
         (["src/edit_body.py", f"runs={tmp_path / 'runs'}", "seam=forearms_R-hands_R", "towards=0"], "bodies 0..1"),
     ]
-    for argv, expected in cases:
-        done = subprocess.run([sys.executable, *argv], cwd=ROOT, capture_output=True, text=True, timeout=300, check=False)
-        assert done.returncode != 0 and expected in done.stderr, (argv, done.stderr[-800:])
-        assert "Traceback" not in done.stderr and len(done.stderr.strip().splitlines()) == 1, (argv, done.stderr)
+    assert_refused_in_one_line(cases)
     assert not (tmp_path / "runs" / "edit_forearms_R-hands_R").exists()  # nothing written by a refused edit
 
 
@@ -260,8 +261,5 @@ def test_the_stitched_space_scripts_refuse_bad_arguments_in_one_line(tiny_spaces
         (["src/blend_bodies.py", sp, "resolution=-3"], "resolution"),
         (["src/blend_bodies.py", sp, f"out={tmp_path / 'taken'}"], "not empty"),
     ]
-    for argv, expected in cases:
-        done = subprocess.run([sys.executable, *argv], cwd=ROOT, capture_output=True, text=True, timeout=300, check=False)
-        assert done.returncode != 0 and expected in done.stderr, (argv, done.stderr[-800:])
-        assert "Traceback" not in done.stderr and len(done.stderr.strip().splitlines()) == 1, (argv, done.stderr)
+    assert_refused_in_one_line(cases)
     assert (tmp_path / "taken" / "x").read_text() == "keep me"

@@ -15,6 +15,9 @@ from deepcurrents.viewer.browser import ViewerProcess, chromium_path, open_page,
 
 # A drawn page: the share of the canvas's pixels that differ from its background, at least.
 MIN_DRAWN_SHARE = 0.01
+# Milliseconds playwright may wait for the canvas to hold still before its screenshot: the page draws in software
+# GL, and beside another test worker on a 2-core machine its frames come seconds apart.
+SCREENSHOT_WAIT_MS = 120_000
 
 
 def browser_or_skip():
@@ -55,7 +58,7 @@ def test_viewer_in_headless_chromium(tiny_shape_space_ckpt, tmp_path):
         try:
             page.get_by_text(f"mesh #{first['count']} ").first.wait_for(timeout=60_000)
             page.wait_for_timeout(1500)  # a few frames
-            share, std = drawn_share(page.locator("canvas").first.screenshot())
+            share, std = drawn_share(page.locator("canvas").first.screenshot(timeout=SCREENSHOT_WAIT_MS))
             page.screenshot(path=str(tmp_path / "viewer.png"))
             assert share > MIN_DRAWN_SHARE and std > 1.0, f"blank canvas: {share:.4f} drawn, std {std:.2f}"
 
