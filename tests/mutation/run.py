@@ -5,6 +5,7 @@
     python tests/mutation/run.py --quick              # only each mutant's `first` test files (an upper bound on
                                                       # survivors; a kill here is a kill by the suite)
     python tests/mutation/run.py --baseline bench_results/mutants_before.json   # fail if one killed there survives
+    python tests/mutation/run.py --only alpha-sign --tests tests/test_minimal_disk.py   # does this file kill it?
 
 The tree (tracked and untracked files git does not ignore) is copied to a temporary folder with `data/` linked
 in, each mutant is applied there alone, and pytest runs its `first` files, then the rest of the suite, stopping at
@@ -88,11 +89,13 @@ def pytest_in(tree: Path, args: list[str]) -> tuple[int, str]:
         return -1, ""
 
 
-def run_one(tree: Path, m: Mutant, quick: bool) -> dict:
+def run_one(tree: Path, m: Mutant, quick: bool, tests: list[str] | None = None) -> dict:
+    """One mutant's verdict: its first files then the suite (`quick`: its first files alone; `tests`: these)."""
     original = apply(tree, m)
+    first = tests or list(m.first)
     t0 = time.perf_counter()
     try:
-        rc, out = pytest_in(tree, [*m.first, "-m", "not slow"] if quick else [*m.first, *SUITE])
+        rc, out = pytest_in(tree, [*first, "-m", "not slow"] if quick or tests else [*first, *SUITE])
     finally:
         (tree / m.path).write_text(original)
     seconds = time.perf_counter() - t0
@@ -100,7 +103,7 @@ def run_one(tree: Path, m: Mutant, quick: bool) -> dict:
     if rc not in (0, 1, -1):
         verdict = f"killed (pytest exit {rc})"
     return {"id": m.id, "what": m.what, "path": m.path, "verdict": verdict, "by": first_failure(out),
-            "seconds": round(seconds, 1), "tests": "first files" if quick else "suite"}
+            "seconds": round(seconds, 1), "tests": " ".join(tests) if tests else "first files" if quick else "suite"}
 
 
 def table(results: list[dict], baseline: dict[str, dict] | None) -> str:
@@ -120,6 +123,8 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--only", default="", help="comma-separated mutant ids (default: all)")
     p.add_argument("--quick", action="store_true", help="run only each mutant's first test files")
+    p.add_argument("--tests", default="", help="run these test paths or node ids (comma-separated) instead of each "
+                   "mutant's first files and the suite, e.g. to ask which mutants one test kills")
     p.add_argument("--out", default=str(ROOT / "bench_results" / "mutants.json"))
     p.add_argument("--tree", default=str(ROOT), help="the work tree whose source and tests are mutated (a clone)")
     p.add_argument("--baseline", default="", help="an earlier results file: fail if a mutant it killed survives")
@@ -140,18 +145,28 @@ def main(argv=None) -> int:
         except (OSError, ValueError, KeyError) as e:
             print(f"--baseline {a.baseline}: not a mutants results file ({e})", file=sys.stderr)
             return 2
+    if not (Path(a.tree) / ".git").exists():
+        print(f"--tree {a.tree}: not a git work tree (give the root of a clone)", file=sys.stderr)
+        return 2
+    missing = [m.id for m in chosen if (Path(a.tree) / m.path).is_file()
+               and (Path(a.tree) / m.path).read_text().count(m.old) != 1]
+    if missing:
+        print(f"--tree {a.tree}: the snippets of {', '.join(missing)} do not occur exactly once there "
+              "(update tests/mutation/catalogue.py to the code)", file=sys.stderr)
+        return 2
     results = []
     with tempfile.TemporaryDirectory(prefix="mutants-") as tmp:
         tree = Path(tmp)
         copy_tree(Path(a.tree), tree)
-        first = sorted({f for m in chosen for f in m.first})
+        tests = [t for t in a.tests.split(",") if t] or None
+        first = tests or sorted({f for m in chosen for f in m.first})
         rc, out = pytest_in(tree, [*first, "-m", "not slow"])  # the control: unmutated, these files pass
         if rc != 0:
             print(f"the unmutated tests fail ({first_failure(out)}): fix them before measuring mutants",
                   file=sys.stderr)
             return 2
         for m in chosen:
-            r = run_one(tree, m, a.quick)
+            r = run_one(tree, m, a.quick, tests)
             print(f"{m.id}: {r['verdict']} {r['by'] or ''} ({r['seconds']} s)", flush=True)
             results.append(r)
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=a.tree, capture_output=True, check=False,
