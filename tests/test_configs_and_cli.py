@@ -119,6 +119,30 @@ def test_the_progress_bar_counts_steps_and_is_dropped_when_bars_are_off(tmp_path
     assert trainer.progress_bar_callback is None
 
 
+def test_a_budgeted_run_counts_its_bar_in_training_seconds_with_the_step_beside(tmp_path, capsys):
+    from types import SimpleNamespace
+
+    from conftest import compose_config
+
+    from deepcurrents.callbacks import budget_progress
+    from deepcurrents.training import train
+
+    clock = SimpleNamespace(budget=10.0, training_seconds_so_far=lambda: 1.0)
+    # the clock's seconds, or the steps' share of max_steps in seconds of the budget where that is further along
+    assert budget_progress(clock, SimpleNamespace(max_steps=100, global_step=50)) == 5.0
+    assert budget_progress(clock, SimpleNamespace(max_steps=100, global_step=5)) == 1.0
+    assert budget_progress(clock, SimpleNamespace(max_steps=-1, global_step=10**6)) == 1.0
+    cfg = compose_config(["model=tiny", "trainer.max_steps=-1", "budget.train_seconds=2", "data.points_per_step=64",
+                          "mesh.resolution=16", "mesh.mass_samples=0", "trainer.enable_progress_bar=true",
+                          "callbacks.progress_bar.refresh_rate=1"], tmp_path / "bar")
+    train(cfg)
+    shown = capsys.readouterr()
+    text = shown.out + shown.err
+    assert "train seconds (max -1 or 2 s of training, whichever first)" in text, text[-500:]
+    last = text.replace("\r", "\n").strip().splitlines()[-1]
+    assert "2.0/2 [" in last and "step=" in last, last  # the bar ends full, at the budget, naming the step
+
+
 def test_a_bare_run_is_the_short_demo_and_says_how_to_run_the_papers(make_config, capsys):
     import importlib.util
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import math
 from pathlib import Path
 
 import pytorch_lightning as pl
@@ -44,13 +45,62 @@ def log_media(loggers, folder: Path, step: int, prefix: str = "surface") -> int:
 
 class StepProgressBar(pl.callbacks.TQDMProgressBar):
     """Lightning's tqdm bar, labelled by steps: every run here is one endless epoch bounded by
-    `trainer.max_steps` (the samplers draw fresh points each step), so "Epoch 0/-2" said nothing."""
+    `trainer.max_steps` (the samplers draw fresh points each step), so "Epoch 0/-2" said nothing.
+
+    With a time budget (`budget.train_seconds`) the bar counts training seconds towards it instead, so that its
+    remaining time is the budget's; the step stands beside it. Where `max_steps` would end the run first, the bar
+    runs at whichever of the two is further along."""
+
+    @staticmethod
+    def _budget_clock(trainer):
+        return next((cb for cb in trainer.callbacks if isinstance(cb, TrainingClock) and cb.budget), None)
 
     def on_train_epoch_start(self, trainer, *args) -> None:
         super().on_train_epoch_start(trainer, *args)
-        budget = next((cb.budget for cb in trainer.callbacks if isinstance(cb, TrainingClock) and cb.budget), None)
-        limit = f"max {trainer.max_steps}" + ("" if budget is None else f" or {budget:g} s of training, whichever first")
-        self.train_progress_bar.set_description(f"train steps ({limit})")
+        clock = self._budget_clock(trainer)
+        limit = f"max {trainer.max_steps}" + ("" if clock is None else
+                                               f" or {clock.budget:g} s of training, whichever first")
+        bar = self.train_progress_bar
+        if clock is not None:
+            bar.set_description(f"train seconds ({limit})")
+            bar.total, bar.unit = math.ceil(clock.budget), "s"
+            bar.initial = bar.n = self._seconds(clock, trainer)
+            bar.refresh()
+        else:
+            bar.set_description(f"train steps ({limit})")
+
+    def on_train_batch_end(self, trainer, pl_module, outputs, batch, batch_idx: int) -> None:
+        clock = self._budget_clock(trainer)
+        bar = self.train_progress_bar
+        if clock is None or bar is None:
+            return super().on_train_batch_end(trainer, pl_module, outputs, batch, batch_idx)
+        if self._should_update(batch_idx + 1, None):
+            bar.n = self._seconds(clock, trainer)
+            bar.set_postfix({"step": trainer.global_step, **self.get_metrics(trainer, pl_module)})
+
+    def on_train_epoch_end(self, trainer, pl_module) -> None:
+        clock = self._budget_clock(trainer)
+        if clock is not None and self.train_progress_bar is not None and not self.train_progress_bar.disable:
+            self.train_progress_bar.n = self._seconds(clock, trainer)  # the last steps' seconds, the step beside
+            self.train_progress_bar.set_postfix({"step": trainer.global_step, **self.get_metrics(trainer, pl_module)})
+            if self._leave:
+                self.train_progress_bar.close()
+            return
+        super().on_train_epoch_end(trainer, pl_module)
+
+    @staticmethod
+    def _seconds(clock, trainer) -> float:
+        """The bar's position: training seconds (to 0.1 s) towards the budget, never past it."""
+        return min(float(math.ceil(clock.budget)), round(budget_progress(clock, trainer), 1))
+
+
+def budget_progress(clock: TrainingClock, trainer) -> float:
+    """A budgeted run's progress in training seconds: its clock's, or the steps' share of `max_steps` in seconds
+    of the budget where that is further along (the run ends at whichever comes first)."""
+    seconds = clock.training_seconds_so_far()
+    if trainer.max_steps and trainer.max_steps > 0:
+        seconds = max(seconds, clock.budget * trainer.global_step / trainer.max_steps)
+    return seconds
 
 
 class SurfaceExport(pl.Callback):
