@@ -110,11 +110,14 @@ def table(results: list[dict], baseline: dict[str, dict] | None) -> str:
     head = "| mutant | what | verdict | killed by | s |" + (" before |" if baseline else "")
     rule = "|---|---|---|---|---:|" + ("---|" if baseline else "")
     rows = [head, rule]
+    def cell(text) -> str:  # a Markdown cell: pipes (|ω| in a description) escaped
+        return str(text or "").replace("|", "\\|")
+
     for r in results:
-        row = f"| {r['id']} | {r['what']} | {r['verdict']} | {r['by'] or ''} | {r['seconds']} |"
+        row = f"| {r['id']} | {cell(r['what'])} | {r['verdict']} | {cell(r['by'])} | {r['seconds']} |"
         if baseline:
             b = baseline.get(r["id"])
-            row += f" {b['verdict'] + ' by ' + str(b['by']) if b else 'not run'} |"
+            row += f" {cell(b['verdict'] + (' by ' + b['by'] if b['by'] else '')) if b else 'not run'} |"
         rows.append(row)
     return "\n".join(rows)
 
