@@ -27,6 +27,14 @@ def pytest_configure(config):
 
         torch.set_num_threads(1)
 
+
+def pytest_collection_modifyitems(config, items):
+    """Under pytest-xdist the `long` tests go first (in their order, a module's together): the workers take the
+    longest units first and end together, instead of one finishing a long test while the other waits."""
+    if not os.environ.get("PYTEST_XDIST_WORKER"):  # the workers' order is the one the scheduler deals out
+        return
+    items.sort(key=lambda item: item.get_closest_marker("long") is None)  # stable: False (long) first
+
 # Overrides that make any run fit a CPU test: no wandb, quick meshing, few mass samples.
 CPU_TEST_OVERRIDES = ["logger=none", "trainer.accelerator=cpu", "trainer.enable_progress_bar=false",
                       "mesh.resolution=48", "mesh.mass_samples=16384"]

@@ -30,8 +30,9 @@ import pytest
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
-# one worker runs this module: its module-scoped fixtures train once (pytest-xdist --dist loadgroup)
-pytestmark = pytest.mark.xdist_group("cli_properties")
+# one worker runs this module: its module-scoped fixtures train once (pytest-xdist --dist loadgroup);
+# a long unit, started first
+pytestmark = [pytest.mark.xdist_group("cli_properties"), pytest.mark.long]
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))

@@ -81,6 +81,7 @@ def test_a_polyline_file_trains_like_the_named_curve(make_config, tmp_path):
     assert torch.allclose(from_file.boundary.segments(), named.boundary.segments(), atol=1e-7)
 
 
+@pytest.mark.long
 def test_default_wandb_logger_runs_offline(tmp_path):
     r = _run(*TINY, "logger=wandb", f"hydra.run.dir={tmp_path}", "trainer.enable_progress_bar=false")
     assert r.returncode == 0, r.stderr[-3000:]
@@ -92,6 +93,7 @@ def test_default_wandb_logger_runs_offline(tmp_path):
     assert list(media.rglob("*.glb")), sorted(p.name for p in runs[0].rglob("*"))
 
 
+@pytest.mark.long
 def test_a_failing_job_in_a_multirun_leaves_the_other_jobs_and_their_results(tmp_path):
     r = _run("-m", "boundary.name=trefoyl,circle", *TINY, "logger=none", "trainer.enable_progress_bar=false",
              f"hydra.sweep.dir={tmp_path}")

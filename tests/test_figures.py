@@ -130,6 +130,7 @@ FIGURE_RUN_FILES = {"fig1": ["planar_semicircle/surface/field.npz"], "fig3": ["m
                     "fig6": ["ablation_full/metrics.json", "ablation_no_rff/metrics.json"]}
 
 
+@pytest.mark.long
 @pytest.mark.parametrize("fig", sorted(FIGURE_RUN_FILES))
 def test_every_figure_command_runs_end_to_end_at_the_tiny_preset(tmp_path, fig):
     """Each figure trains its runs (3 steps, tiny networks), evaluates and draws; one test per figure, so that the

@@ -24,8 +24,9 @@ from deepcurrents.geometry.biot_savart import biot_savart
 from deepcurrents.geometry.curves import Boundary
 from deepcurrents.training import train
 
-# one worker runs this module: its module-scoped fixtures train once (pytest-xdist --dist loadgroup)
-pytestmark = pytest.mark.xdist_group("minimal_disk")
+# one worker runs this module: its module-scoped fixtures train once (pytest-xdist --dist loadgroup);
+# a long unit, started first
+pytestmark = [pytest.mark.xdist_group("minimal_disk"), pytest.mark.long]
 
 DISK_AREA = math.pi / 4
 STEPS = 600

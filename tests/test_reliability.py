@@ -61,6 +61,7 @@ def _train_cmd(out, steps, *extra):
             f"hydra.run.dir={out}", *extra]
 
 
+@pytest.mark.long
 def test_sigkill_mid_training_then_resume_in_the_same_folder(tmp_path):
     steps = 200
     subprocess.run(_train_cmd(tmp_path / "full", steps), check=True, capture_output=True, cwd=ROOT, timeout=600)

@@ -298,6 +298,7 @@ def test_presets_on_the_shared_recipe_change_only_what_they_write(exp, tmp_path)
     assert changed == RECIPE_OVERRIDES[exp]
     assert recipe["model.hidden_layers"] == 3 and recipe["task_name"] == "shape_space_fast"
 
+@pytest.mark.long
 def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread, monkeypatch):
     prepared_or_skip()
     from conftest import compose_config
@@ -461,6 +462,7 @@ class ParamProbe(pl.Callback):
                     "first": self.first}, self.out / f"rank{trainer.global_rank}.pt")
 
 
+@pytest.mark.long
 def test_ddp_two_cpu_processes_keep_codes_and_weights_in_sync(tmp_path):
     prepared_or_skip()
     from conftest import compose_config

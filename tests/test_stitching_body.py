@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 from conftest import assert_refused_in_one_line
 
-# one worker runs this module: its module-scoped fixtures train once (pytest-xdist --dist loadgroup)
-pytestmark = pytest.mark.xdist_group("stitching_body")
+# one worker runs this module: its module-scoped fixtures train once (pytest-xdist --dist loadgroup);
+# a long unit, started first
+pytestmark = [pytest.mark.xdist_group("stitching_body"), pytest.mark.long]
 
 ROOT = Path(__file__).resolve().parents[1]
 # A body's parts and the seams that join them: neck, 2 shoulders, 2 elbows, 2 wrists, 2 hips, 2 knees, 2 ankles.

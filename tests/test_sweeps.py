@@ -38,6 +38,7 @@ def _rows(csv_path):
         return list(csv.DictReader(fh))
 
 
+@pytest.mark.long
 def test_optuna_search_runs_two_trials_and_reports_the_best(tmp_path):
     _prepared_or_skip("hands")
     r = _sweep("optuna_recon", *RECON_TINY, "hydra.sweeper.n_trials=2", "hydra.sweeper.sampler.n_startup_trials=2",
@@ -62,6 +63,7 @@ def test_optuna_search_runs_two_trials_and_reports_the_best(tmp_path):
     assert (tmp_path / "results_chamfer_symmetric_vs_model.encoding.sigma.png").stat().st_size > 5000
 
 
+@pytest.mark.long
 def test_recon_ablation_sweep_runs_and_tabulates(tmp_path):
     _prepared_or_skip("hands")
     r = _sweep("ablation_recon", *RECON_TINY, "ablation=full,relu", f"hydra.sweep.dir={tmp_path}")
@@ -72,6 +74,7 @@ def test_recon_ablation_sweep_runs_and_tabulates(tmp_path):
     assert "| ablation=relu |" in table and table.count("| ok |") == 2
 
 
+@pytest.mark.long
 def test_shape_space_ablation_sweep_runs_and_tabulates(tmp_path):
     _prepared_or_skip("hands")
     r = _sweep("ablation_shape_space", *SHAPE_TINY, "ablation=full,no_rff", f"hydra.sweep.dir={tmp_path}")
@@ -84,6 +87,7 @@ def test_shape_space_ablation_sweep_runs_and_tabulates(tmp_path):
     assert float(rows[0]["chamfer_target_to_recon"]) > 0
 
 
+@pytest.mark.long
 def test_fast_shape_space_ablation_sweep_runs_with_and_without_the_interpolant_term(tmp_path):
     _prepared_or_skip("hands")
     tiny = [o for o in SHAPE_TINY if not o.startswith("data.eval_shapes")]
@@ -101,6 +105,7 @@ def test_fast_shape_space_ablation_sweep_runs_with_and_without_the_interpolant_t
     assert all(0 < float(row["code_usage"]) < 10 for row in rows)
 
 
+@pytest.mark.long
 def test_submitit_launcher_runs_jobs_in_processes_and_keeps_results_of_a_failed_sweep(tmp_path):
     """hydra/launcher=slurm and this local launcher share submitit's code path; one job fails on purpose."""
     r = _script("train.py", "-m", "hydra/launcher=local_processes", "boundary.name=trefoyl,circle", *MINIMAL_TINY,

@@ -191,6 +191,7 @@ def test_near_boundary_sampler_covers_the_tube_and_is_unbiased():
             NearSurfaceSampler.near_curve(_circle_segments(R), **kw)
 
 
+@pytest.mark.long
 def test_near_boundary_sampling_keeps_the_minimal_surface_loss():
     """The disk's current loss at a fixed field (f = 0, so ω = α) drawn uniformly and near Γ: both estimate
     E_U|α|, which uniform sampling with 20× the points gives to < 0.5 %; the near-Γ batches carry weights."""
@@ -235,6 +236,7 @@ def test_the_stream_carries_importance_weights_and_keeps_the_boundary_weighting(
     assert (b0["points"][0, :, 2].abs() < 0.1).float().mean() < 0.15
 
 
+@pytest.mark.long
 def test_the_clock_stops_at_the_budget_and_writes_the_curve(make_config, tmp_path):
     from deepcurrents.training import train
 

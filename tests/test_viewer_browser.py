@@ -47,6 +47,7 @@ def drawn_share(png: bytes) -> tuple[float, float]:
     return float((np.abs(a - background).sum(1) > 30).mean()), float(a.mean(1).std())
 
 
+@pytest.mark.long
 def test_viewer_in_headless_chromium(tiny_shape_space_ckpt, tmp_path):
     browser_or_skip()
     from playwright.sync_api import sync_playwright
