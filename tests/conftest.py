@@ -35,6 +35,7 @@ def pytest_collection_modifyitems(config, items):
         return
     items.sort(key=lambda item: item.get_closest_marker("long") is None)  # stable: False (long) first
 
+
 # Overrides that make any run fit a CPU test: no wandb, quick meshing, few mass samples.
 CPU_TEST_OVERRIDES = ["logger=none", "trainer.accelerator=cpu", "trainer.enable_progress_bar=false",
                       "mesh.resolution=48", "mesh.mass_samples=16384"]
@@ -128,18 +129,18 @@ def run_script_in_process(script: str, *args: str) -> ScriptResult:
     return ScriptResult(code, out.getvalue(), err.getvalue())
 
 
-def assert_refused_in_one_line(cases, in_process: bool = True) -> None:
+def assert_refused_in_one_line(cases) -> None:
     """Each (argv with the script first, expected text) exits non-zero with one stderr line holding the text and no
     traceback. Each script's first case runs as a real subprocess (the exit status and stderr a shell sees), its
-    others in this process (`run_script_in_process`) unless `in_process` is false."""
+    others in this process (`run_script_in_process`)."""
     import subprocess
 
     repo = Path(CONF_DIR).parent
     seen = set()
     for argv, expected in cases:
         script = Path(argv[0]).name
-        first, _ = script not in seen, seen.add(script)
-        if first or not in_process:
+        if script not in seen:
+            seen.add(script)
             r = subprocess.run([sys.executable, str(repo / "src" / script), *argv[1:]], cwd=repo, capture_output=True,
                                text=True, timeout=300, check=False)
         else:

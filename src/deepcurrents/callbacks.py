@@ -75,18 +75,21 @@ class StepProgressBar(pl.callbacks.TQDMProgressBar):
         if clock is None or bar is None:
             return super().on_train_batch_end(trainer, pl_module, outputs, batch, batch_idx)
         if self._should_update(batch_idx + 1, None):
-            bar.n = self._seconds(clock, trainer)
-            bar.set_postfix({"step": trainer.global_step, **self.get_metrics(trainer, pl_module)})
+            self._show_budget(clock, trainer, pl_module)
 
     def on_train_epoch_end(self, trainer, pl_module) -> None:
         clock = self._budget_clock(trainer)
         if clock is not None and self.train_progress_bar is not None and not self.train_progress_bar.disable:
-            self.train_progress_bar.n = self._seconds(clock, trainer)  # the last steps' seconds, the step beside
-            self.train_progress_bar.set_postfix({"step": trainer.global_step, **self.get_metrics(trainer, pl_module)})
+            self._show_budget(clock, trainer, pl_module)  # the last steps' seconds
             if self._leave:
                 self.train_progress_bar.close()
             return
         super().on_train_epoch_end(trainer, pl_module)
+
+    def _show_budget(self, clock, trainer, pl_module) -> None:
+        """The bar at the run's training seconds, the step and the logged metrics beside."""
+        self.train_progress_bar.n = self._seconds(clock, trainer)
+        self.train_progress_bar.set_postfix({"step": trainer.global_step, **self.get_metrics(trainer, pl_module)})
 
     @staticmethod
     def _seconds(clock, trainer) -> float:
