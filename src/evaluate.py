@@ -17,12 +17,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives be
 
 from deepcurrents.cli import parse_key_values, run_script
 
-# What each datamodule is, for the report (a checkpoint of any application can be evaluated).
-APPLICATIONS = {
-    "deepcurrents.data.minimal.MinimalSurfaceData": "minimal surface",
-    "deepcurrents.data.reconstruction.ReconstructionData": "single-surface reconstruction",
-    "deepcurrents.data.planar.PlanarPairData": "planar (Figure 1)",
-}
 KEYS = {"ckpt": "text", "out_dir": "text", "resolution": "resolution", "prune_delta": "length",
         "trim_outside_boundary": "bool", "mass_samples": "samples", "adaptive": "bool",
         "level": "text", "prune_relative": "share"}
@@ -39,12 +33,13 @@ def evaluate(argv: list[str]) -> dict:
     ckpt = check_checkpoint_file(args["ckpt"])  # before the imports of torch and the evaluators
     import hydra
 
+    from deepcurrents.applications import of_config
     from deepcurrents.checkpoint import load_field
     from deepcurrents.evaluation import MeshSettings, evaluate_run
 
     field, cfg = load_field(ckpt)
-    target = cfg.data.get("_target_", "?")
-    application = APPLICATIONS.get(target, f"an application with datamodule {target}")
+    app = of_config(cfg)
+    application = app.name if app else f"an application with datamodule {cfg.data.get('_target_', '?')}"
     given = {k: args[k] for k in MeshSettings.__dataclass_fields__ if k in args}
     mesh = MeshSettings.from_config(cfg.get("mesh"), **given)
     out = Path(args.get("out_dir") or ckpt.parent.parent / f"eval_{ckpt.stem}")

@@ -69,9 +69,10 @@ def test_a_new_explicit_encoding_plugs_into_the_fast_path_and_matches_autograd()
 
 
 def test_each_application_has_its_evaluator_and_an_unknown_datamodule_is_one_clear_error():
+    from deepcurrents import applications, evaluation
     from deepcurrents.data.minimal import MinimalSurfaceData
     from deepcurrents.data.planar import PlanarPairData
-    from deepcurrents.evaluation import evaluator_for, register_evaluator
+    from deepcurrents.evaluation import evaluator_for
     from deepcurrents.evaluation.minimal import evaluate_minimal
     from deepcurrents.evaluation.planar import evaluate_planar
 
@@ -81,40 +82,54 @@ def test_each_application_has_its_evaluator_and_an_unknown_datamodule_is_one_cle
     class MyData:
         pass
 
-    with pytest.raises(ConfigError, match="no evaluation for datamodule MyData"):
+    with pytest.raises(ConfigError, match="no application is registered for datamodule MyData"):
         evaluator_for(MyData())
 
     def mine(dm, field, out_dir=None, title="", mesh=None):
         return {"mine": 1.0}
 
-    from deepcurrents import evaluation
+    here = f"{__name__}.{MyData.__qualname__}"
+    globals()["_mine"] = mine  # the registry names its evaluator by import path
+    for reads in (False, True):
+        app = applications.register(applications.Application(
+            "mine", (here,), f"{__name__}._mine", None, reads_prune_relative=reads))
+        try:
+            assert evaluation.evaluate_run(MyData(), None) == {"mine": 1.0}
+            faint = evaluation.MeshSettings(prune_relative=0.5)
+            if reads:
+                assert evaluation.evaluate_run(MyData(), None, mesh=faint) == {"mine": 1.0}
+            else:
+                with pytest.raises(ConfigError, match=r"mesh.prune_relative=0.5: .* this is a MyData run; use 0"):
+                    evaluation.evaluate_run(MyData(), None, mesh=faint)
+        finally:
+            applications.unregister(app)
+    with pytest.raises(ConfigError, match="no application is registered"):
+        evaluator_for(MyData())
 
-    before, reads = list(evaluation._EVALUATORS), set(evaluation._READS_PRUNE_RELATIVE)
-    try:
-        register_evaluator(MyData, mine)
-        assert evaluation.evaluate_run(MyData(), None) == {"mine": 1.0}
-        faint = evaluation.MeshSettings(prune_relative=0.5)
-        with pytest.raises(ConfigError, match=r"mesh.prune_relative=0.5: .* this is a MyData run; use 0"):
-            evaluation.evaluate_run(MyData(), None, mesh=faint)
-        register_evaluator(MyData, mine, reads_prune_relative=True)
-        assert evaluation.evaluate_run(MyData(), None, mesh=faint) == {"mine": 1.0}
-    finally:
-        evaluation._EVALUATORS[:] = before
-        evaluation._READS_PRUNE_RELATIVE.clear()
-        evaluation._READS_PRUNE_RELATIVE.update(reads)
+
+def test_a_subclass_of_a_registered_datamodule_is_its_application_and_every_record_loads():
+    from deepcurrents import applications
+    from deepcurrents.data.reconstruction import ReconstructionData
+
+    class MyReconstruction(ReconstructionData):
+        pass
+
+    assert applications.of_datamodule(MyReconstruction.__new__(MyReconstruction)).name == \
+        "single-surface reconstruction"
+    assert applications.of_target("deepcurrents.data.reconstruction.BodyPartData").reads_prune_relative
+    for app in applications.APPLICATIONS:  # every import path of the registry resolves
+        assert callable(app.load_evaluator())
+        for target in app.datamodules:
+            applications._load(target)
 
 
 def test_the_relative_pruning_is_refused_before_anything_is_written_by_every_evaluator_but_reconstructions(tmp_path):
-    from deepcurrents import evaluation
+    from deepcurrents import applications, evaluation
     from deepcurrents.data.minimal import MinimalSurfaceData
     from deepcurrents.data.planar import PlanarPairData
-    from deepcurrents.data.reconstruction import ReconstructionData
-    from deepcurrents.data.shape_space import ShapeSpaceData
-    from deepcurrents.evaluation.reconstruction import evaluate_reconstruction
 
-    table = dict(evaluation._EVALUATORS)
-    assert evaluation._READS_PRUNE_RELATIVE == {evaluate_reconstruction} == {table[ReconstructionData]}
-    assert table[ShapeSpaceData] not in evaluation._READS_PRUNE_RELATIVE
+    readers = [app.name for app in applications.APPLICATIONS if app.reads_prune_relative]
+    assert readers == ["single-surface reconstruction"]
     faint = evaluation.MeshSettings(prune_relative=0.25)
     for data in (MinimalSurfaceData({"name": "circle"}), PlanarPairData()):
         out = tmp_path / type(data).__name__

@@ -269,7 +269,7 @@ def test_single_current_views_use_the_run_boundary(tmp_path):
     if not (REPO / "data" / "prepared" / "hands" / "manifest.json").is_file():
         return
     recon = open_view(untrained_checkpoint(tmp_path, ["exp=recon_hand_quick", "model=tiny"], "recon"))
-    assert recon.kind == "reconstruction"
+    assert recon.kind == "single-surface reconstruction"
     tv, _, _ = recon.target(None)
     t = recon.dm.target
     np.testing.assert_array_equal(tv, t.vertices.numpy())

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
+from deepcurrents import applications
 from deepcurrents.choices import ACTIVATIONS, FIT_INITS, FRAMES
 from deepcurrents.errors import ConfigError
 from deepcurrents.utils.memory import estimate_grid_bytes, require_memory
@@ -69,11 +70,6 @@ POSITIVE_RANGES = ("data.surface_eps", "data.loop_scale")
 # §5.2); "surface" = over area samples of the target mesh, where there is one (reconstructions, shape-space shapes):
 # the level set then passes through the data on average instead of through the curve (a departure, docs/results.md).
 LEVEL_RULES = ("boundary", "surface")
-# The datamodules with no target mesh to average over.
-NO_TARGET_SURFACE = ("deepcurrents.data.minimal.MinimalSurfaceData", "deepcurrents.data.planar.PlanarPairData")
-# The datamodules whose evaluator reads mesh.prune_relative (single-surface reconstructions).
-RECONSTRUCTION_DATA = ("deepcurrents.data.reconstruction.ReconstructionData",
-                       "deepcurrents.data.reconstruction.BodyPartData")
 # The identity encoding (the no-RFF ablation) takes null for the RFF's settings.
 IDENTITY_ENCODING = "deepcurrents.models.fourier.IdentityEncoding"
 RFF_ONLY_KEYS = ("model.encoding.num_frequencies", "model.encoding.sigma")
@@ -160,15 +156,15 @@ def validate_config(cfg: DictConfig) -> None:
     present, level = _select(cfg, "mesh.level")
     if present:
         _rule("mesh.level", level, level in LEVEL_RULES, f"one of {', '.join(LEVEL_RULES)}")
-        data = _select(cfg, "data._target_")[1]
-        _rule("mesh.level", level, level == "boundary" or data not in NO_TARGET_SURFACE,
+        app = applications.of_target(_select(cfg, "data._target_")[1])
+        _rule("mesh.level", level, level == "boundary" or app is None or app.has_target_surface,
               "boundary for a minimal surface (surface averages f over a target mesh, and this run has none)")
     present, rho = _select(cfg, "mesh.prune_relative")
     if present:
         _rule("mesh.prune_relative", rho, _is_number(rho) and 0 <= rho < 1,
               "a number in [0, 1) (0: the paper's absolute δ alone)")
-        data = _select(cfg, "data._target_")[1]
-        _rule("mesh.prune_relative", rho, rho == 0 or data in RECONSTRUCTION_DATA,
+        app = applications.of_target(_select(cfg, "data._target_")[1])
+        _rule("mesh.prune_relative", rho, rho == 0 or (app is not None and app.reads_prune_relative),
               "0 here: the relative threshold is read by the reconstruction evaluator only")
     present, threads = _select(cfg, "num_threads")
     if present and threads is not None:

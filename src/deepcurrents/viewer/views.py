@@ -23,15 +23,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from deepcurrents import applications
 from deepcurrents.errors import ConfigError
 from deepcurrents.meshing import DEFAULT_CHUNK, PAPER_PRUNE_DELTA, MeshingError, current_at, extract_surface
 from deepcurrents.viewer.loop_edit import LoopEdit, edit_loop
 
-# Applications the viewer draws, by their datamodule; planar runs (Figure 1) are 2-D and have their own figure.
-SINGLE_CURRENT_DATA = {"deepcurrents.data.minimal.MinimalSurfaceData": "minimal surface",
-                       "deepcurrents.data.reconstruction.ReconstructionData": "reconstruction"}
-SHAPE_SPACE_DATA = "deepcurrents.data.shape_space.ShapeSpaceData"
-PLANAR_DATA = "deepcurrents.data.planar.PlanarPairData"
 # |ω| colour scale of the slice: log10 from δ/10 (well inside what pruning removes) up to this quantile of the
 # slice, so that the wire's 1/r singularity does not wash out the sheet.
 SLICE_OMEGA_QUANTILE = 0.99
@@ -320,12 +316,13 @@ def open_view(ckpt: str | Path) -> CurrentView:
 
     ckpt = Path(ckpt)
     field, cfg = load_field(ckpt)
-    target = str(cfg.data.get("_target_", ""))
-    if target == PLANAR_DATA:
-        raise ConfigError(f"{ckpt}: a planar (2-D) run; the viewer shows 3-D currents (its figure: "
-                          "python src/figures.py planar)")
-    if target not in SINGLE_CURRENT_DATA and target != SHAPE_SPACE_DATA:
-        raise CheckpointError(f"{ckpt}: a run of datamodule {target or '?'}, which the viewer does not know")
+    app = applications.of_config(cfg)
+    if app is None:
+        target = cfg.data.get("_target_", "?") if cfg.get("data") is not None else "?"
+        raise CheckpointError(f"{ckpt}: a run of datamodule {target}, which the viewer does not know")
+    if app.view is None:
+        raise ConfigError(f"{ckpt}: a {app.name} run, which the viewer does not show (the viewer shows 3-D currents; "
+                          "a planar run's figure: python src/figures.py planar)")
     try:
         datamodule = hydra.utils.instantiate(cfg.data)
     except Exception as e:  # noqa: BLE001 - the data a checkpoint names may be gone
@@ -334,6 +331,6 @@ def open_view(ckpt: str | Path) -> CurrentView:
         err = user_error_in(e)
         raise CheckpointError(f"{ckpt}: its data cannot be loaded here ({err or type(e).__name__})") from None
     field.requires_grad_(False)
-    if target == SHAPE_SPACE_DATA:
+    if app.view == "shape_space":
         return ShapeSpaceView(ckpt, field, cfg, datamodule)
-    return SingleCurrentView(ckpt, field, cfg, datamodule, SINGLE_CURRENT_DATA[target])
+    return SingleCurrentView(ckpt, field, cfg, datamodule, app.name)
