@@ -77,8 +77,9 @@ figures: install-data  ## the paper's figures 1, 3-6 from this project's own run
 	$(PY) -m data_prep
 	$(PY) src/figures.py all $(ARGS)
 
-lint:  ## ruff
+lint:  ## ruff, and the package's layer and no-cycle contracts (import-linter, pyproject.toml)
 	$(PY) -m ruff check src tests data_prep
+	lint-imports --no-cache --no-logo
 
 clean:  ## remove outputs and caches (not data/)
 	rm -rf outputs multirun .pytest_cache

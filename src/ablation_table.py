@@ -19,7 +19,6 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives beside this script
 from deepcurrents.results import override_lines
 from deepcurrents.utils.atomic import atomic_path, save_figure_atomic, write_text_atomic
 

@@ -13,8 +13,6 @@ only).
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives beside this script
-
 from deepcurrents.cli import parse_key_values, run_script
 
 KEYS = {"ckpt": "text", "out_dir": "text", "resolution": "resolution", "prune_delta": "length",

@@ -21,8 +21,6 @@ summary.json.
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives beside this script
-
 from deepcurrents.cli import parse_key_values, run_script
 from deepcurrents.errors import ConfigError
 

@@ -17,8 +17,6 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives beside this script
-
 from deepcurrents.cli import parse_key_values, run_script
 
 REPO = Path(__file__).resolve().parents[1]

@@ -18,8 +18,6 @@ Writes mesh.ply, comparison.png, metrics.json (and for a file: aligned.ply, the 
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives beside this script
-
 from deepcurrents.cli import parse_key_values, run_script
 from deepcurrents.errors import ConfigError
 

@@ -19,8 +19,6 @@ grid's interpolated cells beside its corner cells, the training shapes, as `shar
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives beside this script
-
 from deepcurrents.cli import parse_key_values, run_script
 
 KEYS = {"ckpt": "text", "category": "text", "a": "index", "b": "index", "steps": "count", "out": "text",

@@ -3,8 +3,6 @@
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives beside this script
-
 import hydra
 from omegaconf import DictConfig
 

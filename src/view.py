@@ -15,9 +15,6 @@ control), out (<run>/view: where saves go). Stop with Ctrl-C.
 """
 
 import sys
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # the package lives beside this script
 
 from deepcurrents.cli import parse_key_values, run_script
 

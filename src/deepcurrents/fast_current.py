@@ -31,7 +31,7 @@ import torch.nn.functional as F
 
 # Activations with a closed-form derivative written in terms of the pre-activation z (`_act_and_slope`).
 _ACTIVATIONS = {"softplus": F.softplus, "relu": F.relu, "silu": F.silu, "tanh": torch.tanh}
-_SUPPORTED_ACTIVATIONS = tuple(_ACTIVATIONS)
+SUPPORTED_ACTIVATIONS = tuple(_ACTIVATIONS)
 
 
 def _act_and_slope(z: torch.Tensor, name: str) -> tuple[torch.Tensor, torch.Tensor]:
@@ -46,13 +46,13 @@ def _act_and_slope(z: torch.Tensor, name: str) -> tuple[torch.Tensor, torch.Tens
     if name == "tanh":
         t = torch.tanh(z)
         return t, 1 - t * t
-    raise ValueError(f"no explicit input gradient for activation {name!r}; known: {_SUPPORTED_ACTIVATIONS}")
+    raise ValueError(f"no explicit input gradient for activation {name!r}; known: {SUPPORTED_ACTIVATIONS}")
 
 
 def _act(z: torch.Tensor, name: str) -> torch.Tensor:
     """σ(z) alone (a forward without the input gradient)."""
     if name not in _ACTIVATIONS:
-        raise ValueError(f"unknown activation {name!r}; known: {_SUPPORTED_ACTIVATIONS}")
+        raise ValueError(f"unknown activation {name!r}; known: {SUPPORTED_ACTIVATIONS}")
     return _ACTIVATIONS[name](z)
 
 
@@ -201,7 +201,7 @@ def rff_mlp_value_and_grad(x: torch.Tensor, B: torch.Tensor, weights: list[torch
         x: (N, 3) or (Bt, N, 3) points (no gradient is taken with respect to them).
         B: (3, m) RFF projection (a buffer).
         weights, biases: the decoder's Linear layers in order; weights[0] is (W, C + 2m), the last (1, W).
-        activation: name of the hidden activation (see `_SUPPORTED_ACTIVATIONS`).
+        activation: name of the hidden activation (see `SUPPORTED_ACTIVATIONS`).
         condition: None, or (Bt, C) codes (x then batched (Bt, N, 3)).
         mm_dtype: dtype of the decoder's matrix products (None: the parameters' dtype).
     Returns:
@@ -231,13 +231,3 @@ def field_value_and_grad(field, x: torch.Tensor, condition: torch.Tensor | None 
     """f and ∇f of a `NeuralField` with an explicit path: its encoding's `mlp_value_and_grad`."""
     return field.encoding.mlp_value_and_grad(field, x, condition if field.condition_dim else None, mm_dtype)
 
-
-def supports_explicit_grad(field) -> bool:
-    """Whether `field_value_and_grad` applies: an explicit encoding (`models.base.ExplicitEncoding`: RFF, the
-    grid), an MLP decoder, a known activation."""
-    from deepcurrents.models.base import ExplicitEncoding
-    from deepcurrents.models.mlp import MLP
-
-    return (isinstance(getattr(field, "encoding", None), ExplicitEncoding)
-            and isinstance(getattr(field, "decoder", None), MLP)
-            and field.decoder.activation in _SUPPORTED_ACTIVATIONS)

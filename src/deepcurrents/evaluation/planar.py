@@ -10,7 +10,7 @@ import torch
 
 from deepcurrents.current import evaluate_current
 from deepcurrents.data.planar import PlanarPairData, segment_points, semicircle_points
-from deepcurrents.figures.planar import draw_planar_panel
+from deepcurrents.evaluation.planar_panels import draw_planar_panel
 from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE
 from deepcurrents.geometry.point_pair import point_pair_form
 from deepcurrents.utils.atomic import atomic_path, write_metrics_json

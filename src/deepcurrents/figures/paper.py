@@ -92,7 +92,7 @@ def _load_run_field(run: Path):
 
 
 def draw_fig1(runs: dict[str, Path], path: Path) -> Path:
-    from deepcurrents.figures.planar import figure1
+    from deepcurrents.evaluation.planar_panels import figure1
 
     return figure1({"Euclidean metric": runs["planar_segment"], "semicircle metric": runs["planar_semicircle"]},
                    path)

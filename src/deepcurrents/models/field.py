@@ -5,6 +5,10 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from deepcurrents import fast_current
+from deepcurrents.models.base import ExplicitEncoding
+from deepcurrents.models.mlp import MLP
+
 # How ∇_x f is computed while training (see `deepcurrents.fast_current`):
 #   explicit: chain rule written out, reusing forward activations; the loss's backward is first order.
 #   autograd: torch.autograd.grad(create_graph=True), then a double backward (the reference).
@@ -82,9 +86,7 @@ class NeuralField(nn.Module):
             # per-point concatenation; in the parameters' dtype whatever `precision` says (f enters the
             # surface loss through small differences).
             # Points that require grad (an autograd ∇f) take the concatenated form below.
-            from deepcurrents.fast_current import field_value
-
-            return field_value(self, x, condition)
+            return fast_current.field_value(self, x, condition)
         h = self.encoding(x)
         if self.condition_dim:
             if condition is None or condition.shape[-1] != self.condition_dim:
@@ -95,10 +97,10 @@ class NeuralField(nn.Module):
 
     @property
     def has_explicit_grad(self) -> bool:
-        """Whether `value_and_input_grad` applies (grad == "explicit" and a supported architecture)."""
-        from deepcurrents.fast_current import supports_explicit_grad
-
-        return self.grad_mode == "explicit" and supports_explicit_grad(self)
+        """Whether `value_and_input_grad` applies: grad == "explicit", an explicit encoding
+        (`models.base.ExplicitEncoding`: RFF, the grid), an MLP decoder, an activation of `fast_current`'s."""
+        return (self.grad_mode == "explicit" and isinstance(self.encoding, ExplicitEncoding)
+                and isinstance(self.decoder, MLP) and self.decoder.activation in fast_current.SUPPORTED_ACTIVATIONS)
 
     def value_and_input_grad(self, x: torch.Tensor, condition: torch.Tensor | None = None,
                              create_graph: bool = True) -> tuple[torch.Tensor, torch.Tensor]:
@@ -108,8 +110,6 @@ class NeuralField(nn.Module):
         graph, at the configured training precision; without it they are computed in fp32 under no_grad.
         Shapes: as `forward`, plus ∇f (..., N, 3).
         """
-        from deepcurrents import fast_current
-
         if not create_graph:
             with torch.no_grad():
                 return fast_current.field_value_and_grad(self, x, condition, None)
@@ -123,7 +123,5 @@ def build_field(encoding: nn.Module, width: int, hidden_layers: int, activation:
                 condition_dim: int = 0, grad: str = "explicit", precision: str = "fp32",
                 compile: bool = False) -> NeuralField:
     """The paper's f_θ from an encoding and decoder sizes (the decoder's input size is derived)."""
-    from deepcurrents.models.mlp import MLP
-
     decoder = MLP(encoding.out_dim + condition_dim, width, hidden_layers, 1, activation)
     return NeuralField(encoding, decoder, condition_dim, grad, precision, compile)

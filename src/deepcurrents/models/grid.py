@@ -33,6 +33,7 @@ import math
 import torch
 from torch import nn
 
+from deepcurrents.errors import ConfigError
 from deepcurrents.fast_current import _act, _act_and_slope, _condition_bias, first_layer_delta
 
 INTERPOLATIONS = ("linear", "smoothstep")
@@ -66,8 +67,6 @@ class MultiResolutionGrid(nn.Module):
                  interpolation: str = "linear", include_input: bool = True, lr_scale: float = 1.0, seed: int = 0,
                  coarse_to_fine_steps: int = 0):
         super().__init__()
-        from deepcurrents.errors import ConfigError
-
         if in_dim != 3:
             raise ConfigError(f"model.encoding.in_dim={in_dim}: the grid encoding is 3-D")
         if interpolation not in INTERPOLATIONS:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from torch import nn
 
 from deepcurrents.choices import ACTIVATIONS as ACTIVATION_NAMES
+from deepcurrents.errors import ConfigError
 
 ACTIVATIONS = dict(zip(ACTIVATION_NAMES, (nn.Softplus, nn.ReLU, nn.SiLU, nn.Tanh), strict=True))
 
@@ -16,8 +17,6 @@ PAPER_HIDDEN_LAYERS = 4
 
 def make_activation(name: str) -> nn.Module:
     if name not in ACTIVATIONS:
-        from deepcurrents.errors import ConfigError
-
         raise ConfigError(f"model.activation={name!r}: unknown activation; known: {', '.join(ACTIVATIONS)}")
     return ACTIVATIONS[name]()
 
