@@ -286,18 +286,27 @@ def test_a_refused_value_creates_no_run_folder(tmp_path):
     assert not out.exists()
 
 
-def test_a_run_that_fails_after_starting_writes_error_txt(tmp_path):
-    """A failure past composition (here: a boundary outside U) leaves error.txt with the one line, no metrics."""
-    out = tmp_path / "run"
+def test_a_run_refused_by_its_data_leaves_no_folder_and_one_that_fails_after_starting_writes_error_txt(tmp_path):
+    """A refusal past composition but before the run writes anything (here: a boundary outside U, found when the
+    datamodule is built) leaves no run folder; a failure once training has started (a learning rate that makes
+    every loss non-finite) leaves error.txt with the one line, and the results collector lists it as failed."""
+    refused = tmp_path / "nested" / "refused"
     r = subprocess.run([sys.executable, str(ROOT / "src" / "train.py"), *TINY, "boundary.radius=5",
-                        f"hydra.run.dir={out}"], capture_output=True, text=True, cwd=ROOT, timeout=300, check=False)
-    assert r.returncode == 2 and "outside data.domain" in r.stderr, r.stderr[-1500:]
-    assert "outside data.domain" in (out / "error.txt").read_text()
+                        f"hydra.run.dir={refused}"], capture_output=True, text=True, cwd=tmp_path, timeout=300,
+                       check=False)
+    assert r.returncode == 2 and r.stderr.strip().splitlines() == [r.stderr.strip().splitlines()[-1]], r.stderr
+    assert "outside data.domain" in r.stderr and not (tmp_path / "nested").exists()
+    out = tmp_path / "run"
+    r = subprocess.run([sys.executable, str(ROOT / "src" / "train.py"), *TINY, "trainer.max_steps=40",
+                        "optimizer.lr=1e20", f"hydra.run.dir={out}"], capture_output=True, text=True, cwd=ROOT,
+                       timeout=300, check=False)
+    assert r.returncode == 2 and "non-finite loss" in r.stderr, r.stderr[-1500:]
+    assert "non-finite loss" in (out / "error.txt").read_text()
     assert not (out / "metrics.json").exists()
     from deepcurrents.results import FAILED, read_run
 
     row = read_run(out)
-    assert row["status"] == FAILED and "outside data.domain" in row["error"]
+    assert row["status"] == FAILED and "non-finite loss" in row["error"]
 
 
 def test_sigkill_mid_evaluation_leaves_nothing_that_looks_finished(files, tmp_path):
@@ -351,3 +360,24 @@ def test_an_evaluation_that_fails_between_its_files_writes_no_metrics(tmp_path, 
     import trimesh
 
     assert len(trimesh.load(tmp_path / "mesh.ply", process=False).faces) > 0
+
+
+def test_only_a_folder_holding_hydra_files_alone_is_discarded(tmp_path):
+    from deepcurrents.cli import discard_hydra_folder
+
+    def job(name, *files):
+        d = tmp_path / "outputs" / name
+        (d / ".hydra").mkdir(parents=True)
+        (d / ".hydra" / "config.yaml").write_text("a: 1\n")
+        for f in files:
+            (d / f).write_text("x")
+        return d
+
+    kept = job("kept", "train.log", "config.yaml")  # a file of the run's own: the folder stays whole
+    assert not discard_hydra_folder(kept, cwd=tmp_path) and (kept / "config.yaml").exists()
+    gone = job("gone", "train.log")
+    assert discard_hydra_folder(gone, cwd=tmp_path) and not gone.exists() and (tmp_path / "outputs").is_dir()
+    assert not discard_hydra_folder(tmp_path, cwd=tmp_path) and tmp_path.is_dir()  # never the working folder
+    only = tmp_path / "a" / "b"
+    (only / ".hydra").mkdir(parents=True)
+    assert discard_hydra_folder(only, cwd=tmp_path) and not (tmp_path / "a").exists()  # empty parents go too

@@ -36,10 +36,12 @@ def _hydra_job_dir() -> tuple[bool, Path | None]:
 def run_reporting_errors(fn, *args, **kwargs):
     """Call fn; a `DeepCurrentsError` prints 'error: <message>' to stderr and exits with status 2.
 
-    Under Hydra the failure is also written to <job dir>/error.txt (what failed, in one line), so a failed run's
-    folder never looks like a run in progress, and the results collector lists it as failed. In a multirun the
-    error is re-raised instead of exiting, so that Hydra finishes the other jobs of the sweep (their results
-    survive) and then reports the failure.
+    Under Hydra, a run refused before it wrote anything of its own (`DeepCurrentsError.before_start`) leaves no
+    run folder: the folder Hydra made for it is removed when it holds only Hydra's files. Any other failure is
+    written to <job dir>/error.txt (what failed, in one line), so a failed run's folder never looks like a run in
+    progress, and the results collector lists it as failed. In a multirun the error is re-raised instead of
+    exiting, so that Hydra finishes the other jobs of the sweep (their results survive) and then reports the
+    failure; each failed job keeps its folder and error.txt there, for the sweep's record.
     """
     try:
         return fn(*args, **kwargs)
@@ -47,7 +49,8 @@ def run_reporting_errors(fn, *args, **kwargs):
         multirun, job_dir = _hydra_job_dir()
         err = user_error_in(e)
         message = f"{type(err or e).__name__}: {err or e}"
-        if job_dir is not None:
+        if job_dir is not None and not (err is not None and err.before_start and not multirun
+                                        and discard_hydra_folder(job_dir)):
             from deepcurrents.utils.atomic import write_text_atomic
 
             line = (message.splitlines() or [message])[0]
@@ -59,6 +62,34 @@ def run_reporting_errors(fn, *args, **kwargs):
             raise
         print(f"error: {err}", file=sys.stderr)
         sys.exit(2)
+
+
+# What Hydra writes into a job's folder before the task runs: its config copies and the job's log file.
+HYDRA_OWN = (".hydra", "*.log")
+
+
+def discard_hydra_folder(job_dir: Path, cwd: Path | None = None) -> bool:
+    """Remove a job folder that holds only Hydra's own files (`HYDRA_OWN`), and its parents that are left empty
+    below the working directory; True if it was removed. A folder with anything else in it is left as it is."""
+    job_dir, cwd = Path(job_dir).resolve(), (cwd or Path.cwd()).resolve()
+    if not job_dir.is_dir() or job_dir == cwd or job_dir in cwd.parents:
+        return False
+    entries = list(job_dir.iterdir())
+    if any(not any(p.match(pattern) for pattern in HYDRA_OWN) or (p.is_dir() and p.name != ".hydra")
+           for p in entries):
+        return False
+    import logging
+    import shutil
+
+    for handler in logging.getLogger().handlers:  # the job log Hydra opened there
+        if isinstance(handler, logging.FileHandler) and Path(handler.baseFilename).parent == job_dir:
+            handler.close()
+    shutil.rmtree(job_dir, ignore_errors=True)
+    for parent in job_dir.parents:
+        if parent == cwd or cwd not in parent.parents or any(parent.iterdir()):
+            break
+        parent.rmdir()
+    return not job_dir.exists()
 
 
 def _number(text: str, cast):

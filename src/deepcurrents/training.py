@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+from contextlib import contextmanager
 from pathlib import Path
 
 import hydra
@@ -12,6 +13,7 @@ from omegaconf import DictConfig, OmegaConf
 
 import deepcurrents.resolvers  # noqa: F401  (registers ${run_group:...} of conf/logger/wandb.yaml, ${loops_of:...})
 from deepcurrents.checkpoint import CheckpointError, check_resume
+from deepcurrents.cli import user_error_in
 from deepcurrents.errors import ConfigError
 from deepcurrents.systems.current_module import CurrentModule
 from deepcurrents.systems.safety import AtomicCheckpointIO
@@ -106,17 +108,9 @@ def resume_checkpoint(cfg: DictConfig) -> str | None:
     return str(last) if cfg.get("resume") and last.is_file() else None
 
 
-def train(cfg: DictConfig) -> dict:
-    """Train, export the surface, and return the final metrics (also written to metrics.json)."""
-    validate_run_config(cfg)  # before anything is written or built
-    pl.seed_everything(cfg.seed, workers=True)
-    out = Path(cfg.paths.output_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "error.txt").unlink(missing_ok=True)  # an earlier failure of this folder's run, now resumed
-    write_text_atomic(out / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
-    datamodule, module, trainer = build(cfg)
-    log.info("f_θ has %d trainable parameters; output in %s",
-             sum(p.numel() for p in module.parameters() if p.requires_grad), out)
+def starting_point(cfg: DictConfig, module) -> str | None:
+    """The checkpoint the run resumes from (its kind checked against this run's), or None; `init_from`'s weights
+    loaded into `module` for a warm start."""
     ckpt_path = resume_checkpoint(cfg)
     if cfg.get("init_from"):
         if ckpt_path:
@@ -127,6 +121,35 @@ def train(cfg: DictConfig) -> dict:
         check_weights_fit(check_resume(ckpt_path, module.run_config, bool(cfg.get("resume_anyway"))), module,
                           ckpt_path)
         log.info("resuming from %s", ckpt_path)
+    return ckpt_path
+
+
+@contextmanager
+def before_start():
+    """The project's errors raised inside (also when Hydra's instantiation wraps them) are marked `before_start`:
+    nothing of the run's own is written yet."""
+    try:
+        yield
+    except Exception as e:
+        err = user_error_in(e)
+        if err is not None:
+            err.before_start = True
+        raise
+
+
+def train(cfg: DictConfig) -> dict:
+    """Train, export the surface, and return the final metrics (also written to metrics.json)."""
+    with before_start():  # the config, the data, the network and the starting point: all checked before a write
+        validate_run_config(cfg)
+        pl.seed_everything(cfg.seed, workers=True)
+        datamodule, module, trainer = build(cfg)
+        ckpt_path = starting_point(cfg, module)
+    out = Path(cfg.paths.output_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "error.txt").unlink(missing_ok=True)  # an earlier failure of this folder's run, now resumed
+    write_text_atomic(out / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
+    log.info("f_θ has %d trainable parameters; output in %s",
+             sum(p.numel() for p in module.parameters() if p.requires_grad), out)
     trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt_path)
     if trainer.checkpoint_callback is not None:  # `last.ckpt` is the final state, not the last multiple of n
         trainer.save_checkpoint(Path(trainer.checkpoint_callback.dirpath) / "last.ckpt", weights_only=False)  # full: resumable
