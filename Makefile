@@ -33,14 +33,14 @@ install-browser: install  ## install the system Chromium the viewer's browser te
 prep: install-data  ## prepare the default body-part datasets into data/prepared
 	$(PY) -m data_prep
 
-prep-body: install-data  ## every part of 4 whole bodies, both sides, and their seam tables, into data/body (issue 19)
+prep-body: install-data  ## every part of 4 whole bodies, both sides, and their seam tables, into data/body
 	$(PY) -m data_prep --config-name body
 
 # One folder per `make demo`, named by the time it started (evaluated once, so train and interpolate agree).
 DEMO_STAMP := $(shell date +%Y-%m-%d_%H-%M-%S)
 DEMO_DIR ?= outputs/demo/$(DEMO_STAMP)
 
-demo: install-data  ## the main job: Anny hands -> a hand shape space on 2 CPU cores (17 min of training, ~23 min in all) -> its Figure 5 grid
+demo: install-data  ## the main job: Anny hands -> a hand shape space on 2 CPU cores (17 min of training) -> its Figure 5 grid
 	$(PY) -m data_prep 'categories=[hands]'
 	$(PY) src/train.py exp=hands_demo hydra.run.dir=$(DEMO_DIR)
 	$(PY) src/interpolate.py ckpt=$(DEMO_DIR)/checkpoints/last.ckpt a=0 b=3
@@ -56,7 +56,7 @@ view: install  ## the browser viewer of a checkpoint: make view CKPT=outputs/...
 	$(PY) -m pip install -q -e ".[viewer]"
 	$(PY) src/view.py ckpt=$(CKPT) $(ARGS)
 
-test: install-data install-browser  ## the test suite (CPU, ~8 min on 2 cores); prepares the default data first (no-op if done)
+test: install-data install-browser  ## the test suite (CPU); prepares the default data first (no-op if done)
 	@start=$$(date +%s); $(PY) -m data_prep && \
 	$(PY) -m pytest -q -m "not slow" -n $(TEST_WORKERS) --dist loadgroup; rc=$$?; \
 	echo "make test: $$(( $$(date +%s) - start )) s"; exit $$rc
@@ -73,7 +73,7 @@ mutants: install-data  ## seeded bugs against the suite: which it kills (tests/m
 bench: install  ## benchmarks; results in bench_results/*.json and a table on stdout
 	$(PY) src/bench.py
 
-figures: install-data  ## the paper's figures 1, 3-6 from this project's own runs (CPU preset, ~2 h on 2 cores): docs/figures/
+figures: install-data  ## the paper's figures 1, 3-6 from this project's own runs (CPU preset): docs/figures/
 	$(PY) -m data_prep
 	$(PY) src/figures.py all $(ARGS)
 

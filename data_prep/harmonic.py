@@ -52,8 +52,7 @@ def harmonic_weights(
         except RuntimeError as err:
             raise DataPrepError(where, f"harmonic system is singular ({err})") from err
         rhs = L_ib.toarray()
-        # One column at a time: measured 30x faster here than SuperLU's multi-column solve
-        # (0.03 s vs 1.0 s for a torso, 1517 unknowns x 168 columns, scipy 1.17).
+        # One column at a time: faster here than SuperLU's multi-column solve.
         for k in range(b):
             W[interior, k] = lu.solve(rhs[:, k].copy())
     if not np.isfinite(W).all():

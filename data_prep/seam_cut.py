@@ -1,20 +1,20 @@
 """Seams cut along planes: a smooth loop where two labelled regions meet, instead of a staircase of mesh edges.
 
 Where a part's label comes from the bone that skins a face most (Anny's trunk and limbs), the border between two
-labels follows the mesh's quads: on Anny's coarse limbs that is a staircase whose loop is 14–24 % longer than the
-planar curve it stands for and leaves that curve's plane by up to 18 mm at the shoulder. A current has to end
-exactly on its loop, so every tooth is something the field must learn. :func:`cut_seam_along_plane` replaces
-each such border by the section of the surface with the plane fit to it, within a band of faces around it: the
-faces the plane crosses are split (new vertices on the crossed edges, at the same edge parameter on every body,
-so all bodies keep one face array), and every face of the band takes the label of its side of the plane.
+labels follows the mesh's quads: on Anny's coarse limbs that is a staircase whose loop is longer than the planar
+curve it stands for and strays from that curve's plane. A current has to end exactly on its loop, so every tooth is
+something the field must learn. :func:`cut_seam_along_plane` replaces each such border by the section of the surface
+with the plane fit to it, within a band of faces around it: the faces the plane crosses are split (new vertices on
+the crossed edges, at the same edge parameter on every body, so all bodies keep one face array), and every face of
+the band takes the label of its side of the plane.
 
-Where a limb leaves the trunk the bone-group border is also oblique: Anny's shoulder01 bone gives the deltoid cap
-to the arm, so the arm's opening at the shoulder is a long slit along the arm (0.49 m on the rest body, against
-0.29 m round the arm), and a reconstruction hangs sheets past it. :func:`cut_seam_across_bone` cuts such a seam
-with the plane perpendicular to the limb's bone instead, just past the old border's most distal vertex (the
-armpit, the groin): the limb becomes a tube with a round opening, and what it loses goes to the trunk. A bent joint
-(Anny's elbow, 43° at rest) has no bone to cut across that suits both parts: :func:`cut_seam_at_mitre` cuts it with
-the plane through the joint at the bisector of the two bones, which meets each at half the bend.
+Where a limb leaves the trunk the bone-group border is also oblique: Anny's shoulder01 bone gives the deltoid cap to
+the arm, so the arm's opening at the shoulder is a long slit along the arm, longer than the arm's girth, and a
+reconstruction hangs sheets past it. :func:`cut_seam_across_bone` cuts such a seam with the plane perpendicular to
+the limb's bone instead, just past the old border's most distal vertex (the armpit, the groin): the limb becomes a
+tube with a round opening, and what it loses goes to the trunk. A bent joint (Anny's elbow, bent at rest) has no
+bone to cut across that suits both parts: :func:`cut_seam_at_mitre` cuts it with the plane through the joint at the
+bisector of the two bones, which meets each at half the bend.
 
 Shapes: template (V, 3) — the rest body that decides the planes and the cut; bodies (n, V, 3); faces (F, 3) int64;
 labels (F,) str.
@@ -29,14 +29,14 @@ from deepcurrents.geometry.clip import split_mesh
 from deepcurrents.geometry.mesh_ops import face_components
 
 # Rings of faces around the old border that the plane may relabel: the old staircase strays one to two faces
-# from the plane (Anny: up to 18 mm, one edge is 12-24 mm), so three rings hold the whole section with a margin.
+# from the plane, so three rings hold the whole section with a margin.
 BAND_RINGS = 3
 # A vertex closer to the plane than this share of the band's mean edge length is put on it, so no cut leaves a
 # sliver (edge parameters stay in [SNAP, 1 - SNAP] or the cut passes through the vertex).
 SNAP = 0.2
 # How far (in edges of the old border) the across-the-bone plane stands past the old border's most distal vertex.
 # At that vertex (the armpit) the plane's section still runs into the trunk's flank and the limb's and the
-# flank's sections join into one long loop; one edge further they are apart (Anny, rest body: 0.29 m round the arm).
+# flank's sections join into one long loop; one edge further they are apart (on Anny's rest body).
 ACROSS_CLEARANCE = 1.0
 
 

@@ -1,4 +1,4 @@
-# A stitched reconstruction of one body (issue 19): each of its 14 parts reconstructed with its own current
+# A stitched reconstruction of one body: each of its 14 parts reconstructed with its own current
 # (exp stitch_part: recon_hand_fast for a 150 s budget per part), one job per part, then joined by src/assemble.py:
 #   make prep-body
 #   python src/train.py -m --config-dir sweeps --config-name stitch_body data.body=0

@@ -1,7 +1,7 @@
-# A stitched body whose every seam ends within its parts' grid spacing (issue 19; data/body cut with
-# seam_cut=mitre, what `make prep-body` makes): stitch_body with a step count per part instead of 150 s each. The
-# torso, arms, forearms and shins get 2000 steps (at ~600 their rims at the shoulders, hips and elbows stopped short
-# of the loop), the rest 600. One thread per job, two sweeps side by side (~55 min on 2 cores, AMD EPYC, fp32):
+# A stitched body whose every seam ends within its parts' grid spacing (data/body cut with seam_cut=mitre, what
+# `make prep-body` makes): stitch_body with a step count per part instead of 150 s each. The torso, arms, forearms
+# and shins get 2000 steps (with 600 their rims at the shoulders, hips and elbows stop short of the loop), the rest
+# 600. One thread per job, two sweeps side by side on 2 cores:
 #   python src/train.py -m --config-dir sweeps --config-name stitch_body_seams data.body=0 data.category=arms_R,forearms_R,torsos,shins_R,heads,hands_R,thighs_R &
 #   python src/train.py -m --config-dir sweeps --config-name stitch_body_seams data.body=0 data.category=arms_L,forearms_L,shins_L,hands_L,thighs_L,feet_R,feet_L
 #   python src/assemble.py runs=multirun/stitch_body_seams/body0

@@ -1,4 +1,4 @@
-# A stitched shape space (issue 19, item 3): one shape space per part of the prepared bodies (exp stitch_space:
+# A stitched shape space: one shape space per part of the prepared bodies (exp stitch_space:
 # hands_fast over the 4 bodies of make prep-body, 420 s of training per part), its encoders reading the part's
 # loops, which are the seams. Then decode bodies from it with no refit:
 #   make prep-body
@@ -7,7 +7,7 @@
 #   python src/blend_bodies.py spaces=multirun/stitch_space a=0 b=1
 # The jobs run one after another (Hydra's basic launcher), one thread each; to use both cores run two sweeps over
 # half the parts each (data.category=heads,torsos,... on the command line; the subdir per part keeps them in one
-# folder): 14 parts in about an hour. Longer parts: budget.train_seconds=1200.
+# folder). Longer parts: budget.train_seconds=1200.
 defaults:
   - train
   - override /exp: stitch_space

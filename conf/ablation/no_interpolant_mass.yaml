@@ -1,4 +1,4 @@
 # @package _global_
-# Issue 14: the shape-space fast presets without the interpolant regulariser (no interpolants drawn, no term).
+# The shape-space fast presets without the interpolant regulariser (no interpolants drawn, no term).
 data:
   interpolant_points: 0

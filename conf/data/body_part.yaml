@@ -1,4 +1,4 @@
-# One part of one prepared body (issue 19, stitching): mesh `body` of a category of data/body (make prep-body),
+# One part of one prepared body, for stitching: mesh `body` of a category of data/body (make prep-body),
 # e.g. data.category=hands_L data.body=0; everything else as conf/data/reconstruction.yaml.
 defaults:
   - reconstruction

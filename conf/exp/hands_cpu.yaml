@@ -1,13 +1,14 @@
 # @package _global_
 # A hand shape space sized for 2 CPU cores: 8 hands, 4 augmented hands × 1500 + 1500 points per step, a smaller
 # network (512 Fourier features, 3 × 128 softplus, codes of 64) and a short schedule (lr 1e-3 ×0.5 every 600 of
-# 2000 steps; ~30 min measured on a loaded 2-core machine). The augmentation and losses are the paper's. Then: python src/interpolate.py ckpt=<run>/checkpoints/last.ckpt
+# 2000 steps). The augmentation and losses are the paper's.
+# Then: python src/interpolate.py ckpt=<run>/checkpoints/last.ckpt
 defaults:
   - hands
   - override /logger: csv
   - _self_
 task_name: shape_space_hands_cpu
-num_threads: 1                  # measured: 1 thread ~3x faster per step than 2 on a shared 2-core machine
+num_threads: 1                  # one thread runs a step faster than two on a shared 2-core machine
 data:
   num_shapes: 8                 # hands 0..7 (8..99 held out)
   shapes_per_batch: 4

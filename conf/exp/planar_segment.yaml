@@ -1,6 +1,6 @@
 # @package _global_
 # Figure 1, left: the current between two points under the Euclidean metric converges to the straight
-# segment (mass-derived length → |b − a| = 0.8). 2000 steps: 8 min measured on 2 shared CPU cores.
+# segment (mass-derived length → |b − a| = 0.8).
 defaults:
   - override /model: planar
   - override /data: planar

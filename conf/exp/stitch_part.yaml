@@ -1,5 +1,5 @@
 # @package _global_
-# One part of a stitched body (issue 19): recon_hand_fast (a documented departure from §5.2: see that file) on a
+# One part of a stitched body: recon_hand_fast (a documented departure from §5.2: see that file) on a
 # part of data/body, trained for a time budget rather than the full 15k steps, so that the 14 parts of a body fit
 # one CPU session; sweeps/stitch_body.yaml runs every part. More time: budget.train_seconds=1200.
 defaults:
@@ -18,4 +18,4 @@ mesh:
   adaptive: false
   prune_relative: 0.0           # the paper's δ alone, as the parts were measured
 budget:
-  train_seconds: 150            # ~2.5 min of training per part: 14 parts ≈ 45 min with evaluation on 2 cores
+  train_seconds: 150            # 2.5 min of training per part, so that a body's 14 parts fit one CPU session

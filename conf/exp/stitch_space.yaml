@@ -1,5 +1,5 @@
 # @package _global_
-# One part's shape space for a stitched body (issue 19, item 3): the shared 2-core recipe (a documented departure
+# One part's shape space for a stitched body: the shared 2-core recipe (a documented departure
 # from §5.3; see shape_space_fast.yaml, 3 x 128) over the same part of every prepared body in data/body (make
 # prep-body), its boundary encoders reading the part's loops, which are the seams it shares with its neighbours.
 # One code per body, no held-out shapes. The loop count comes from the category's manifest, so one sweep runs parts
@@ -12,7 +12,7 @@ task_name: stitch_space
 model:
   frame: none                   # the recipe reads the loops' frame; the stitched bodies were measured without it
 budget:
-  train_seconds: 420            # 7 min per part: the 14 parts in about an hour on 2 cores (two jobs at once)
+  train_seconds: 420            # 7 min of training per part (the sweep runs two parts at once on 2 cores)
 data:
   root: ${paths.data_dir}/body
   category: hands_R

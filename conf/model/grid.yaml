@@ -1,4 +1,4 @@
-# f_θ = a small MLP over a multiresolution feature grid (issue 13; not the paper's network).
+# f_θ = a small MLP over a multiresolution feature grid (not the paper's network).
 defaults:
   - paper
   - override encoding: grid

@@ -1,4 +1,4 @@
-# Whole bodies for stitching (issue 19): every part of the same Anny bodies, both sides, with a seam table per
+# Whole bodies for stitching: every part of the same Anny bodies, both sides, with a seam table per
 # body. `python -m data_prep --config-name body` (what `make prep-body` runs) -> data/body/<part>/, data/body/seams/.
 defaults:
   - prep

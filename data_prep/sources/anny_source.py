@@ -61,7 +61,7 @@ BONE_CUTS = {
     "plane": {},
     # shoulders and hips across the limb's bone: round arm and thigh openings
     "across": _ACROSS,
-    # and the elbows (bent 43° at rest; their least-squares plane is 11° from the upper arm, 34° from the forearm):
+    # and the elbows (bent at rest, so their least-squares plane is oblique to both bones):
     # through the joint at the bisector, or across the forearm's bone past the old border (the arm keeps the elbow)
     "mitre": {**_ACROSS, _ELBOW: ("mitre", "upperarm01.{s}:head", "upperarm02.{s}:tail", "lowerarm02.{s}:tail")},
     "across_elbows": {**_ACROSS, _ELBOW: ("across", "lowerarm01.{s}:head", "lowerarm02.{s}:tail")},

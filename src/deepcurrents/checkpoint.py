@@ -110,7 +110,7 @@ def _targets(node):
             yield from _targets(v)
 
 
-# Classes that moved after checkpoints naming them were written (the planar application, issue 16): a saved
+# Classes that moved after checkpoints naming them were written (the planar application): a saved
 # config's old `_target_` is read as the new one.
 MOVED_TARGETS = {"deepcurrents.planar.PlanarPairData": "deepcurrents.data.planar.PlanarPairData",
                  "deepcurrents.planar.PlanarCurrentObjective": "deepcurrents.objectives.PlanarCurrentObjective",

@@ -1,4 +1,4 @@
-"""f_θ and ∇_x f_θ of an RFF + MLP field in one pass, without a double backward (issue 7).
+"""f_θ and ∇_x f_θ of an RFF + MLP field in one pass, without a double backward.
 
 The straightforward current (`deepcurrents.current.evaluate_current` with autograd) builds ∇f by a
 backward pass with ``create_graph=True`` and then differentiates that graph again for the parameter

@@ -1,4 +1,4 @@
-"""Convergence of minimal surfaces against exact solutions (issue 2): the disk and the catenoid.
+"""Convergence of minimal surfaces against exact solutions: the disk and the catenoid.
 
 Trains (or takes) a run that saved checkpoints every k steps, then evaluates each checkpoint with the
 same extraction as training: mass-derived area (2**18 Sobol samples), extracted mesh area, and mean/max
@@ -25,7 +25,7 @@ from deepcurrents.geometry.curves import Boundary
 from deepcurrents.geometry.exact import exact_surface_for
 from deepcurrents.paths import REPO_ROOT as REPO
 
-# Issue 2 targets: mesh area within 2% of the exact area and mean distance to the exact surface ≤ 0.01.
+# The targets: mesh area within 2% of the exact area and mean distance to the exact surface ≤ 0.01.
 AREA_TOLERANCE, DISTANCE_TOLERANCE = 0.02, 0.01
 
 

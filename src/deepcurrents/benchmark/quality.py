@@ -2,7 +2,7 @@
 
 Each run is `python src/train.py boundary=<b> model.precision=<p> ...` in its own process; its metrics.json
 (mass-derived area by 2**18 Sobol samples in fp32, extracted mesh area, distances to the exact surface)
-is collected. Issue 7: a precision is the default only if its mass area is within 0.5% of fp32's.
+is collected. A precision is the default only if its mass area is within 0.5% of fp32's.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from pathlib import Path
 from deepcurrents.benchmark.common import RESULTS_DIR, write_result
 from deepcurrents.paths import REPO_ROOT as REPO
 
-# A precision whose mass-derived area differs from fp32's by more than this is not the default (issue 7).
+# A precision whose mass-derived area differs from fp32's by more than this is not the default.
 QUALITY_TOLERANCE = 0.005
 
 

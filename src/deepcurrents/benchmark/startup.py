@@ -34,7 +34,7 @@ CASES = (
     ("edit_body.py", ("seam=wrist",)),
     ("blend_bodies.py", ("steps=1",)),
 )
-# Imports that a refusal should not pay for (seconds each on a 2-core machine).
+# Imports that a refusal should not pay for (each takes seconds).
 HEAVY = ("torch", "pytorch_lightning", "lightning_fabric", "viser", "trimesh", "skimage", "matplotlib", "igl")
 
 

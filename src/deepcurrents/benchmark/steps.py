@@ -39,11 +39,10 @@ SCENARIOS = {
     "shape": {"batch": 8, "points": 4000, "surface_points": 4000, "cond_dim": 512, "metric": False,
               "surface_active": 0.4},
 }
-# "surface_active": the share of surface points whose hinge (eq. 24) is active, as measured in training
-# (recon_hand after 300 and 600 steps: 7–10 %; hands_cpu shape space after 2000 steps: 39–47 %). The
-# benchmark's margin is set at that quantile of the initial network's drop f(x − εn) − f(x + εn), so that
-# the fast rows (which differentiate active points only) do the work they do mid-training; the literal and
-# framework rows differentiate every point whatever the share.
+# "surface_active": the share of surface points whose hinge (eq. 24) is active mid-training, as measured in
+# recon_hand and the hands_cpu shape space. The benchmark's margin is set at that quantile of the initial
+# network's drop f(x − εn) − f(x + εn), so that the fast rows (which differentiate active points only) do the
+# work they do mid-training; the literal and framework rows differentiate every point whatever the share.
 IMPLEMENTATIONS = ("literal", "framework", "fast_fp32", "fast_bf16", "fast_bf16_compiled")
 PAPER_LR = 5e-4
 # Surface loss (eq. 24): margin δ and offset ε.

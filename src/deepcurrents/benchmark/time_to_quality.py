@@ -187,7 +187,7 @@ def final_sheet(result: dict, path: Path, width: int = 800) -> bool:
     return True
 
 
-# Targets of the time-to-quality issue, drawn as dotted lines (hand: Chamfer; disk: area within 0.5 %, distance).
+# The time-to-quality targets, drawn as dotted lines (hand: Chamfer; disk: area within 0.5 %, distance).
 TARGETS = {"hand0": {"chamfer_target_to_recon": [0.0015, 0.0011]},
            "disk": {"mesh_area_rel_error": [0.005], "mean_distance": [0.003]}}
 

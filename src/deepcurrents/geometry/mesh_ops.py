@@ -1,5 +1,4 @@
-"""Per-face quantities of triangle meshes, area-uniform sampling and closest points: the one home of these
-operations (issue 16).
+"""Per-face quantities of triangle meshes, area-uniform sampling and closest points: the one home of these operations.
 
 A mesh is vertices (V, 3) and faces (F, 3) of vertex indices; face i's normal is right-handed with its vertex
 order. The per-face functions compute in float64 unless given `dtype=None` (then in the vertices' own dtype, as

@@ -1,4 +1,4 @@
-"""A multiresolution feature-grid encoding with a closed-form input Jacobian (issue 13).
+"""A multiresolution feature-grid encoding with a closed-form input Jacobian.
 
 γ(x) = [x | φ₀(x) | … | φ_{L−1}(x)]: level l holds learned F-vectors at the vertices of an R_l³ grid over
 `bounds`³ (R_l = ⌊R₀ bˡ⌋, b chosen so that the last level has `max_resolution`), dense where the vertices
@@ -12,12 +12,11 @@ with s(t) = t (trilinear) or s(t) = 3t² − 2t³ (smoothstep). The Jacobian is 
 gradient, φ and ∂φ/∂x are linear in the features and the whole current is a first-order graph in θ
 (`grid_mlp_value_and_grad`).
 
-What a current asks of the interpolation (measured in docs/results.md § Time to quality): away from Σ, ∇f
-must equal −α, a smooth field; trilinear φ has a ∇ that jumps across cell faces and smoothstep φ has a ∇
-that vanishes at every vertex (so nested power-of-two levels all vanish together: the raw-x input keeps a
-gradient there, and the default growth factor is not a power of two). On the disk: trilinear beats
-smoothstep, 8 levels up to 128 beat 12 up to 512, all levels from the start beat coarse-to-fine, and 1–4 features
-per level are level.
+What a current asks of the interpolation: away from Σ, ∇f must equal −α, a smooth field; trilinear φ has a ∇
+that jumps across cell faces and smoothstep φ has a ∇ that vanishes at every vertex (so nested power-of-two levels
+all vanish together: the raw-x input keeps a gradient there, and the default growth factor is not a power of two).
+The defaults, trilinear with every level on from the start, are the better of the alternatives compared in
+docs/results.md § Time to quality.
 Points outside `bounds` are clamped to it (φ constant outside, ∂φ/∂x = 0 there): set bounds to U.
 
 Coarse-to-fine activation (`coarse_to_fine_steps` > 0; after BARF, Lin et al. 2021): level l enters as

@@ -1,4 +1,4 @@
-"""Stitched currents (issue 19, the paper's §6 future work): part surfaces that share their boundary loops,
+"""Stitched currents (the paper's §6 future work): part surfaces that share their boundary loops,
 joined along those seams into one surface.
 
 - `seams.find_seams`: which loop of which part is which loop of another part (shared source vertices), with the
