@@ -14,10 +14,11 @@ import sys
 from pathlib import Path
 
 from deepcurrents.cli import parse_key_values, run_script
+from deepcurrents.config.mesh import MeshSettings
+from deepcurrents.config.rules import TEXT
+from deepcurrents.config.settings import argument_rules
 
-KEYS = {"ckpt": "text", "out_dir": "text", "resolution": "resolution", "prune_delta": "length",
-        "trim_outside_boundary": "bool", "mass_samples": "samples", "adaptive": "bool",
-        "level": "text", "prune_relative": "share"}
+KEYS = {"ckpt": TEXT, "out_dir": TEXT, **argument_rules(MeshSettings)}
 
 
 def parse(argv: list[str]) -> dict:
@@ -33,7 +34,7 @@ def evaluate(argv: list[str]) -> dict:
 
     from deepcurrents.applications import of_config
     from deepcurrents.checkpoint import load_field
-    from deepcurrents.evaluation import MeshSettings, evaluate_run
+    from deepcurrents.evaluation import evaluate_run
 
     field, cfg = load_field(ckpt)
     app = of_config(cfg)

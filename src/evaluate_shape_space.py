@@ -22,11 +22,15 @@ import sys
 from pathlib import Path
 
 from deepcurrents.cli import parse_key_values, run_script
+from deepcurrents.config.mesh import MeshSettings
+from deepcurrents.config.rules import TEXT, Count
+from deepcurrents.config.run import GROUP_RULES
+from deepcurrents.config.settings import argument_rules
 from deepcurrents.errors import ConfigError
 
-KEYS = {"ckpt": "text", "shapes": "text", "heldout": "text", "pairs": "text", "fit_steps": "count",
-        "fit_init": "text", "fit_points": "count", "sharpness_samples": "index", "resolution": "resolution",
-        "level": "text", "out": "text"}
+KEYS = {"ckpt": TEXT, "shapes": TEXT, "heldout": TEXT, "pairs": TEXT, "fit_steps": Count(1),
+        "fit_init": GROUP_RULES["data.fit_init"], "fit_points": Count(1), "sharpness_samples": Count(0),
+        **argument_rules(MeshSettings, "resolution", "level"), "out": TEXT}
 USAGE = "python src/evaluate_shape_space.py ckpt=path/to/last.ckpt [shapes=all heldout=8,9 pairs=0:3]"
 # The summary lines printed at the end (all keys are in summary.json).
 HEADLINE = ("chamfer_target_to_recon", "worst/chamfer_target_to_recon", "heldout/chamfer_target_to_recon",
@@ -72,7 +76,6 @@ def evaluate_shape_space(argv: list[str]) -> dict:
     import hydra
 
     from deepcurrents.checkpoint import load_shape_space
-    from deepcurrents.evaluation.settings import MeshSettings
     from deepcurrents.evaluation.shape_space import evaluate_shape_space as evaluate_space
 
     field, cfg = load_shape_space(ckpt)

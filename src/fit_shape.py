@@ -19,10 +19,13 @@ import sys
 from pathlib import Path
 
 from deepcurrents.cli import parse_key_values, run_script
+from deepcurrents.config.mesh import MeshSettings
+from deepcurrents.config.rules import POSITIVE, TEXT, Count
+from deepcurrents.config.settings import argument_rules
 from deepcurrents.errors import ConfigError
 
-KEYS = {"ckpt": "text", "category": "text", "index": "index", "mesh": "text", "units": "rate", "steps": "count",
-        "lr": "rate", "init": "text", "out": "text", "resolution": "resolution"}
+KEYS = {"ckpt": TEXT, "category": TEXT, "index": Count(0), "mesh": TEXT, "units": POSITIVE, "steps": Count(1),
+        "lr": POSITIVE, "init": TEXT, "out": TEXT, **argument_rules(MeshSettings, "resolution")}
 USAGE = "python src/fit_shape.py ckpt=path/to/last.ckpt (index=<held-out mesh> | mesh=path/to/mesh.ply) [steps=300]"
 # Distances of metrics.json that are also given in the user's units for a mesh file.
 LENGTH_METRICS = ("chamfer_target_to_recon", "chamfer_recon_to_target", "chamfer_symmetric", "boundary_error")
@@ -41,7 +44,6 @@ def fit_shape(argv: list[str]) -> dict:
     import trimesh
 
     from deepcurrents.checkpoint import load_shape_space
-    from deepcurrents.evaluation.settings import MeshSettings
     from deepcurrents.evaluation.shape_space import compare_item, fit_item
     from deepcurrents.user_mesh import prepare_user_mesh
     from deepcurrents.utils.atomic import export_mesh_atomic, write_metrics_json

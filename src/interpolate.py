@@ -20,10 +20,13 @@ import sys
 from pathlib import Path
 
 from deepcurrents.cli import parse_key_values, run_script
+from deepcurrents.config.mesh import MeshSettings
+from deepcurrents.config.rules import TEXT, Count, Numbers
+from deepcurrents.config.settings import argument_rules
 
-KEYS = {"ckpt": "text", "category": "text", "a": "index", "b": "index", "steps": "count", "out": "text",
-        "resolution": "resolution", "loop": "index", "scales": "numbers", "view": "numbers",
-        "sharpness_samples": "index"}
+KEYS = {"ckpt": TEXT, "category": TEXT, "a": Count(0), "b": Count(0), "steps": Count(1), "out": TEXT,
+        **argument_rules(MeshSettings, "resolution"), "loop": Count(0), "scales": Numbers(), "view": Numbers(),
+        "sharpness_samples": Count(0)}
 
 
 def parse(argv: list[str]) -> dict:

@@ -17,8 +17,11 @@ control), out (<run>/view: where saves go). Stop with Ctrl-C.
 import sys
 
 from deepcurrents.cli import parse_key_values, run_script
+from deepcurrents.config.rules import TEXT
+from deepcurrents.config.settings import argument_rules
+from deepcurrents.config.viewer import ViewerSettings
 
-KEYS = {"ckpt": "text", "host": "text", "port": "port", "coarse": "resolution", "fine": "resolution", "out": "text"}
+KEYS = {"ckpt": TEXT, "out": TEXT, **argument_rules(ViewerSettings)}
 USAGE = "python src/view.py ckpt=path/to/last.ckpt [port=8080] [host=127.0.0.1] [coarse=48] [fine=128]"
 
 
@@ -29,13 +32,13 @@ def view(argv: list[str]) -> None:
 
     args = parse_key_values(argv, KEYS, ("ckpt",), USAGE)
     check_checkpoint_file(args["ckpt"])  # before the imports of torch and the viewer
-    from deepcurrents.viewer.app import DEFAULT_COARSE_RESOLUTION, DEFAULT_FINE_RESOLUTION, Viewer
+    from deepcurrents.viewer.app import Viewer
     from deepcurrents.viewer.views import open_view
 
     v = open_view(args["ckpt"])
-    host, port = args.get("host", "127.0.0.1"), args.get("port", 8080)
-    viewer = Viewer(v, host, port, args.get("coarse", DEFAULT_COARSE_RESOLUTION),
-                    args.get("fine", DEFAULT_FINE_RESOLUTION), args.get("out"))
+    s = ViewerSettings(**{k: args[k] for k in argument_rules(ViewerSettings) if k in args})
+    host, port = s.host, s.port
+    viewer = Viewer(v, host, port, s.coarse, s.fine, args.get("out"))
     moved = f" (port {port} was in use)" if port and viewer.port != port else ""
     shown = "localhost" if host in ("127.0.0.1", "0.0.0.0") else host
     print(f"viewer: {v.kind} {v.name} at http://{shown}:{viewer.port}{moved} — open it in a browser; Ctrl-C stops",

@@ -12,9 +12,10 @@ defaults:
 task_name: stitch_body_seams
 num_threads: 1
 # Steps per part (600 for a part not named); the cosine decay ends at the step count.
-part_steps: {torsos: 2000, arms_R: 2000, arms_L: 2000, forearms_R: 2000, forearms_L: 2000, shins_R: 2000, shins_L: 2000}
+vars:
+  part_steps: {torsos: 2000, arms_R: 2000, arms_L: 2000, forearms_R: 2000, forearms_L: 2000, shins_R: 2000, shins_L: 2000}
 trainer:
-  max_steps: ${oc.select:part_steps.${data.category},600}
+  max_steps: ${oc.select:vars.part_steps.${data.category},600}
 budget:
   train_seconds: 100000       # steps, not seconds, end each part's training
 hydra:

@@ -288,7 +288,7 @@ def test_a_refused_value_creates_no_run_folder(tmp_path):
 
 def test_a_run_refused_by_its_data_leaves_no_folder_and_one_that_fails_after_starting_writes_error_txt(tmp_path):
     """A refusal past composition but before the run writes anything (here: a boundary outside U, found when the
-    datamodule is built) leaves no run folder; a failure once training has started (a learning rate that makes
+    datamodule is built) leaves no run folder; a failure once training has started (a loss weight that makes
     every loss non-finite) leaves error.txt with the one line, and the results collector lists it as failed."""
     refused = tmp_path / "nested" / "refused"
     r = subprocess.run([sys.executable, str(ROOT / "src" / "train.py"), *TINY, "boundary.radius=5",
@@ -298,7 +298,7 @@ def test_a_run_refused_by_its_data_leaves_no_folder_and_one_that_fails_after_sta
     assert "outside data.domain" in r.stderr and not (tmp_path / "nested").exists()
     out = tmp_path / "run"
     r = subprocess.run([sys.executable, str(ROOT / "src" / "train.py"), *TINY, "trainer.max_steps=40",
-                        "optimizer.lr=1e20", f"hydra.run.dir={out}"], capture_output=True, text=True, cwd=ROOT,
+                        "+loss_weights.current=1e300", f"hydra.run.dir={out}"], capture_output=True, text=True, cwd=ROOT,
                        timeout=300, check=False)
     assert r.returncode == 2 and "non-finite loss" in r.stderr, r.stderr[-1500:]
     assert "non-finite loss" in (out / "error.txt").read_text()

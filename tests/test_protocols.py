@@ -147,7 +147,7 @@ def test_mesh_settings_are_the_configs_mesh_group_with_named_defaults(make_confi
     assert MeshSettings.from_config(cfg.mesh) == DEFAULT_MESH
     assert MeshSettings.from_config(OmegaConf.create({"resolution": 64}), resolution=None).resolution == 64
     assert MeshSettings.from_config({}, resolution=32, adaptive=True) == MeshSettings(resolution=32, adaptive=True)
-    with pytest.raises(ConfigError, match="unknown mesh setting.*resolutoin"):
+    with pytest.raises(ConfigError, match=r"mesh.resolutoin: unknown setting; did you mean mesh.resolution\?"):
         MeshSettings.from_config({"resolutoin": 64})
 
 

@@ -372,7 +372,7 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread, monkeypat
 
     from deepcurrents.checkpoint import load_shape_space
     from deepcurrents.evaluation.reconstruction import level_points
-    from deepcurrents.evaluation.settings import MeshSettings
+    from deepcurrents.config.mesh import MeshSettings
     from deepcurrents.evaluation.shape_space import shape_condition
 
     field, cfg = load_shape_space(tmp_path / "run" / "checkpoints" / "last.ckpt")

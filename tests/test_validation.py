@@ -21,8 +21,9 @@ from deepcurrents.validation import validate_config
     ("data.points_per_step=0", "data.points_per_step=0: must be a positive integer"),
     ("model.width=-4", "model.width=-4: must be a positive integer"),
     ("model.hidden_layers=2.5", "model.hidden_layers=2.5: must be a positive integer"),
-    ("optimizer.lr=0", "optimizer.lr=0: must be a positive finite number"),
-    ("optimizer.lr=nan", "optimizer.lr=nan: must be a positive finite number"),
+    ("optimizer.lr=0", "optimizer.lr=0: must be a number in (0, 1000]"),
+    ("optimizer.lr=nan", "optimizer.lr=nan: must be a number in (0, 1000]"),
+    ("optimizer.lr=1e38", "optimizer.lr=1e+38: must be a number in (0, 1000]"),  # Adam's first step: not in fp32
     ("mesh.resolution=abc", "mesh.resolution='abc': must be an integer >= 8"),
     ("mesh.resolution=1", "mesh.resolution=1: must be an integer >= 8"),
     ("mesh.mass_samples=1000000000", ("mesh.mass_samples=1000000000: must be an integer in [0, 16777216] (0 skips the "

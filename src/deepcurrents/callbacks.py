@@ -116,7 +116,7 @@ class SurfaceExport(pl.Callback):
     """
 
     def __init__(self, out_dir: str, every_n_steps: int = 0, mesh=None):
-        from deepcurrents.evaluation.settings import MeshSettings
+        from deepcurrents.config.mesh import MeshSettings
 
         self.out_dir = Path(out_dir)
         self.mesh = MeshSettings.from_config(mesh)
@@ -170,7 +170,7 @@ class TrainingClock(pl.Callback):
     """
 
     def __init__(self, out_dir: str, train_seconds: float | None = None, eval_at_seconds=(), mesh=None):
-        from deepcurrents.evaluation.settings import MeshSettings
+        from deepcurrents.config.mesh import MeshSettings
         from deepcurrents.validation import budget_seconds
 
         train_seconds, times = budget_seconds(train_seconds, eval_at_seconds)

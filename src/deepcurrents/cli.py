@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import math
 import sys
 from pathlib import Path
 
+from deepcurrents.config.rules import TEXT, Count, Rule
 from deepcurrents.errors import ConfigError, DeepCurrentsError
-from deepcurrents.validation import MAX_MASS_SAMPLES, MIN_MESH_RESOLUTION
 
 
 def user_error_in(exc: BaseException) -> DeepCurrentsError | None:
@@ -92,55 +91,28 @@ def discard_hydra_folder(job_dir: Path, cwd: Path | None = None) -> bool:
     return not job_dir.exists()
 
 
-def _number(text: str, cast):
-    try:
-        v = cast(text)
-        return v if math.isfinite(v) else None
-    except (TypeError, ValueError, OverflowError):  # an int beyond float range is no size of ours either
-        return None
-
-
-def _numeric(cast, ok):
-    """A parser: the text as a finite `cast` number satisfying `ok`, else None."""
-    return lambda s: v if (v := _number(s, cast)) is not None and ok(v) else None
-
-
 MAX_PORT = 65535  # TCP ports are 16-bit
-
-# Kinds of checkpoint-tool arguments: (parse the text or None, what is allowed).
-ARGUMENT_KINDS = {
-    "count": (_numeric(int, lambda v: v > 0), "a positive integer"),
-    "index": (_numeric(int, lambda v: v >= 0), "a non-negative integer"),
-    "port": (_numeric(int, lambda v: 0 <= v <= MAX_PORT), f"a TCP port in [0, {MAX_PORT}] (0: any free port)"),
-    "samples": (_numeric(int, lambda v: 0 <= v <= MAX_MASS_SAMPLES), f"an integer in [0, {MAX_MASS_SAMPLES}]"),
-    "resolution": (_numeric(int, lambda v: v >= MIN_MESH_RESOLUTION), f"an integer >= {MIN_MESH_RESOLUTION}"),
-    "rate": (_numeric(float, lambda v: v > 0), "a positive number"),
-    "length": (_numeric(float, lambda v: v >= 0), "a non-negative number"),
-    "share": (_numeric(float, lambda v: 0 <= v < 1), "a number in [0, 1)"),
-    "bool": (lambda s: {"true": True, "false": False}.get(s.lower()), "true or false"),
-    "numbers": (lambda s: (vs if s and None not in (vs := [_number(x, float) for x in s.split(",")]) else None),
-                "comma-separated numbers"),
-    "text": (lambda s: s or None, "a non-empty value"),
-}
+# A TCP port to serve on.
+PORT = Count(0, MAX_PORT, "0: any free port")
 
 
-def parse_key_values(argv: list[str], keys: dict[str, str] | tuple[str, ...], required: tuple[str, ...],
+def parse_key_values(argv: list[str], keys: dict[str, Rule] | tuple[str, ...], required: tuple[str, ...],
                      usage: str) -> dict:
-    """`key=value` arguments of the checkpoint tools (evaluate, interpolate, fit_shape) → dict of values.
+    """`key=value` arguments of the key=value scripts → dict of values.
 
-    keys: the allowed keys, each with its kind in `ARGUMENT_KINDS` (a tuple: all "text"). Unknown keys, missing
-    required ones and values that are not of their kind raise `ConfigError` naming the key (with the usage line).
+    keys: the allowed keys, each with its `Rule` (`deepcurrents.config.rules`; a settings class gives its fields'
+    with `config.settings.argument_rules`); a tuple: all non-empty text. Unknown keys, missing required ones and
+    values that are not of their kind raise `ConfigError` naming the key (with the usage line).
     """
-    kinds = keys if isinstance(keys, dict) else dict.fromkeys(keys, "text")
+    rules = keys if isinstance(keys, dict) else dict.fromkeys(keys, TEXT)
     args = {}
     for a in argv:
         key, sep, value = a.partition("=")
-        if not sep or key not in kinds:
-            raise ConfigError(f"unknown argument {a!r}; use key=value with key in {', '.join(kinds)}")
-        parse, allowed = ARGUMENT_KINDS[kinds[key]]
-        parsed = parse(value)
+        if not sep or key not in rules:
+            raise ConfigError(f"unknown argument {a!r}; use key=value with key in {', '.join(rules)}")
+        parsed = rules[key].parse(value)
         if parsed is None:
-            raise ConfigError(f"{key}={value!r}: must be {allowed}")
+            raise ConfigError(f"{key}={value!r}: must be {rules[key].allowed}")
         args[key] = parsed
     missing = [k for k in required if k not in args]
     if missing:

@@ -18,6 +18,7 @@ import torch
 import trimesh
 from skimage.measure import marching_cubes
 
+from deepcurrents.config.mesh import DEFAULT_MESH
 from deepcurrents.current import current_in_chunks, point_field
 from deepcurrents.errors import DeepCurrentsError
 from deepcurrents.geometry.biot_savart import biot_savart
@@ -25,8 +26,6 @@ from deepcurrents.geometry.clip import clip_mesh
 from deepcurrents.geometry.polyline_distance import closest_point_on_segments
 from deepcurrents.utils.memory import estimate_grid_bytes, require_memory
 
-# The paper's pruning threshold δ on |ω| (§5.2).
-PAPER_PRUNE_DELTA = 5e-3
 # Points per forward pass when evaluating f on a grid: bounds memory at about chunk × (RFF width) floats.
 DEFAULT_CHUNK = 32768
 # Vertices closer to Γ than this are tested for lying outside the curve (trimming); farther ones are not.
@@ -192,12 +191,13 @@ def faint_components(faces: np.ndarray, omega_norm: np.ndarray, relative: float)
     return used & np.isin(label, faint_label)
 
 
-def extract_surface(field, segments: torch.Tensor, resolution: int = 128, bounds: tuple[float, float] = (-1, 1),
-                    prune_delta: float = PAPER_PRUNE_DELTA, trim_outside_boundary: bool = True,
+def extract_surface(field, segments: torch.Tensor, resolution: int = DEFAULT_MESH.resolution,
+                    bounds: tuple[float, float] = (-1, 1), prune_delta: float = DEFAULT_MESH.prune_delta,
+                    trim_outside_boundary: bool = DEFAULT_MESH.trim_outside_boundary,
                     trim_radius: float = DEFAULT_TRIM_RADIUS, condition: torch.Tensor | None = None,
                     level_points: torch.Tensor | None = None, chunk: int = DEFAULT_CHUNK,
-                    adaptive: bool = False, keep_removed: bool = False,
-                    prune_relative: float = 0.0) -> ExtractedSurface:
+                    adaptive: bool = DEFAULT_MESH.adaptive, keep_removed: bool = False,
+                    prune_relative: float = DEFAULT_MESH.prune_relative) -> ExtractedSurface:
     """Mesh the surface a current ∇f + α_Γ represents.
 
     Args:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import difflib
+import inspect
 import logging
 from contextlib import contextmanager
 from pathlib import Path
@@ -9,7 +11,7 @@ from pathlib import Path
 import hydra
 import pytorch_lightning as pl
 import torch
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, ListConfig, OmegaConf
 
 import deepcurrents.resolvers  # noqa: F401  (registers ${run_group:...} of conf/logger/wandb.yaml, ${loops_of:...})
 from deepcurrents.checkpoint import CheckpointError, check_resume
@@ -31,9 +33,39 @@ def _instantiate_dict(group: DictConfig | None) -> list:
     return [hydra.utils.instantiate(c) for c in group.values() if c is not None and "_target_" in c]
 
 
+# Keys of an instantiated node that Hydra reads itself.
+HYDRA_KEYS = ("_target_", "_partial_", "_recursive_", "_convert_", "_args_")
+
+
+def check_arguments(node, path: str) -> None:
+    """Every key of each `_target_` node under `node` is an argument its target takes (a typo such as
+    `+trainer.max_stepz=3` is refused naming the key and the nearest argument, not raised by the constructor)."""
+    if isinstance(node, DictConfig):
+        target = node.get("_target_") if "_target_" in node else None
+        if isinstance(target, str):
+            try:
+                params = inspect.signature(hydra.utils.get_object(target)).parameters
+            except (ImportError, AttributeError, ValueError, TypeError):
+                params = None  # a target that cannot be found is Hydra's error when it is instantiated
+            if params is not None and not any(p.kind is p.VAR_KEYWORD for p in params.values()):
+                for key in node:
+                    if key not in HYDRA_KEYS and key not in params:
+                        near = difflib.get_close_matches(str(key), list(params), n=1)
+                        hint = f"; did you mean {path}.{near[0]}?" if near else ""
+                        raise ConfigError(f"{path}.{key}: {target} takes no argument {key!r}{hint}")
+        for key in node:
+            if not OmegaConf.is_interpolation(node, key):  # another group's node: checked in its own place
+                check_arguments(node[key], f"{path}.{key}")
+    elif isinstance(node, ListConfig):
+        for i, item in enumerate(node):
+            check_arguments(item, f"{path}[{i}]")
+
+
 def build(cfg: DictConfig):
     """(datamodule, module, trainer) from a composed config."""
     validate_run_config(cfg)
+    for group in ("data", "model", "objective", "optimizer", "scheduler", "trainer", "callbacks", "logger"):
+        check_arguments(cfg.get(group), group)
     torch.set_float32_matmul_precision(cfg.get("matmul_precision", "highest"))
     if cfg.get("num_threads"):  # one process per core when several share a small machine (sweeps, CI)
         torch.set_num_threads(int(cfg.num_threads))
@@ -139,15 +171,18 @@ def before_start():
 
 def train(cfg: DictConfig) -> dict:
     """Train, export the surface, and return the final metrics (also written to metrics.json)."""
-    with before_start():  # the config, the data, the network and the starting point: all checked before a write
-        validate_run_config(cfg)
-        pl.seed_everything(cfg.seed, workers=True)
-        datamodule, module, trainer = build(cfg)
-        ckpt_path = starting_point(cfg, module)
     out = Path(cfg.paths.output_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "error.txt").unlink(missing_ok=True)  # an earlier failure of this folder's run, now resumed
-    write_text_atomic(out / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
+    try:
+        with before_start():  # the config, the data, the network and the starting point: checked before a write
+            validate_run_config(cfg)
+            pl.seed_everything(cfg.seed, workers=True)
+            datamodule, module, trainer = build(cfg)
+            ckpt_path = starting_point(cfg, module)
+    except Exception:
+        if _in_multirun():  # a sweep keeps each failed job's folder: its config beside its error.txt
+            write_run_config(cfg, out)
+        raise
+    write_run_config(cfg, out)
     log.info("f_θ has %d trainable parameters; output in %s",
              sum(p.numel() for p in module.parameters() if p.requires_grad), out)
     trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt_path)
@@ -160,6 +195,13 @@ def train(cfg: DictConfig) -> dict:
     for lg in trainer.loggers:
         lg.finalize("success")
     return metrics
+
+
+def write_run_config(cfg: DictConfig, out: Path) -> None:
+    """<out>/config.yaml, the resolved config (what marks a run folder for the results collector)."""
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "error.txt").unlink(missing_ok=True)  # an earlier failure of this folder's run, now resumed
+    write_text_atomic(out / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
 
 
 def _in_multirun() -> bool:

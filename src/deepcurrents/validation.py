@@ -1,7 +1,8 @@
 """One validation layer for the values a user sets: checked on the composed config before any work is done.
 
-Every rule names a dotted key and what it allows; a key the composed config does not have (another
-application's, a model without that part) is skipped, so one table serves every experiment. A value that
+The rules live with what they describe (`deepcurrents.config`: `RunSettings` for the run's own keys,
+`MeshSettings` for `mesh:`, `GROUP_RULES` for the values inside the instantiated groups); a key the composed config
+does not have (another application's, a model without that part) is skipped, so one table serves every experiment. A value that
 breaks a rule raises `ConfigError` with one line: the key, the value, what is allowed. Checks that need more
 than the value (a boundary inside the domain, a checkpoint of this run's kind) live beside what they check and
 run when it is built, still before the first step.
@@ -13,74 +14,16 @@ import math
 import os
 from pathlib import Path
 
-from omegaconf import DictConfig, ListConfig, OmegaConf
+from omegaconf import DictConfig, OmegaConf
 
 from deepcurrents import applications
-from deepcurrents.choices import ACTIVATIONS, FIT_INITS, FRAMES
+from deepcurrents.config.mesh import PREFIX as MESH_PREFIX
+from deepcurrents.config.mesh import MeshSettings
+from deepcurrents.config.rules import is_int as _is_int
+from deepcurrents.config.run import GROUP_RULES, GROUPS, IDENTITY_ENCODING, RFF_ONLY_KEYS, RunSettings
+from deepcurrents.config.settings import check_fields, rules_of, unknown_key
 from deepcurrents.errors import ConfigError
 from deepcurrents.utils.memory import estimate_grid_bytes, require_memory
-
-# A marching-cubes grid coarser than this resolves no surface of the method's scenes (U's width / 8 = 0.25).
-MIN_MESH_RESOLUTION = 8
-# Sobol samples of the mass estimate: 2**18 (the default) already puts its quadrature error far below the
-# quality margins; 64 times that is the most that can still matter, and bounds the estimate's time.
-MAX_MASS_SAMPLES = 2**24
-# numpy's and Lightning's seeds are 32-bit.
-MAX_SEED = 2**32 - 1
-
-# Counts: number of samples, steps, units, layers, codes, cells. At least one.
-POSITIVE_INTS = (
-    "data.points_per_step", "data.surface_points_per_step", "data.points_per_shape", "data.surface_points_per_shape",
-    "data.shapes_per_batch", "data.num_shapes", "data.num_loops", "data.eval_samples", "data.fit_steps",
-    "model.width", "model.hidden_layers", "model.latent_dim", "model.boundary_channels", "model.num_shapes",
-    "model.num_loops", "model.encoding.num_frequencies", "model.encoding.levels", "model.encoding.features_per_level",
-    "model.encoding.base_resolution", "model.encoding.max_resolution", "model.encoding.log2_table_size",
-    "scheduler.step_size",
-)
-# Counts where 0 means "none" / "off" (Lightning: a refresh rate or checkpoint interval of 0 disables it).
-NON_NEGATIVE_INTS = ("callbacks.surface.every_n_steps", "data.num_workers", "scheduler.warmup_steps", "data.index",
-                     "callbacks.checkpoint.every_n_train_steps", "callbacks.progress_bar.refresh_rate",
-                     "data.interpolant_points", "data.sharpness_samples", "data.interpolant_start_step")
-# Counts with bounds of their own: key -> (lowest, highest, why).
-BOUNDED_INTS = {
-    "mesh.resolution": (MIN_MESH_RESOLUTION, None, ""),
-    "mesh.mass_samples": (0, MAX_MASS_SAMPLES, "0 skips the mass estimate"),
-    "seed": (0, MAX_SEED, ""),
-    "boundary.n": (3, None, "vertices per loop"),
-}
-# Rates and scales that must be > 0 (and finite).
-POSITIVE_FLOATS = ("optimizer.lr", "model.encoding.sigma", "data.boundary_sigma", "data.near_surface_radius",
-                   "data.near_boundary_radius",
-                   "data.fit_lr", "data.fscore_tau", "model.code_std", "model.encoding.lr_scale", "boundary.radius",
-                   "boundary.half_height", "model.code_lr_scale", "data.sharpness_radius")
-NON_NEGATIVE_FLOATS = ("mesh.prune_delta", "data.shift", "data.rotation_deg", "optimizer.weight_decay")
-FINITE_FLOATS = ("boundary.z",)
-# Shares of something, in [0, 1].
-FRACTIONS = ("data.boundary_weighted_fraction", "scheduler.final_fraction", "scheduler.gamma")
-# Shares in [0, 1): all of the samples near Σ would leave the rest of U unsampled (the weights need both parts).
-HALF_OPEN_FRACTIONS = ("data.near_surface_fraction", "data.near_boundary_fraction", "data.surface_bend_fraction")
-# Switches: true or false only (a string such as "yes" would otherwise pass as true).
-BOOLEANS = ("objective.surface_loss", "objective.code_penalty", "data.augment", "data.fit_to_box", "model.compile",
-            "model.encoding.include_input")
-# Boxes [lo, hi] with lo < hi.
-INTERVALS = ("data.domain", "data.mesh_bounds")
-# Ranges of a draw, [lo, hi] with 0 < lo <= hi (lo = hi: a constant).
-POSITIVE_RANGES = ("data.surface_eps", "data.loop_scale")
-# Where f is averaged for the level s of the extracted level set (`mesh.level`): "boundary" = over Γ (the paper,
-# §5.2); "surface" = over area samples of the target mesh, where there is one (reconstructions, shape-space shapes):
-# the level set then passes through the data on average instead of through the curve (a departure, docs/results.md).
-LEVEL_RULES = ("boundary", "surface")
-# The identity encoding (the no-RFF ablation) takes null for the RFF's settings.
-IDENTITY_ENCODING = "deepcurrents.models.fourier.IdentityEncoding"
-RFF_ONLY_KEYS = ("model.encoding.num_frequencies", "model.encoding.sigma")
-
-
-def _is_int(v) -> bool:
-    return isinstance(v, int) and not isinstance(v, bool)
-
-
-def _is_number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
 def _select(cfg: DictConfig, key: str):
@@ -101,68 +44,50 @@ def _rule(key: str, v, ok: bool, allowed: str) -> None:
         raise ConfigError(f"{key}={v!r}: must be {allowed}")
 
 
-def _bounded(key: str, v, low: int, high: int | None, why: str) -> None:
-    allowed = f"an integer >= {low}" if high is None else f"an integer in [{low}, {high}]"
-    _rule(key, v, _is_int(v) and v >= low and (high is None or v <= high), allowed + (f" ({why})" if why else ""))
+def check_required(cfg: DictConfig) -> None:
+    """A `???` the user must fill (`boundary=file` without `boundary.path`), named with how to give it."""
+    def walk(node, path: str):
+        for key in node:
+            dotted = f"{path}{key}"
+            if OmegaConf.is_missing(node, key):
+                raise ConfigError(f"{dotted}: required, and not given; add {dotted}=<value> to the command")
+            if not OmegaConf.is_interpolation(node, key) and isinstance(node[key], DictConfig):
+                walk(node[key], dotted + ".")
+
+    walk(cfg, "")
 
 
 def validate_config(cfg: DictConfig) -> None:
-    """Refuse the first value that breaks a rule, naming the key (see the module docstring)."""
-    identity = _select(cfg, "model.encoding._target_")[1] == IDENTITY_ENCODING
-    for key in POSITIVE_INTS + NON_NEGATIVE_INTS + tuple(BOUNDED_INTS) + POSITIVE_FLOATS + NON_NEGATIVE_FLOATS \
-            + FINITE_FLOATS + FRACTIONS + HALF_OPEN_FRACTIONS + INTERVALS + POSITIVE_RANGES:
-        present, v = _select(cfg, key)
-        if not present or (v is None and identity and key in RFF_ONLY_KEYS):
-            continue
-        if key in POSITIVE_INTS:
-            _rule(key, v, _is_int(v) and v > 0, "a positive integer")
-        elif key in NON_NEGATIVE_INTS:
-            _rule(key, v, _is_int(v) and v >= 0, "a non-negative integer")
-        elif key in BOUNDED_INTS:
-            _bounded(key, v, *BOUNDED_INTS[key])
-        elif key in POSITIVE_FLOATS:
-            _rule(key, v, _is_number(v) and v > 0, "a positive finite number")
-        elif key in NON_NEGATIVE_FLOATS:
-            _rule(key, v, _is_number(v) and v >= 0, "a non-negative finite number")
-        elif key in FINITE_FLOATS:
-            _rule(key, v, _is_number(v), "a finite number")
-        elif key in FRACTIONS:
-            _rule(key, v, _is_number(v) and 0 <= v <= 1, "a number in [0, 1]")
-        elif key in HALF_OPEN_FRACTIONS:
-            _rule(key, v, _is_number(v) and 0 <= v < 1, "a number in [0, 1) (0: uniform sampling)")
-        else:
-            pair = list(v) if isinstance(v, (list, tuple, ListConfig)) else None
-            ok = pair is not None and len(pair) == 2 and all(_is_number(x) for x in pair)
-            if key in INTERVALS:
-                _rule(key, v, ok and pair[0] < pair[1], "[lo, hi] with lo < hi")
-            else:
-                _rule(key, v, ok and 0 < pair[0] <= pair[1], "[lo, hi] with 0 < lo <= hi")
-    for key in BOOLEANS:
+    """Refuse the first key no setting has and the first value that breaks its rule, naming the key (see the
+    module docstring)."""
+    check_required(cfg)
+    own = rules_of(RunSettings)
+    for key in cfg:
+        if key not in own and key not in GROUPS:
+            raise unknown_key("", key, [*own, *GROUPS])
+    for key in ("task_name", "seed", "ckpt_path", "resume", "resume_anyway", "optimized_metric", "matmul_precision"):
         present, v = _select(cfg, key)
         if present:
-            _rule(key, v, isinstance(v, bool), "true or false")
+            own[key].check(key, v)
+    present, mesh = _select(cfg, "mesh")
+    if present and mesh is not None:
+        check_fields(MeshSettings, MESH_PREFIX, mesh)
+    identity = _select(cfg, "model.encoding._target_")[1] == IDENTITY_ENCODING
+    for key, rule in GROUP_RULES.items():
+        present, v = _select(cfg, key)
+        if present and not (v is None and identity and key in RFF_ONLY_KEYS):
+            rule.check(key, v)
     present, weights = _select(cfg, "loss_weights")
     for name, w in (weights.items() if present and weights is not None else ()):
-        _rule(f"loss_weights.{name}", w, _is_number(w) and w >= 0, "a non-negative finite number")
-    present, activation = _select(cfg, "model.activation")
-    if present:
-        _rule("model.activation", activation, activation in ACTIVATIONS, f"one of {', '.join(ACTIVATIONS)}")
-    present, frame = _select(cfg, "model.frame")
-    if present:
-        _rule("model.frame", frame, frame in FRAMES, f"one of {', '.join(FRAMES)}")
-    present, init = _select(cfg, "data.fit_init")
-    if present:
-        _rule("data.fit_init", init, init in FIT_INITS, f"one of {', '.join(FIT_INITS)}")
+        _rule(f"loss_weights.{name}", w, isinstance(w, (int, float)) and not isinstance(w, bool)
+              and math.isfinite(w) and w >= 0, "a non-negative finite number")
     present, level = _select(cfg, "mesh.level")
     if present:
-        _rule("mesh.level", level, level in LEVEL_RULES, f"one of {', '.join(LEVEL_RULES)}")
         app = applications.of_target(_select(cfg, "data._target_")[1])
         _rule("mesh.level", level, level == "boundary" or app is None or app.has_target_surface,
               "boundary for a minimal surface (surface averages f over a target mesh, and this run has none)")
     present, rho = _select(cfg, "mesh.prune_relative")
     if present:
-        _rule("mesh.prune_relative", rho, _is_number(rho) and 0 <= rho < 1,
-              "a number in [0, 1) (0: the paper's absolute δ alone)")
         app = applications.of_target(_select(cfg, "data._target_")[1])
         _rule("mesh.prune_relative", rho, rho == 0 or (app is not None and app.reads_prune_relative),
               "0 here: the relative threshold is read by the reconstruction evaluator only")

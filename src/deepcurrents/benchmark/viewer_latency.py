@@ -20,8 +20,11 @@ from pathlib import Path
 
 from deepcurrents.benchmark.common import RESULTS_DIR, machine, write_result
 from deepcurrents.cli import parse_key_values
+from deepcurrents.config.rules import TEXT, Count
+from deepcurrents.config.settings import argument_rules
+from deepcurrents.config.viewer import ViewerSettings
 
-KEYS = {"ckpt": "text", "presses": "count", "coarse": "resolution", "fine": "resolution", "out": "text"}
+KEYS = {"ckpt": TEXT, "presses": Count(1), **argument_rules(ViewerSettings, "coarse", "fine"), "out": TEXT}
 USAGE = "python src/bench.py --viewer-latency ckpt=path/to/last.ckpt [presses=6] [coarse=48] [fine=128]"
 
 
@@ -35,13 +38,12 @@ def _wait_status(page, *texts: str, timeout_ms: float = 120_000) -> float:
 def measure(argv: list[str]) -> dict:
     from playwright.sync_api import sync_playwright
 
-    from deepcurrents.viewer.app import DEFAULT_COARSE_RESOLUTION, DEFAULT_FINE_RESOLUTION
     from deepcurrents.viewer.browser import ViewerProcess, chromium_path, open_page, slider
 
     args = parse_key_values(argv, KEYS, ("ckpt",), USAGE)
     if chromium_path() is None:
         raise SystemExit("viewer latency: no chromium (make install-browser)")
-    coarse, fine = args.get("coarse", DEFAULT_COARSE_RESOLUTION), args.get("fine", DEFAULT_FINE_RESOLUTION)
+    coarse, fine = args.get("coarse", ViewerSettings.coarse), args.get("fine", ViewerSettings.fine)
     presses = args.get("presses", 6)
     rows = []
     with ViewerProcess(args["ckpt"], f"coarse={coarse}", f"fine={fine}") as viewer, sync_playwright() as pw:

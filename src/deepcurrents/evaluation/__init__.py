@@ -19,8 +19,8 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from deepcurrents import applications
+from deepcurrents.config.mesh import DEFAULT_MESH, MeshSettings
 from deepcurrents.errors import ConfigError
-from deepcurrents.evaluation.settings import DEFAULT_MESH, MeshSettings
 
 Evaluator = Callable[..., dict]
 

@@ -9,18 +9,17 @@ import numpy as np
 import torch
 import trimesh
 
+from deepcurrents.config.mesh import (
+    DEFAULT_MASS_SAMPLES,
+    DEFAULT_MESH,
+    MeshSettings,
+)
 from deepcurrents.current import current_in_chunks, field_device_dtype, mass_to_area
 from deepcurrents.data.minimal import MinimalSurfaceData
 from deepcurrents.errors import ConfigError
-from deepcurrents.evaluation.settings import (
-    DEFAULT_MASS_SAMPLES,
-    DEFAULT_MESH,
-    DEFAULT_RESOLUTION,
-    MeshSettings,
-)
 from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE, biot_savart
 from deepcurrents.geometry.exact import exact_surface_for
-from deepcurrents.meshing import PAPER_PRUNE_DELTA, extract_surface
+from deepcurrents.meshing import extract_surface
 from deepcurrents.render import render_surface
 from deepcurrents.utils.atomic import export_mesh_atomic, write_metrics_json
 from deepcurrents.utils.modes import evaluates
@@ -83,9 +82,10 @@ def _sample_mesh(mesh, n: int, seed: int = 0) -> np.ndarray:
 
 @evaluates("field")
 def evaluate_surface(field, boundary, domain=(-1.0, 1.0), exact=None, out_dir: str | Path | None = None,
-                     resolution: int = DEFAULT_RESOLUTION, prune_delta: float = PAPER_PRUNE_DELTA,
-                     trim_outside_boundary: bool = True, mass_samples: int = DEFAULT_MASS_SAMPLES,
-                     title: str = "", scale: float = BIOT_SAVART_SCALE, adaptive: bool = False) -> dict:
+                     resolution: int = DEFAULT_MESH.resolution, prune_delta: float = DEFAULT_MESH.prune_delta,
+                     trim_outside_boundary: bool = DEFAULT_MESH.trim_outside_boundary,
+                     mass_samples: int = DEFAULT_MESH.mass_samples, title: str = "", scale: float = BIOT_SAVART_SCALE,
+                     adaptive: bool = DEFAULT_MESH.adaptive) -> dict:
     """Metrics of a current with boundary `boundary`; writes mesh.ply, surface.png, metrics.json to out_dir.
 
     Returns a dict: mass_area (vol(U)·E|ω|/(4π·scale)), mesh_area, level_set_faces, mesh_faces, and with an

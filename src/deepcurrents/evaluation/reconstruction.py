@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from deepcurrents.config.mesh import DEFAULT_MESH, MeshSettings
 from deepcurrents.current import current_in_chunks, field_device_dtype
 from deepcurrents.data.reconstruction import ReconstructionData, TargetSurface
-from deepcurrents.evaluation.settings import DEFAULT_MESH, MeshSettings
 from deepcurrents.geometry.biot_savart import biot_savart
 from deepcurrents.geometry.mesh_ops import closest_points_on_mesh, face_cross
 from deepcurrents.mesh_comparison import boundary_error, compare_meshes, mesh_area, sample_surface

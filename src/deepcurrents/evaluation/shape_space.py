@@ -31,9 +31,9 @@ import numpy as np
 import torch
 
 from deepcurrents.code_fitting import fit_condition
+from deepcurrents.config.mesh import MeshSettings
 from deepcurrents.data.shape_space import ShapeSpaceData, target_of
 from deepcurrents.evaluation.reconstruction import compare_with_target, orient_like_current
-from deepcurrents.evaluation.settings import MeshSettings
 from deepcurrents.geometry.biot_savart import loops_to_segments
 from deepcurrents.meshing import MeshingError, extract_surface
 from deepcurrents.models.shape_space import FixedCondition

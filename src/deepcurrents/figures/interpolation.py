@@ -18,10 +18,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 import torch
 
+from deepcurrents.config.mesh import MeshSettings
 from deepcurrents.data.augmentation import scale_loop
 from deepcurrents.data.prepared import PreparedCategory
 from deepcurrents.errors import ConfigError
-from deepcurrents.evaluation.settings import MeshSettings
 from deepcurrents.evaluation.shape_space import SHARPNESS_KEYS, cell_sharpness, decode_surface
 from deepcurrents.mesh_comparison import boundary_error
 from deepcurrents.render import draw_surface
@@ -70,6 +70,8 @@ def check_figure5_args(field, cfg, a: int, b: int, steps: int, which: int, scale
         if not 0 <= i < field.num_shapes:
             raise ConfigError(f"{name}={i} is out of range: the checkpoint has {field.num_shapes} training shapes "
                               f"(0..{field.num_shapes - 1}) of {cfg.data.category}")
+    if a == b:
+        raise ConfigError(f"a={a}, b={b}: the grid interpolates between two different shapes")
     if steps < 2:
         raise ConfigError(f"steps={steps}: need at least 2 (the two shapes themselves)")
     if min(scales) <= 0:

@@ -6,16 +6,15 @@ import torch
 from torch import nn
 
 from deepcurrents import fast_current
+from deepcurrents.choices import GRAD_MODES, PRECISIONS
 from deepcurrents.models.base import ExplicitEncoding
 from deepcurrents.models.mlp import MLP
 
 # How ∇_x f is computed while training (see `deepcurrents.fast_current`):
 #   explicit: chain rule written out, reusing forward activations; the loss's backward is first order.
 #   autograd: torch.autograd.grad(create_graph=True), then a double backward (the reference).
-GRAD_MODES = ("explicit", "autograd")
 # Precision of the decoder's matrix products while training (evaluation always runs fp32):
 #   fp32, bf16 (fp32 accumulation; AMX on CPUs, tensor cores on GPUs), or auto (see `resolve_precision`).
-PRECISIONS = ("fp32", "bf16", "auto")
 
 
 def _cpu_has_amx_bf16() -> bool:

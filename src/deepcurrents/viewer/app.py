@@ -19,7 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from deepcurrents.validation import MIN_MESH_RESOLUTION
+from deepcurrents.config.mesh import MIN_MESH_RESOLUTION
+from deepcurrents.config.viewer import MAX_FINE_RESOLUTION, ViewerSettings
 from deepcurrents.viewer.loop_edit import (
     DEFAULT_CONTROL_POINTS,
     LoopEdit,
@@ -30,12 +31,9 @@ from deepcurrents.viewer.loop_edit import (
 from deepcurrents.viewer.views import CurrentView, ShapeSpaceView, ViewMesh, slice_colors
 from deepcurrents.viewer.worker import LatestWins
 
-# The first answer to a change: 48³ dense meshes the hands_fast network in ~0.5 s on 2 cores.
-DEFAULT_COARSE_RESOLUTION = 48
-# The answer that follows: 128³ adaptive, ~2 s for the same network (docs/results.md § The browser viewer).
-DEFAULT_FINE_RESOLUTION = 128
-# The top of the page's resolution control: 256³ adaptive takes ~12 s for the hands_fast network on 2 cores.
-MAX_FINE_RESOLUTION = 256
+# The first answer to a change (dense) and the one that follows (adaptive); the top of the resolution control.
+DEFAULT_COARSE_RESOLUTION = ViewerSettings.coarse
+DEFAULT_FINE_RESOLUTION = ViewerSettings.fine
 # Pixels per side of the slice image, coarse then fine (the slice costs n² evaluations of ω).
 SLICE_PIXELS = (48, 160)
 # Drawing: the loops' thickness and the arrows marking their direction, as fractions of the mesh box's width.

@@ -15,7 +15,7 @@ from pathlib import Path
 from deepcurrents.cli import parse_key_values, run_script
 from deepcurrents.viewer.browser import REPO, ViewerProcess, control, open_page
 
-KEYS = {"shape_space": "text", "reconstruction": "text", "out": "text"}
+KEYS = ("shape_space", "reconstruction", "out")
 
 
 def _settle(viewer: ViewerProcess, page, last: dict) -> None:

@@ -24,8 +24,9 @@ import numpy as np
 import torch
 
 from deepcurrents import applications
+from deepcurrents.config.mesh import PAPER_PRUNE_DELTA
 from deepcurrents.errors import ConfigError
-from deepcurrents.meshing import DEFAULT_CHUNK, PAPER_PRUNE_DELTA, MeshingError, current_at, extract_surface
+from deepcurrents.meshing import DEFAULT_CHUNK, MeshingError, current_at, extract_surface
 from deepcurrents.viewer.loop_edit import LoopEdit, edit_loop
 
 # |ω| colour scale of the slice: log10 from δ/10 (well inside what pruning removes) up to this quantile of the

@@ -1,0 +1,160 @@
+"""The settings of a training run: its own top-level keys (`RunSettings`, with `budget:` and `mesh:`) and the
+rule of every value a user sets inside the instantiated groups (data, model, objective, ...), each written once.
+
+`RunSettings`' defaults are what conf/train.yaml composes first (through the ConfigStore, `config.store`); a
+top-level key it does not have (`+stepz=3`) is refused. The groups' keys are the constructor arguments of their
+`_target_`s (an argument the target does not take is refused when the run is built, `training.check_arguments`);
+`GROUP_RULES` says what each value may be, by the key's place in the config.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from deepcurrents.choices import ACTIVATIONS, FIT_INITS, FRAMES, GRAD_MODES, MATMUL_PRECISIONS, PRECISIONS
+from deepcurrents.config.mesh import MeshSettings
+from deepcurrents.config.rules import (
+    FINITE,
+    FRACTION,
+    INTERVAL,
+    NON_NEGATIVE,
+    POSITIVE,
+    POSITIVE_RANGE,
+    SWITCH,
+    TEXT,
+    Choice,
+    Count,
+    Number,
+    Rule,
+)
+from deepcurrents.config.settings import defaults, setting
+
+# numpy's and Lightning's seeds are 32-bit.
+MAX_SEED = 2**32 - 1
+# The instantiated groups of a run (conf/<group>/), and Hydra's own: keys of the composed config beside
+# `RunSettings`' fields.
+GROUPS = ("paths", "model", "boundary", "data", "objective", "optimizer", "scheduler", "trainer", "logger",
+          "callbacks", "hydra")
+
+
+class Maybe(Rule):
+    """null, or a value of `rule`."""
+
+    def __init__(self, rule: Rule):
+        self.rule = rule
+
+    @property
+    def allowed(self) -> str:
+        return f"{self.rule.allowed} or null"
+
+    def ok(self, v) -> bool:
+        return v is None or self.rule.ok(v)
+
+
+class Anything(Rule):
+    """A value checked by its own code (a path that must exist, a mapping of weights, a count of cores)."""
+
+    allowed = "a value"
+
+    def ok(self, v) -> bool:
+        return True
+
+
+@dataclass
+class BudgetSettings:
+    """A run that trains for a time (`callbacks.TrainingClock`; checked by `validation.budget_seconds`)."""
+
+    train_seconds: float | None = setting(None, Anything(), "stop after this many seconds of training, "
+                                                           "evaluations excluded (null: trainer.max_steps)")
+    eval_at_seconds: list = setting(None, Anything(), "mesh and score the surface at these training times "
+                                                      "(quality_curve.json)")
+
+    def __post_init__(self):
+        self.eval_at_seconds = [] if self.eval_at_seconds is None else self.eval_at_seconds
+
+
+@dataclass
+class RunSettings:
+    """The run's own keys (each: its default, its rule, what it does)."""
+
+    task_name: str = setting("train", TEXT, "names the output folder outputs/<task_name>/<time>")
+    seed: int = setting(0, Count(0, MAX_SEED), "seeds torch, numpy, python and the sample stream")
+    ckpt_path: str | None = setting(None, Maybe(TEXT), "resume from this Lightning checkpoint")
+    resume: bool = setting(False, SWITCH, "resume from <output_dir>/checkpoints/last.ckpt if it exists")
+    resume_anyway: bool = setting(False, SWITCH, "resume a checkpoint whose boundary, target or network differ "
+                                                 "(logged)")
+    init_from: str | None = setting(None, Anything(), "a warm start: this checkpoint's network weights, then a "
+                                                      "fresh optimizer, schedule and step 0")
+    optimized_metric: str | None = setting(None, Maybe(TEXT), "a key of metrics.json returned to a sweeper")
+    matmul_precision: str = setting("highest", Choice(MATMUL_PRECISIONS), "torch.set_float32_matmul_precision")
+    loss_weights: dict = setting(None, Anything(), "weight per loss term name (default 1)")
+    num_threads: int | None = setting(None, Anything(), "torch intra-op threads (null: torch's default, all cores)")
+    vars: dict = setting(None, Anything(), "free values for an experiment's or a sweep's own interpolations "
+                                           "(read by no code)")
+    budget: BudgetSettings = setting(None, Anything(), "time-to-quality: train for a time, evaluate at times")
+    mesh: MeshSettings = setting(None, Anything(), "how the surface is meshed and measured")
+
+    def __post_init__(self):  # mutable defaults, each a fresh copy
+        self.loss_weights = {} if self.loss_weights is None else self.loss_weights
+        self.vars = {} if self.vars is None else self.vars
+        self.budget = BudgetSettings() if self.budget is None else self.budget
+        self.mesh = MeshSettings() if self.mesh is None else self.mesh
+
+
+def run_defaults() -> dict:
+    """What conf/train.yaml composes first: `RunSettings()` as plain containers."""
+    return defaults(RunSettings)
+
+
+# Adam moves each weight by about lr per step: beyond this every step is noise, and near 3e37 its first step
+# overflows fp32.
+MAX_LEARNING_RATE = 1e3
+# Counts: samples, steps, units, layers, codes, cells (at least one).
+_COUNT = Count(1)
+# Counts where 0 means "none" or "off" (Lightning: a refresh rate or checkpoint interval of 0 disables it).
+_COUNT0 = Count(0)
+# Shares in [0, 1) of the samples drawn near Σ or Γ: all of them would leave the rest of U unsampled.
+_SHARE = Number(low=0, below=1, why="0: uniform sampling")
+
+# What each value inside the instantiated groups may be, by its dotted key (a key a config does not have is
+# skipped: another application's, a model without that part).
+GROUP_RULES: dict[str, Rule] = {
+    # data: every application's datamodule (conf/data/*.yaml)
+    "data.points_per_step": _COUNT, "data.surface_points_per_step": _COUNT, "data.points_per_shape": _COUNT,
+    "data.surface_points_per_shape": _COUNT, "data.shapes_per_batch": _COUNT, "data.num_shapes": _COUNT,
+    "data.num_loops": _COUNT, "data.eval_samples": _COUNT, "data.fit_steps": _COUNT, "data.num_workers": _COUNT0,
+    "data.index": _COUNT0, "data.interpolant_points": _COUNT0, "data.sharpness_samples": _COUNT0,
+    "data.interpolant_start_step": _COUNT0,
+    "data.boundary_sigma": POSITIVE, "data.near_surface_radius": POSITIVE, "data.near_boundary_radius": POSITIVE,
+    "data.fit_lr": POSITIVE, "data.fscore_tau": POSITIVE, "data.sharpness_radius": POSITIVE,
+    "data.shift": NON_NEGATIVE, "data.rotation_deg": NON_NEGATIVE,
+    "data.boundary_weighted_fraction": FRACTION, "data.near_surface_fraction": _SHARE,
+    "data.near_boundary_fraction": _SHARE, "data.surface_bend_fraction": _SHARE,
+    "data.augment": SWITCH, "data.fit_to_box": SWITCH, "data.domain": INTERVAL, "data.mesh_bounds": INTERVAL,
+    "data.surface_eps": POSITIVE_RANGE, "data.loop_scale": POSITIVE_RANGE, "data.fit_init": Choice(FIT_INITS),
+    # model: f_θ and the shape space's auto-decoder (conf/model/*.yaml)
+    "model.width": _COUNT, "model.hidden_layers": _COUNT, "model.latent_dim": _COUNT,
+    "model.boundary_channels": _COUNT, "model.num_shapes": _COUNT, "model.num_loops": _COUNT,
+    "model.code_std": POSITIVE, "model.code_lr_scale": POSITIVE, "model.compile": SWITCH,
+    "model.activation": Choice(ACTIVATIONS), "model.frame": Choice(FRAMES), "model.precision": Choice(PRECISIONS),
+    "model.grad": Choice(GRAD_MODES),
+    # model.encoding: the RFF and the grid (conf/model/encoding/*.yaml)
+    "model.encoding.num_frequencies": _COUNT, "model.encoding.levels": _COUNT,
+    "model.encoding.features_per_level": _COUNT, "model.encoding.base_resolution": _COUNT,
+    "model.encoding.max_resolution": _COUNT, "model.encoding.log2_table_size": _COUNT,
+    "model.encoding.sigma": POSITIVE, "model.encoding.lr_scale": POSITIVE, "model.encoding.include_input": SWITCH,
+    # boundary: the named curves (conf/boundary/*.yaml)
+    "boundary.n": Count(3, why="vertices per loop"), "boundary.radius": POSITIVE, "boundary.half_height": POSITIVE,
+    "boundary.z": FINITE,
+    # objective, optimizer, scheduler
+    "objective.surface_loss": SWITCH, "objective.code_penalty": SWITCH,
+    "optimizer.lr": Number(low=0, above=True, high=MAX_LEARNING_RATE), "optimizer.weight_decay": NON_NEGATIVE,
+    "scheduler.step_size": _COUNT, "scheduler.warmup_steps": _COUNT0, "scheduler.final_fraction": FRACTION,
+    "scheduler.gamma": FRACTION,
+    # callbacks
+    "callbacks.surface.every_n_steps": _COUNT0, "callbacks.checkpoint.every_n_train_steps": _COUNT0,
+    "callbacks.progress_bar.refresh_rate": _COUNT0,
+}
+# The identity encoding (the no-RFF ablation) takes null for the RFF's settings.
+IDENTITY_ENCODING = "deepcurrents.models.fourier.IdentityEncoding"
+RFF_ONLY_KEYS = ("model.encoding.num_frequencies", "model.encoding.sigma")
