@@ -26,6 +26,8 @@ from data_prep.pipeline import (
     remove_stale_temporaries,
     write_category,
 )
+from data_prep.settings import check_settings
+from deepcurrents.cli import precheck_overrides, run_reporting_errors
 
 log = logging.getLogger("data_prep")
 CONFIG_DIR = str(Path(__file__).resolve().parent.parent / "conf" / "prep")
@@ -178,14 +180,18 @@ def write_body_seams(out_root: Path, categories: list[str]) -> None:
     log.info("seam tables of %d bodies -> %s", len(meshes), path)
 
 
+def checked_run(cfg: DictConfig) -> dict[str, str]:
+    """`run`, after the config's values are checked (`data_prep.settings`)."""
+    check_settings(cfg)
+    return run(cfg)
+
+
 @hydra.main(config_path=CONFIG_DIR, config_name="prep", version_base="1.3")
 def main(cfg: DictConfig) -> None:
-    try:
-        run(cfg)
-    except DataPrepError as err:
-        log.error("data_prep: %s", err)
-        sys.exit(2)
+    run_reporting_errors(checked_run, cfg)
 
 
 if __name__ == "__main__":
+    # a value Hydra cannot compose, or one the rules refuse: one line and exit status 2, before Hydra starts
+    precheck_overrides(Path(CONFIG_DIR), "prep", sys.argv[1:], check_settings)
     main()

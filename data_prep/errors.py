@@ -4,8 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from deepcurrents.errors import DeepCurrentsError
 
-class DataPrepError(Exception):
+
+class DataPrepError(DeepCurrentsError):
     """Bad input for the data stage. The message names the file (or item) and the problem.
 
     Raised before anything is written, so a failing run never touches a prepared category.

@@ -26,7 +26,14 @@ def _safe(name: str) -> str:
 
 def main(argv: list[str]) -> list[dict]:
     from deepcurrents.errors import ConfigError
-    from deepcurrents.results import collect, picture_sheet, plot_metric, write_group_table, write_tables
+    from deepcurrents.results import (
+        check_request,
+        collect,
+        picture_sheet,
+        plot_metric,
+        write_group_table,
+        write_tables,
+    )
 
     ap = argparse.ArgumentParser(prog="python src/collect_results.py", description=__doc__.splitlines()[0])
     ap.add_argument("folders", nargs="+", help="multirun folders or run folders")
@@ -44,6 +51,7 @@ def main(argv: list[str]) -> list[dict]:
         raise ConfigError(f"no run folders (with a config.yaml) under {', '.join(args.folders)}")
     stem = Path(args.out) if args.out else Path(args.folders[0]) / "results"
     metrics = [m for m in (args.metrics or "").split(",") if m]
+    check_request(rows, metrics or None, (args.plot, args.x) if args.plot else None, args.group_by)
     csv_path, md_path = write_tables(rows, stem, metrics or None)
     print(md_path.read_text())
     written = [csv_path, md_path]

@@ -7,11 +7,12 @@ from pathlib import Path
 import pytest
 import torch
 
+from deepcurrents.config.experiments import experiment_names
 from deepcurrents.geometry.curves import save_polyline_txt, trefoil
 from deepcurrents.training import build, train
 
 ROOT = Path(__file__).resolve().parents[1]
-EXPERIMENTS = sorted(p.stem for p in (ROOT / "conf" / "exp").glob("*.yaml"))
+EXPERIMENTS = experiment_names(ROOT / "conf")
 MINIMAL_EXPERIMENTS = [e for e in EXPERIMENTS if e.startswith("minimal_") or e == "demo"]
 TINY = ["model=tiny", "trainer.max_steps=3", "data.points_per_step=256", "mesh.resolution=24",
         "mesh.mass_samples=1024"]
@@ -209,8 +210,9 @@ def test_each_shape_space_category_is_the_shared_base_with_its_category(make_con
 
     base = OmegaConf.to_container(make_config(["exp=shape_space"]))
     for category, loops in [("hands", 1), ("heads", 1), ("feet", 1), ("torsos", 5)]:
-        cfg = OmegaConf.to_container(make_config([f"exp={category}"]))
-        assert cfg["task_name"] == f"shape_space_{category}"
-        assert (cfg["data"]["category"], cfg["data"]["num_loops"]) == (category, loops)
-        cfg["task_name"], cfg["data"]["category"], cfg["data"]["num_loops"] = "shape_space", "hands", 1
+        composed = make_config([f"exp={category}"])
+        assert composed.data.num_loops == loops  # the prepared category's own loop count
+        cfg = OmegaConf.to_container(composed)
+        assert cfg["task_name"] == f"shape_space_{category}" and cfg["data"]["category"] == category
+        cfg["task_name"], cfg["data"]["category"] = "shape_space", "hands"
         assert cfg == base

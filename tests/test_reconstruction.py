@@ -14,6 +14,7 @@ import trimesh
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from deepcurrents.config.experiments import experiment_names
 from deepcurrents.current import EuclideanMetric
 from deepcurrents.data.reconstruction import (
     ReconstructionDataError,
@@ -402,7 +403,7 @@ def test_each_ablation_of_the_fast_preset_builds_its_network(ablation, tmp_path)
         {k: v for k, v in OmegaConf.to_container(paper).items() if k != "precision"}
 
 
-RECON_EXPERIMENTS = sorted(p.stem for p in (REPO / "conf" / "exp").glob("recon_*.yaml"))
+RECON_EXPERIMENTS = [e for e in experiment_names(REPO / "conf") if e.startswith("recon_")]
 
 
 @pytest.mark.parametrize("exp", RECON_EXPERIMENTS)

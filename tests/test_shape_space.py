@@ -279,9 +279,9 @@ RECIPE_OVERRIDES = {
     "hands_fast": {"model.hidden_layers"},
     "heads_fast": {"data.category"},
     "feet_fast": {"data.category"},
-    "torsos_fast": {"data.category", "data.num_loops"},
+    "torsos_fast": {"data.category"},  # its 5 loops: the prepared category's (data.num_loops: ${loops_of:...})
     "hands_demo": {"budget.train_seconds", "data.heldout_shapes", "data.fit_steps", "data.code_usage_pairs"},
-    "stitch_space": {"model.frame", "budget.train_seconds", "data.root", "data.category", "data.num_loops",
+    "stitch_space": {"model.frame", "budget.train_seconds", "data.root", "data.category",
                      "data.num_shapes", "data.heldout_shapes", "data.code_usage_pairs", "data.sharpness_samples",
                      "data.interpolant_points", "data.num_workers"},
 }
@@ -371,8 +371,8 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread, monkeypat
     import hydra
 
     from deepcurrents.checkpoint import load_shape_space
-    from deepcurrents.evaluation.reconstruction import level_points
     from deepcurrents.config.mesh import MeshSettings
+    from deepcurrents.evaluation.reconstruction import level_points
     from deepcurrents.evaluation.shape_space import shape_condition
 
     field, cfg = load_shape_space(tmp_path / "run" / "checkpoints" / "last.ckpt")
@@ -431,7 +431,7 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread, monkeypat
     for bad in ("fit_points=0", "fit_points=-5", "fit_points=many"):
         with pytest.raises(ConfigError, match="fit_points"):
             ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", bad])
-    with pytest.raises(ConfigError, match="mesh.level='gamma'"):
+    with pytest.raises(ConfigError, match="^level='gamma': must be one of boundary, surface$"):
         ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "level=gamma"])
     with pytest.raises(ConfigError, match="pairs="):
         ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "pairs=0-2"])

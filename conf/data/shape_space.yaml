@@ -3,7 +3,7 @@ _target_: deepcurrents.data.shape_space.ShapeSpaceData
 root: ${paths.data_dir}/prepared  # prepared categories (python -m data_prep)
 category: hands                 # hands | heads | feet | torsos | arms | forearms
 num_shapes: 96                  # training meshes 0..num_shapes-1 (one code each); the rest are held out
-num_loops: 1                    # boundary loops per mesh (must match the category: torsos have 5)
+num_loops: ${loops_of:${.root},${.category}}  # boundary loops per mesh: the prepared category's (torsos: 5)
 shapes_per_batch: 8             # meshes per step (paper: 8)
 points_per_shape: 4000          # uniform samples of U per mesh for the current loss (paper: 4000)
 surface_points_per_shape: 4000  # samples on each augmented Σ for the surface loss

@@ -6,4 +6,3 @@ defaults:
 task_name: shape_space_hands
 data:
   category: hands
-  num_loops: 1

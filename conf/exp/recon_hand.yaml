@@ -1,6 +1,6 @@
 # @package _global_
 # §5.2 as published, on a prepared hand: 10k steps, Adam 1e-3 ×0.6 every 2000, 4000 + 4000 points per step.
-# Another mesh: data.index=7, or data.category=heads (see recon_head/foot/torso).
+# Another mesh: data.index=7, or data.category=heads (exp=recon_head|recon_foot|recon_torso: deepcurrents/config/experiments.py).
 defaults:
   - override /data: reconstruction
   - override /objective: reconstruction

@@ -1,8 +1,8 @@
 # @package _global_
 # §5.3 as published, the settings every category shares: one shape space over the category, batches of 8 augmented
 # meshes × 4000 points, 300k steps, Adam 4e-4 ×0.5 every 60k, identity codes and boundary codes of size 256.
-# hands.yaml, heads.yaml, feet.yaml and torsos.yaml set data.category and data.num_loops over it (alone it runs
-# data/shape_space.yaml's category, hands).
+# exp=hands (hands.yaml) and exp=heads|feet|torsos (rows of deepcurrents/config/experiments.py) set the category
+# over it; the loop count comes from the prepared category (alone it runs data/shape_space.yaml's category, hands).
 defaults:
   - override /data: shape_space
   - override /model: shape_space

@@ -20,7 +20,6 @@ scheduler:
   warmup_steps: 100
 data:
   category: hands
-  num_loops: 1
   num_shapes: 8                 # shapes 0..7 (8..99 held out): more shapes fit each one worse in the time budget
   shapes_per_batch: 4
   points_per_shape: 1000

@@ -48,6 +48,8 @@ def run_reporting_errors(fn, *args, **kwargs):
         multirun, job_dir = _hydra_job_dir()
         err = user_error_in(e)
         message = f"{type(err or e).__name__}: {err or e}"
+        if job_dir is not None and job_dir.resolve() == Path.cwd().resolve():
+            job_dir = None  # a job that runs in the working folder (data_prep) has no run folder of its own
         if job_dir is not None and not (err is not None and err.before_start and not multirun
                                         and discard_hydra_folder(job_dir)):
             from deepcurrents.utils.atomic import write_text_atomic

@@ -139,6 +139,26 @@ def _as_number(v: str):
         return None
 
 
+def plot_points(rows: list[dict], metric: str, param: str) -> list[tuple]:
+    """(value of the override `param`, `metric`) of each finished run that has both; `ConfigError` if none."""
+    pts = [(r["params"].get(param), r["metrics"].get(metric)) for r in rows if r["status"] == OK]
+    pts = [(x, y) for x, y in pts if x is not None and y is not None]
+    if not pts:
+        raise ConfigError(f"no finished run has both {param!r} and {metric!r}; params: "
+                          f"{', '.join(varying_params(rows)) or 'none'}; metrics: {', '.join(metric_names(rows))}")
+    return pts
+
+
+def check_request(rows: list[dict], metrics: list[str] | None, plot: tuple[str, str] | None,
+                  group_by: str | None) -> None:
+    """Refuse a table, plot or grouping the runs cannot give (`ConfigError`) before any file is written."""
+    metric_names(rows, metrics)
+    if plot:
+        plot_points(rows, *plot)
+    if group_by:
+        group_summary(rows, group_by, metrics)
+
+
 def plot_metric(rows: list[dict], metric: str, param: str, path: Path) -> Path:
     """PNG of `metric` against the override `param` over the finished runs (log x for positive numbers
     spanning more than a decade; categories as they come otherwise)."""
@@ -149,11 +169,7 @@ def plot_metric(rows: list[dict], metric: str, param: str, path: Path) -> Path:
 
     from deepcurrents.render import save_figure
 
-    pts = [(r["params"].get(param), r["metrics"].get(metric)) for r in rows if r["status"] == OK]
-    pts = [(x, y) for x, y in pts if x is not None and y is not None]
-    if not pts:
-        raise ConfigError(f"no finished run has both {param!r} and {metric!r}; params: "
-                       f"{', '.join(varying_params(rows)) or 'none'}; metrics: {', '.join(metric_names(rows))}")
+    pts = plot_points(rows, metric, param)
     xs = [_as_number(x) for x, _ in pts]
     fig, ax = plt.subplots(figsize=(5, 3.6))
     if all(x is not None for x in xs):

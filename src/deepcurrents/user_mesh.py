@@ -56,18 +56,11 @@ class Similarity:
 
 def check_manifold_open(v: np.ndarray, f: np.ndarray, name: str, n_loops: int, category: str) -> list[np.ndarray]:
     """The border loops of (V, 3), (F, 3) (surface on the left), or a `UserMeshError` naming what is wrong."""
-    from deepcurrents.data.reconstruction import oriented_loops
+    from deepcurrents.data.reconstruction import manifold_problem, oriented_loops
 
-    edges = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
-    _, counts = np.unique(edges, axis=0, return_counts=True)
-    if (counts > 2).any():
-        raise UserMeshError(f"{name}: {int((counts > 2).sum())} edges are shared by more than two faces "
-                            "(non-manifold): repair the mesh first (e.g. trimesh or MeshLab)")
-    directed = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
-    _, dcounts = np.unique(directed, axis=0, return_counts=True)
-    if (dcounts > 1).any():
-        raise UserMeshError(f"{name}: the faces are not consistently oriented ({int((dcounts > 1).sum())} edges run "
-                            "the same way in two faces): orient the mesh first (e.g. trimesh.repair.fix_winding)")
+    problem = manifold_problem(f)
+    if problem:
+        raise UserMeshError(f"{name}: {problem}")
     loops = oriented_loops(f)
     if not loops:
         raise UserMeshError(f"{name}: the mesh is closed (no boundary loop); a {category} mesh has {n_loops}")
@@ -161,6 +154,8 @@ def prepare_user_mesh(path: str | Path, category, num_reference: int, units_to_s
     from deepcurrents.mesh_comparison import face_normals
 
     path = Path(path)
+    if path.is_dir():
+        raise UserMeshError(f"mesh {path}: a folder; give a mesh file (.ply, .obj, .off, .stl)")
     if not path.is_file():
         raise UserMeshError(f"mesh {path}: no such file")
     try:

@@ -1,15 +1,20 @@
 """The typed settings in Hydra's ConfigStore: conf/train.yaml composes `run_settings` (`RunSettings()`: the run's
-own keys, `budget:`, `mesh:`) first, so their defaults are written once, in `deepcurrents.config.run`."""
+own keys, `budget:`, `mesh:`) first, so their defaults are written once, in `deepcurrents.config.run`; the
+per-category experiments (`exp=heads`, `exp=recon_torso`, ...) are the rows of `config.experiments`."""
 
 from __future__ import annotations
 
 from hydra.core.config_store import ConfigStore
 
+from deepcurrents.config.experiments import CATEGORY_EXPERIMENTS, experiment_node
 from deepcurrents.config.run import run_defaults
 
 RUN_SETTINGS = "run_settings"
 
 
 def register() -> None:
-    """Store `run_settings` (idempotent; `import deepcurrents` calls it)."""
-    ConfigStore.instance().store(name=RUN_SETTINGS, node=run_defaults())
+    """Store `run_settings` and the per-category experiments (idempotent; `import deepcurrents` calls it)."""
+    cs = ConfigStore.instance()
+    cs.store(name=RUN_SETTINGS, node=run_defaults())
+    for name, row in CATEGORY_EXPERIMENTS.items():
+        cs.store(group="exp", name=name, node=experiment_node(*row), package="_global_")

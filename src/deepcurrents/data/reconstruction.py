@@ -94,6 +94,22 @@ def oriented_loops(faces: np.ndarray) -> list[np.ndarray]:
     return loops
 
 
+def manifold_problem(faces: np.ndarray) -> str | None:
+    """What keeps triangles (F, 3) from being an edge-manifold, consistently oriented surface, in words; None if
+    nothing (the boundary loops of such a surface are simple and oriented by its faces)."""
+    f = np.asarray(faces, dtype=np.int64)
+    directed = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    _, counts = np.unique(np.sort(directed, axis=1), axis=0, return_counts=True)
+    if (counts > 2).any():
+        return (f"{int((counts > 2).sum())} edges are shared by more than two faces (non-manifold): repair the mesh "
+                "first (e.g. trimesh or MeshLab)")
+    _, dcounts = np.unique(directed, axis=0, return_counts=True)
+    if (dcounts > 1).any():
+        return (f"the faces are not consistently oriented ({int((dcounts > 1).sum())} edges run the same way in two "
+                "faces): orient the mesh first (e.g. trimesh.repair.fix_winding)")
+    return None
+
+
 def check_target(target: TargetSurface, half_extent: float = TARGET_HALF_EXTENT) -> None:
     """Refuse a closed mesh (no Γ: nothing to reconstruct as a current with boundary) or one outside the box."""
     if not target.loops:
@@ -129,6 +145,9 @@ def read_target_mesh(path: Path) -> tuple[np.ndarray, np.ndarray]:
         raise ReconstructionDataError(f"target mesh {path}: face indices out of range [0, {len(v)})")
     if (f[:, 0] == f[:, 1]).any() or (f[:, 1] == f[:, 2]).any() or (f[:, 0] == f[:, 2]).any():
         raise ReconstructionDataError(f"target mesh {path}: faces that repeat a vertex")
+    problem = manifold_problem(f)
+    if problem:
+        raise ReconstructionDataError(f"target mesh {path}: {problem}")
     return v, f
 
 
