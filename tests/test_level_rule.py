@@ -12,9 +12,9 @@ import pytest
 import torch
 from test_reconstruction import disk_fan, target_of
 
+from deepcurrents.config.mesh import MeshSettings
 from deepcurrents.errors import ConfigError
 from deepcurrents.evaluation.reconstruction import LEVEL_SAMPLES, compare_with_target
-from deepcurrents.config.mesh import MeshSettings
 
 R, C = 0.3, 0.2
 # 0.0125 per cell over [-0.6, 0.6]: the paraboloid is smooth, so marching cubes' linear interpolation is exact
