@@ -10,7 +10,12 @@ import igl
 import numpy as np
 
 from data_prep.errors import DataPrepError
-from deepcurrents.geometry.mesh_ops import compact, face_components, face_normals  # noqa: F401 (re-exported: one home for mesh ops)
+from deepcurrents.geometry.mesh_ops import (  # noqa: F401 (re-exported: one home for mesh ops)
+    compact,
+    face_components,
+    face_normals,
+    manifold_problem,
+)
 from deepcurrents.geometry.rigid import kabsch_rotation  # noqa: F401 (re-exported: one home for the fit)
 
 # Coordinates are rounded to this many decimals before they decide an order (loop order, loop start,
@@ -55,27 +60,10 @@ def _directed_edges(F: np.ndarray) -> np.ndarray:
 
 def check_manifold(F: np.ndarray, where: str) -> None:
     """Raise on edges shared by more than two faces, inconsistent face orientation, or boundary vertices
-    where several boundary loops touch (non-manifold vertices)."""
-    E = _directed_edges(F)
-    und, counts = np.unique(np.sort(E, axis=1), axis=0, return_counts=True)
-    if (counts > 2).any():
-        e = und[np.argmax(counts > 2)]
-        raise DataPrepError(
-            where, f"{int((counts > 2).sum())} non-manifold edges (shared by more than 2 faces), e.g. edge {tuple(e)}"
-        )
-    d, dcounts = np.unique(E, axis=0, return_counts=True)
-    if (dcounts > 1).any():
-        e = d[np.argmax(dcounts > 1)]
-        raise DataPrepError(
-            where, f"faces are not consistently oriented: half-edge {tuple(e)} is used by two faces"
-        )
-    boundary = und[counts == 1]
-    if len(boundary):
-        per_vertex = np.bincount(boundary.ravel())
-        if (per_vertex > 2).any():
-            raise DataPrepError(
-                where, f"non-manifold vertex {int(np.argmax(per_vertex > 2))}: several boundary loops touch there"
-            )
+    where several boundary loops touch (non-manifold vertices): `mesh_ops.manifold_problem`."""
+    problem = manifold_problem(F)
+    if problem:
+        raise DataPrepError(where, problem)
 
 
 def order_components(V: np.ndarray, F: np.ndarray, labels: np.ndarray) -> list[np.ndarray]:

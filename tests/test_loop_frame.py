@@ -7,8 +7,9 @@ import pytest
 import torch
 
 from deepcurrents.data.augmentation import euler_rotation, scale_loop
+from deepcurrents.geometry.rigid import kabsch
 from deepcurrents.models.fourier import RandomFourierFeatures
-from deepcurrents.models.loop_frame import kabsch, to_frame
+from deepcurrents.models.loop_frame import to_frame
 from deepcurrents.models.shape_space import FixedCondition, ShapeSpaceField
 
 

@@ -56,7 +56,8 @@ class Similarity:
 
 def check_manifold_open(v: np.ndarray, f: np.ndarray, name: str, n_loops: int, category: str) -> list[np.ndarray]:
     """The border loops of (V, 3), (F, 3) (surface on the left), or a `UserMeshError` naming what is wrong."""
-    from deepcurrents.data.reconstruction import manifold_problem, oriented_loops
+    from deepcurrents.data.reconstruction import oriented_loops
+    from deepcurrents.geometry.mesh_ops import manifold_problem
 
     problem = manifold_problem(f)
     if problem:

@@ -28,7 +28,7 @@ from torch.utils.data import DataLoader
 from deepcurrents.data.sampling import StepStream, uniform_box
 from deepcurrents.errors import DeepCurrentsError
 from deepcurrents.geometry.biot_savart import loops_to_segments
-from deepcurrents.geometry.mesh_ops import face_areas_torch, face_normals
+from deepcurrents.geometry.mesh_ops import face_areas_torch, face_normals, manifold_problem
 from deepcurrents.mesh_comparison import DEFAULT_FSCORE_TAU, DEFAULT_SAMPLES
 from deepcurrents.objectives import PAPER_SURFACE_EPS_RANGE
 from deepcurrents.riemannian_metric import (
@@ -92,22 +92,6 @@ def oriented_loops(faces: np.ndarray) -> list[np.ndarray]:
             lp = lp[::-1].copy()
         loops.append(lp)
     return loops
-
-
-def manifold_problem(faces: np.ndarray) -> str | None:
-    """What keeps triangles (F, 3) from being an edge-manifold, consistently oriented surface, in words; None if
-    nothing (the boundary loops of such a surface are simple and oriented by its faces)."""
-    f = np.asarray(faces, dtype=np.int64)
-    directed = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
-    _, counts = np.unique(np.sort(directed, axis=1), axis=0, return_counts=True)
-    if (counts > 2).any():
-        return (f"{int((counts > 2).sum())} edges are shared by more than two faces (non-manifold): repair the mesh "
-                "first (e.g. trimesh or MeshLab)")
-    _, dcounts = np.unique(directed, axis=0, return_counts=True)
-    if (dcounts > 1).any():
-        return (f"the faces are not consistently oriented ({int((dcounts > 1).sum())} edges run the same way in two "
-                "faces): orient the mesh first (e.g. trimesh.repair.fix_winding)")
-    return None
 
 
 def check_target(target: TargetSurface, half_extent: float = TARGET_HALF_EXTENT) -> None:

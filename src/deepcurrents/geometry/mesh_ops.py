@@ -15,6 +15,30 @@ NORMAL_EPS = 1e-300
 CLUSTER_GROWTH = 1.15
 
 
+def manifold_problem(F: np.ndarray) -> str | None:
+    """What keeps triangles (F, 3) from being an oriented manifold surface, in words (with an example element):
+    an edge of more than two faces, two faces running one edge the same way, or boundary loops touching at a
+    vertex; None if nothing (the boundary loops of such a surface are simple and oriented by its faces)."""
+    F = np.asarray(F, dtype=np.int64)
+    E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])  # half-edges a -> b
+    und, counts = np.unique(np.sort(E, axis=1), axis=0, return_counts=True)
+    if (counts > 2).any():
+        e = tuple(int(i) for i in und[np.argmax(counts > 2)])
+        return (f"{int((counts > 2).sum())} non-manifold edges (shared by more than 2 faces), e.g. edge {e}: repair "
+                "the mesh first (e.g. trimesh or MeshLab)")
+    d, dcounts = np.unique(E, axis=0, return_counts=True)
+    if (dcounts > 1).any():
+        e = tuple(int(i) for i in d[np.argmax(dcounts > 1)])
+        return (f"faces are not consistently oriented: half-edge {e} is used by two faces: orient the mesh first "
+                "(e.g. trimesh.repair.fix_winding)")
+    boundary = und[counts == 1]
+    if len(boundary):
+        per_vertex = np.bincount(boundary.ravel())
+        if (per_vertex > 2).any():
+            return f"non-manifold vertex {int(np.argmax(per_vertex > 2))}: several boundary loops touch there"
+    return None
+
+
 def compact(F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Drop unreferenced vertices. Returns (new faces, kept original vertex indices in increasing order)."""
     kept, inverse = np.unique(F, return_inverse=True)

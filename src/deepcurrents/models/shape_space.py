@@ -24,13 +24,14 @@ import torch
 from torch import nn
 
 from deepcurrents.choices import FRAMES
+from deepcurrents.geometry.rigid import kabsch
 from deepcurrents.models.boundary_encoder import (
     PAPER_BOUNDARY_CHANNELS,
     PAPER_BOUNDARY_KERNELS,
     BoundaryEncoder,
 )
 from deepcurrents.models.field import build_field
-from deepcurrents.models.loop_frame import gradient_to_world, kabsch, to_frame
+from deepcurrents.models.loop_frame import gradient_to_world, to_frame
 
 # The frame carried at the end of a condition with frame="loops": t (3) and R (3 × 3, row-major).
 ROTATION_SIZE = 9
