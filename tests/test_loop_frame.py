@@ -6,8 +6,9 @@ import math
 import pytest
 import torch
 
-from deepcurrents.data.augmentation import euler_rotation, scale_loop
+from deepcurrents.data.augmentation import scale_loop
 from deepcurrents.geometry.rigid import kabsch
+from deepcurrents.geometry.rotations import euler_rotation
 from deepcurrents.models.fourier import RandomFourierFeatures
 from deepcurrents.models.loop_frame import to_frame
 from deepcurrents.models.shape_space import FixedCondition, ShapeSpaceField

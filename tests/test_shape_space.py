@@ -15,12 +15,12 @@ from omegaconf import OmegaConf
 from deepcurrents.data.augmentation import (
     AugmentParams,
     augment_vertices,
-    euler_rotation,
     principal_axes,
     scale_loop,
 )
 from deepcurrents.data.minimal import step_generator
 from deepcurrents.data.reconstruction import oriented_loops
+from deepcurrents.geometry.rotations import euler_rotation
 from deepcurrents.models.boundary_encoder import BoundaryEncoder
 from deepcurrents.models.fourier import RandomFourierFeatures
 from deepcurrents.models.shape_space import FixedCondition, ShapeSpaceField

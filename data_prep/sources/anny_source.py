@@ -22,6 +22,7 @@ import torch
 
 from data_prep.errors import DataPrepError
 from data_prep.pipeline import RawCategory, SourceMesh
+from deepcurrents.geometry.rotations import coordinate_rotation
 
 # Segmentation labels (anny/data/segmentation) forming each category; "{s}" is the side (R or L).
 # Heads keep the mouth and eye cavities: together with them the head is one surface with one (neck) loop.
@@ -106,18 +107,6 @@ POSE_LIMITS = {
 FINGER_CURL = (-0.1, 1.1)
 FINGER_JITTER = 0.15
 
-_AXES = {"x": 0, "y": 1, "z": 2}
-
-
-def _rotation(axis: str, angle: torch.Tensor) -> torch.Tensor:
-    """(B, 3, 3) rotations about a coordinate axis."""
-    c, s = torch.cos(angle), torch.sin(angle)
-    R = torch.eye(3, dtype=angle.dtype).repeat(len(angle), 1, 1)
-    i, j = [(1, 2), (2, 0), (0, 1)][_AXES[axis]]
-    R[:, i, i], R[:, i, j], R[:, j, i], R[:, j, j] = c, -s, s, c
-    return R
-
-
 def sample_parameters(n: int, seed: int, side: str, phenotype_ranges: dict, pose_scale: float):
     """Seeded phenotypes {label: (n,)} and local bone rotations {bone: (n, 3, 3)}; ``side`` R, L or both
     (both: every sided joint on each side, drawn independently; R and L alone draw as they always have)."""
@@ -130,7 +119,7 @@ def sample_parameters(n: int, seed: int, side: str, phenotype_ranges: dict, pose
     rotations: dict[str, torch.Tensor] = {}
 
     def rotate(bone: str, axis: str, angle: torch.Tensor):
-        R = _rotation(axis, angle * pose_scale)
+        R = coordinate_rotation(axis, angle * pose_scale)
         rotations[bone] = rotations[bone] @ R if bone in rotations else R
 
     sides = SIDES[side]

@@ -34,6 +34,7 @@ FAST = "src/deepcurrents/fast_current.py"
 GRID = "src/deepcurrents/models/grid.py"
 ENCODER = "src/deepcurrents/models/boundary_encoder.py"
 AUG = "src/deepcurrents/data/augmentation.py"
+ROTATIONS = "src/deepcurrents/geometry/rotations.py"
 CKPT = "src/deepcurrents/checkpoint.py"
 SAFETY = "src/deepcurrents/systems/safety.py"
 ATOMIC = "src/deepcurrents/utils/atomic.py"
@@ -127,7 +128,7 @@ MUTANTS: tuple[Mutant, ...] = (
            "loop displacements carried by another boundary vertex's skinning weights", ("tests/test_shape_space.py",)),
     Mutant("augment-clamp", AUG, "t = torch.minimum(torch.maximum(params.shift, -max_extent - lo), max_extent - hi)",
            "t = params.shift", "the augmentation's shift may leave the box", ("tests/test_shape_space.py",)),
-    Mutant("augment-rotation-order", AUG, "return rz @ ry @ rx", "return rx @ ry @ rz",
+    Mutant("augment-rotation-order", ROTATIONS, "return rz @ ry @ rx", "return rx @ ry @ rz",
            "Euler angles composed in the other order", ("tests/test_shape_space.py",)),
     Mutant("importance-weights", IMPORTANCE, "near = 1.0 / ((1.0 - beta) + beta * self.volume_ratio)",
            "near = 1.0 / (beta * self.volume_ratio)", "near-surface samples' weights no longer unbiased",

@@ -22,6 +22,8 @@ from dataclasses import dataclass
 
 import torch
 
+from deepcurrents.geometry.rotations import euler_rotation
+
 # §5.3's ranges.
 PAPER_ROTATION_DEG = 10.0
 PAPER_LOOP_SCALE = (0.85, 1.15)
@@ -43,16 +45,6 @@ class AugmentParams:
     def identity(n_loops: int) -> AugmentParams:
         return AugmentParams(torch.zeros(3, dtype=torch.float64), torch.ones(n_loops, 2, dtype=torch.float64),
                              torch.zeros(3, dtype=torch.float64))
-
-
-def euler_rotation(angles: torch.Tensor) -> torch.Tensor:
-    """R = R_z(γ) R_y(β) R_x(α) for angles (α, β, γ) in radians → (3, 3)."""
-    a, b, g = (float(t) for t in angles)
-    ca, sa, cb, sb, cg, sg = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(g), math.sin(g)
-    rx = torch.tensor([[1, 0, 0], [0, ca, -sa], [0, sa, ca]], dtype=torch.float64)
-    ry = torch.tensor([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]], dtype=torch.float64)
-    rz = torch.tensor([[cg, -sg, 0], [sg, cg, 0], [0, 0, 1]], dtype=torch.float64)
-    return rz @ ry @ rx
 
 
 def principal_axes(points: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:

@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
-from deepcurrents.data.augmentation import euler_rotation, scale_loop
+from deepcurrents.data.augmentation import scale_loop
+from deepcurrents.geometry.rotations import euler_rotation
 from deepcurrents.user_mesh import arc_length_fractions
 
 # Control points offered per loop: enough to bend a wrist or a neck into an oval, few enough to grab.
