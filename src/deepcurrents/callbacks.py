@@ -8,7 +8,11 @@ from pathlib import Path
 
 import pytorch_lightning as pl
 
+from deepcurrents.config.mesh import MeshSettings
 from deepcurrents.errors import DeepCurrentsError
+from deepcurrents.evaluation import evaluate_run
+from deepcurrents.utils.atomic import strict_json_metrics, write_json_atomic
+from deepcurrents.validation import budget_seconds
 
 log = logging.getLogger(__name__)
 
@@ -116,16 +120,12 @@ class SurfaceExport(pl.Callback):
     """
 
     def __init__(self, out_dir: str, every_n_steps: int = 0, mesh=None):
-        from deepcurrents.config.mesh import MeshSettings
-
         self.out_dir = Path(out_dir)
         self.mesh = MeshSettings.from_config(mesh)
         self.every_n_steps = every_n_steps
         self.metrics: dict = {}
 
     def _export(self, trainer, pl_module, name: str) -> dict:
-        from deepcurrents.evaluation import evaluate_run
-
         metrics = evaluate_run(trainer.datamodule, pl_module.field, self.out_dir / name,
                                title=f"step {trainer.global_step}", mesh=self.mesh)
         for lg in trainer.loggers:
@@ -170,9 +170,6 @@ class TrainingClock(pl.Callback):
     """
 
     def __init__(self, out_dir: str, train_seconds: float | None = None, eval_at_seconds=(), mesh=None):
-        from deepcurrents.config.mesh import MeshSettings
-        from deepcurrents.validation import budget_seconds
-
         train_seconds, times = budget_seconds(train_seconds, eval_at_seconds)
         self.out_dir = Path(out_dir)
         self.budget = None if train_seconds is None else float(train_seconds)
@@ -234,11 +231,8 @@ class TrainingClock(pl.Callback):
         t = time.perf_counter()
         point = {"step": trainer.global_step, "train_seconds": t_train}
         try:
-            from deepcurrents.evaluation import evaluate_run
-
             metrics = evaluate_run(trainer.datamodule, pl_module.field, folder,
                                    title=f"step {trainer.global_step}, {t_train:.0f} s of training", mesh=self.mesh)
-            from deepcurrents.utils.atomic import strict_json_metrics
 
             point.update(strict_json_metrics({k: float(v) for k, v in metrics.items() if isinstance(v, (int, float))}))
         except DeepCurrentsError as e:  # e.g. no level set yet early in training: a point without a surface
@@ -249,8 +243,6 @@ class TrainingClock(pl.Callback):
         point["eval_seconds"] = dt
         self.curve.append(point)
         import torch
-
-        from deepcurrents.utils.atomic import write_json_atomic
 
         write_json_atomic(self.out_dir / "quality_curve.json", {"points": self.curve, "budget_s": self.budget,
                                                                  "threads": torch.get_num_threads()})

@@ -17,8 +17,9 @@ import math
 import torch
 
 from deepcurrents.current import EuclideanMetric, evaluate_current, mass_density
-from deepcurrents.geometry.biot_savart import biot_savart
+from deepcurrents.geometry.biot_savart import biot_savart, loops_to_segments
 from deepcurrents.geometry.point_pair import point_pair_form
+from deepcurrents.riemannian_metric import AnisotropicMetric
 
 
 def condition_of(field, batch: dict) -> torch.Tensor | None:
@@ -149,8 +150,6 @@ class ReconstructionObjective(CurrentObjective):
 
     def __init__(self, metric=None, surface_loss: bool = True, margin: float = PAPER_SURFACE_MARGIN):
         if metric is None:
-            from deepcurrents.riemannian_metric import AnisotropicMetric
-
             metric = AnisotropicMetric()
         super().__init__(metric)
         self.surface_loss, self.margin = surface_loss, margin
@@ -184,7 +183,6 @@ def interpolant_mass(field, batch: dict, biot_savart_method: str = "fused") -> t
     a minimal, sharp sheet spanning its loops (the paper's §6 future work). Batch keys: shape_index (Bt,),
     loops [(Bt, b_k, 3)], mix_partner (Bt,), mix_weight (Bt,), mix_points (Bt, P, 3). Returns a scalar.
     """
-    from deepcurrents.geometry.biot_savart import loops_to_segments
 
     j, lam = batch["mix_partner"], batch["mix_weight"]
     codes = batch.get("codes")
@@ -204,7 +202,6 @@ def interpolant_mass(field, batch: dict, biot_savart_method: str = "fused") -> t
 class ShapeSpaceObjective(ReconstructionObjective):
     """The shape-space objective: §5.3's (current loss with the anisotropic metric + surface loss) and two
     optional terms, each weighed by `loss_weights`:
-
     - ``interpolant_mass`` (`interpolant_mass`), present when the batch carries interpolants
       (``data.interpolant_points`` > 0): the Euclidean mass of currents decoded at random convex combinations
       of the batch's codes and loops;

@@ -2,7 +2,6 @@
 identity difference between two training shapes their codes carry.
 
 **Sharpness** of one decoded current ω (a training shape or an interpolated cell) against its extracted mesh Σ*:
-
     mass_area            = ∫_U |ω| dx / (4π·scale)        (`deepcurrents.current.mass_to_area`)
     mass_to_mesh_area    = mass_area / area(Σ*)            ≈ 1 for a sharp sheet, larger where mass is spread
     mass_near_mesh_share = ∫_{d(x, Σ*) < r} |ω| / ∫_U |ω|  ≈ 1 for a sharp sheet, smaller for fuzz
@@ -14,14 +13,12 @@ scrambled Sobol points, keeping those farther than r from Σ*. A uniform draw al
 points in the band where a sharp current has nearly all its mass.
 
 **Fragments** of the extracted mesh Σ* (faces joined through shared edges):
-
     stray_area_share = 1 − area(largest component) / area(Σ*)   0 for one connected sheet, > 0 for loose pieces
 
 A decoded shape of a category with one connected surface (a hand, a head, a torso) should be one component;
 loose pieces floating off it are what the two current-based measures above reward when they shrink the mesh.
 
 **Code usage** of two training shapes a, b at a fixed boundary Γ:
-
     usage = Chamfer(decode(z_a, Γ), decode(z_b, Γ)) / Chamfer(M_a, M_b)
 
 (symmetric Chamfer). 1: the codes carry all the identity difference of the two meshes; 0: the decoder ignores
@@ -30,7 +27,6 @@ them and the shape follows Γ alone. Γ = Γ_a and Γ = Γ_b are both used and t
 **Lookup baseline** of a held-out mesh M with loops Γ: what a perfect lookup table of the training meshes M_j
 would give it, each moved by the rigid motion T_j that best takes its loops onto Γ (Kabsch on corresponding loop
 vertices, as ``model.frame=loops`` reads a shape in its loops' frame):
-
     lookup = min_j E_{y∼U(M)} dist(y, T_j M_j)        (Σ→Σ*, as the held-out fits are measured)
 
 A fitted code whose shape is farther from M than this has not generalised beyond its training meshes.
@@ -48,6 +44,7 @@ from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE
 from deepcurrents.geometry.mesh_ops import closest_points_on_mesh, face_areas, face_components
 from deepcurrents.geometry.rigid import kabsch_rotation
 from deepcurrents.mesh_comparison import compare_meshes, face_normals, mesh_area, sample_surface
+from deepcurrents.meshing import current_at
 
 # Half-width r of the band counted as "on the mesh": the surface loss's offset ε (0.02) — a current whose jump
 # is narrower than the surface loss's probe is as sharp as training asks it to be.
@@ -125,7 +122,6 @@ def _norm(omega_fn, x: np.ndarray) -> np.ndarray:
 
 def field_omega(field, segments: torch.Tensor, chunk: int = 16384):
     """ω = ∇f + α of a single-surface field (e.g. `FixedCondition`) as the `omega_fn` of `sharpness`."""
-    from deepcurrents.meshing import current_at
 
     _, dtype = field_device_dtype(field)
 

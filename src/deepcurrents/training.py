@@ -14,9 +14,10 @@ import torch
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
 import deepcurrents.resolvers  # noqa: F401  (registers ${run_group:...} of conf/logger/wandb.yaml, ${loops_of:...})
-from deepcurrents.checkpoint import CheckpointError, check_resume
+from deepcurrents.checkpoint import CheckpointError, check_resume, load_checkpoint
 from deepcurrents.cli import user_error_in
 from deepcurrents.errors import ConfigError
+from deepcurrents.models.field import describe_precision
 from deepcurrents.systems.current_module import CurrentModule
 from deepcurrents.systems.safety import AtomicCheckpointIO
 from deepcurrents.utils.atomic import write_metrics_json, write_text_atomic
@@ -74,8 +75,6 @@ def build(cfg: DictConfig):
     if getattr(field, "needs_frame_template", False):  # model.frame=loops: the category's mean loops
         field.set_frame_template(datamodule.frame_template())
     if cfg.model.get("precision") == "auto":
-        from deepcurrents.models.field import describe_precision
-
         device = "cuda" if cfg.trainer.get("accelerator") in ("gpu", "cuda", "auto") and torch.cuda.is_available() \
             else "cpu"
         log.info(describe_precision("auto", torch.device(device)))
@@ -122,7 +121,6 @@ def check_shapes_fit(mine: dict, saved: dict, path) -> None:
 def warm_start(module, path) -> None:
     """Load the network weights of checkpoint `path` into `module.field` (its optimizer state, schedule and step
     count are not used: training starts at step 0 from these weights). `CheckpointError` if they do not fit."""
-    from deepcurrents.checkpoint import load_checkpoint
 
     ckpt = load_checkpoint(path)
     mine = {k: v for k, v in module.state_dict().items() if k.startswith("field.")}

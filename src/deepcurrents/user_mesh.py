@@ -28,7 +28,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from deepcurrents.data.reconstruction import ReconstructionDataError, oriented_loops, read_target_mesh
 from deepcurrents.errors import DeepCurrentsError
+from deepcurrents.geometry.mesh_ops import closest_points_on_mesh, face_areas, manifold_problem
+from deepcurrents.geometry.rigid import kabsch_rotation
+from deepcurrents.mesh_comparison import face_normals, sample_surface
 
 # Rigid ICP iterations per sign candidate of the principal axes: the mean distance settles within ~20 on the
 # remeshed and re-posed hands of tests/test_user_mesh.py.
@@ -56,8 +60,6 @@ class Similarity:
 
 def check_manifold_open(v: np.ndarray, f: np.ndarray, name: str, n_loops: int, category: str) -> list[np.ndarray]:
     """The border loops of (V, 3), (F, 3) (surface on the left), or a `UserMeshError` naming what is wrong."""
-    from deepcurrents.data.reconstruction import oriented_loops
-    from deepcurrents.geometry.mesh_ops import manifold_problem
 
     problem = manifold_problem(f)
     if problem:
@@ -72,8 +74,6 @@ def check_manifold_open(v: np.ndarray, f: np.ndarray, name: str, n_loops: int, c
 
 
 def _area_centroid_and_area(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, float]:
-    from deepcurrents.geometry.mesh_ops import face_areas
-
     a = face_areas(v, f, dtype=None)
     return (a[:, None] * v[f].mean(1)).sum(0) / a.sum(), float(a.sum())
 
@@ -89,9 +89,6 @@ def align_to(v: np.ndarray, f: np.ndarray, ref_v: np.ndarray, ref_f: np.ndarray,
     """The similarity taking mesh (v, f) onto mesh (ref_v, ref_f) (module docstring, step 2) and its mean
     sample-to-reference distance after alignment (in the reference's units). scale: the factor from the
     mesh's units to the reference's, if known (else the two areas are matched)."""
-    from deepcurrents.geometry.mesh_ops import closest_points_on_mesh
-    from deepcurrents.geometry.rigid import kabsch_rotation
-    from deepcurrents.mesh_comparison import sample_surface
 
     c, area = _area_centroid_and_area(v, f)
     rc, ref_area = _area_centroid_and_area(ref_v, ref_f)
@@ -150,9 +147,6 @@ def prepare_user_mesh(path: str | Path, category, num_reference: int, units_to_s
     0.001 for a scan in millimetres); the category's own scale is then applied, so the mesh keeps its size
     relative to the training meshes. None: its area is matched to the mean mesh's (its size is not kept).
     """
-    from deepcurrents.data.reconstruction import ReconstructionDataError, oriented_loops, read_target_mesh
-    from deepcurrents.geometry.mesh_ops import closest_points_on_mesh
-    from deepcurrents.mesh_comparison import face_normals
 
     path = Path(path)
     if path.is_dir():

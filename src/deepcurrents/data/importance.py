@@ -21,6 +21,8 @@ import numpy as np
 import torch
 
 from deepcurrents.errors import ConfigError
+from deepcurrents.geometry.mesh_ops import closest_points_on_mesh, face_areas_torch
+from deepcurrents.mesh_comparison import mesh_area, sample_surface
 
 # Cells per axis of the occupancy grid over U: 64 gives cells of 2/64 ≈ 0.031 over [-1, 1]³, finer than the
 # default band radius (0.05), and its 262,144 cell centres take one closest-point query (about a second).
@@ -29,7 +31,6 @@ OCCUPANCY_RESOLUTION = 64
 
 def _occupancy_by_distance(vertices, faces, lo: float, cell: float, resolution: int, radius: float) -> np.ndarray:
     """Voxels whose centre lies within radius + half a diagonal of Σ (one closest-point query per voxel)."""
-    from deepcurrents.geometry.mesh_ops import closest_points_on_mesh
 
     axis = lo + cell * (np.arange(resolution) + 0.5)
     centres = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), -1).reshape(-1, 3)
@@ -54,7 +55,6 @@ def _occupancy_by_samples(vertices, faces, lo: float, cell: float, resolution: i
 def surface_samples(vertices, faces, cell: float) -> np.ndarray:
     """The area samples `_occupancy_by_samples` marks voxels with: SAMPLES_PER_CELL_AREA per voxel-sized patch of
     Σ (vertices (V, 3), faces (F, 3) tensors), a fixed seed. (P, 3) float64."""
-    from deepcurrents.mesh_comparison import mesh_area, sample_surface
 
     v, f = vertices.double().numpy(), faces.numpy()
     y, _ = sample_surface(v, f, max(1, int(SAMPLES_PER_CELL_AREA * mesh_area(v, f) / cell**2)), seed=0)
@@ -218,7 +218,6 @@ class BendSurfaceSampler:
 
         if not 0 <= fraction < 1:
             raise ConfigError(f"data.surface_bend_fraction={fraction}: must be in [0, 1) (0 = area sampling)")
-        from deepcurrents.geometry.mesh_ops import face_areas_torch
 
         mesh = trimesh.Trimesh(vertices.double().numpy(), faces.numpy(), process=False)
         area = face_areas_torch(vertices.double(), faces)  # the areas the stream's plain area sampling draws by

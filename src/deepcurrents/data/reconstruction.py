@@ -2,7 +2,6 @@
 
 Each batch (leading batch dimension 1) carries what the reconstruction objective needs, all computed here on
 the CPU so that the training step only evaluates the network:
-
     points          (1, N, 3)     uniform in U (the current loss)
     segments        (1, S, 2, 3)  Γ, the border of Σ (α and the boundary weights)
     metric_normals  (1, N, 3)     n of eq. 22 at the closest point of Σ; 0 where that point is on Γ (Euclidean)
@@ -25,6 +24,8 @@ import pytorch_lightning as pl
 import torch
 from torch.utils.data import DataLoader
 
+from deepcurrents.data.importance import BendSurfaceSampler, NearSurfaceSampler
+from deepcurrents.data.prepared import PreparedCategory
 from deepcurrents.data.sampling import StepStream, uniform_box
 from deepcurrents.errors import DeepCurrentsError
 from deepcurrents.geometry.biot_savart import loops_to_segments
@@ -152,8 +153,6 @@ def load_target(root: str | Path = "data/prepared", category: str | None = "hand
         loops = oriented_loops(f)
         fn = face_normals(v, f, dtype=None)
     else:
-        from deepcurrents.data.prepared import PreparedCategory
-
         prepared = PreparedCategory(root, category)
         if not 0 <= index < len(prepared):
             raise ReconstructionDataError(f"data.index={index}: {category} under {root} has meshes 0..{len(prepared) - 1}")
@@ -192,14 +191,10 @@ class ReconstructionStream(StepStream):
         self._areas = target.face_areas
         self.near = None
         if near_surface_fraction > 0:
-            from deepcurrents.data.importance import NearSurfaceSampler
-
             self.near = NearSurfaceSampler(target.vertices, target.faces, self.domain, near_surface_fraction,
                                            near_surface_radius, occupancy=near_surface_occupancy)
         self.bend = None
         if surface_bend_fraction != 0:
-            from deepcurrents.data.importance import BendSurfaceSampler
-
             self.bend = BendSurfaceSampler(target.vertices, target.faces, surface_bend_fraction)
 
     def _ambient_points(self, generator: torch.Generator) -> tuple[torch.Tensor, torch.Tensor | None]:

@@ -18,6 +18,7 @@ from deepcurrents.geometry.biot_savart import biot_savart
 from deepcurrents.geometry.mesh_ops import closest_points_on_mesh, face_cross
 from deepcurrents.mesh_comparison import boundary_error, compare_meshes, mesh_area, sample_surface
 from deepcurrents.meshing import MeshingError, extract_surface
+from deepcurrents.render import render_comparison
 from deepcurrents.utils.atomic import atomic_path, export_mesh_atomic, write_metrics_json
 from deepcurrents.utils.modes import evaluates
 
@@ -97,7 +98,6 @@ def compare_with_target(field, target: TargetSurface, mesh_bounds, eval_samples:
     metrics.json and metrics.csv. `mesh.mass_samples` is unused (the area of a reconstruction is measured on its
     mesh). A current without a level set in the box gives an empty mesh and infinite distances, not an exception.
     """
-    from deepcurrents.render import render_comparison
 
     t = target
     seg = t.segments()

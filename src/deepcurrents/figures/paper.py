@@ -21,7 +21,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 from omegaconf import OmegaConf
 
+from deepcurrents.checkpoint import load_field
+from deepcurrents.data.reconstruction import load_target
 from deepcurrents.errors import ConfigError
+from deepcurrents.evaluation.planar_panels import figure1
+from deepcurrents.figures.volume import render_view, sample_current_grid
+from deepcurrents.geometry.biot_savart import biot_savart
+from deepcurrents.geometry.curves import Boundary
 from deepcurrents.render import draw_surface, save_figure
 
 MINIMAL_CURVES = ("trefoil", "hopf", "borromean")
@@ -86,14 +92,10 @@ def ensure_run(name: str, overrides: list[str], runs_dir: Path, repo: Path, extr
 
 
 def _load_run_field(run: Path):
-    from deepcurrents.checkpoint import load_field
-
     return load_field(run / "checkpoints" / "last.ckpt")
 
 
 def draw_fig1(runs: dict[str, Path], path: Path) -> Path:
-    from deepcurrents.evaluation.planar_panels import figure1
-
     return figure1({"Euclidean metric": runs["planar_segment"], "semicircle metric": runs["planar_semicircle"]},
                    path)
 
@@ -101,10 +103,6 @@ def draw_fig1(runs: dict[str, Path], path: Path) -> Path:
 def draw_fig3(runs: dict[str, Path], path: Path, volume_resolution: int = 80) -> Path:
     """One row per curve: the extracted surface coloured by orientation, and the volume render of ω."""
     import trimesh
-
-    from deepcurrents.figures.volume import render_view, sample_current_grid
-    from deepcurrents.geometry.biot_savart import biot_savart
-    from deepcurrents.geometry.curves import Boundary
 
     view = (25, -60)
     fig = plt.figure(figsize=(8, 4 * len(runs)), dpi=110)
@@ -167,8 +165,6 @@ def draw_fig6(runs: dict[str, Path], path: Path) -> Path:
     import json
 
     import trimesh
-
-    from deepcurrents.data.reconstruction import load_target
 
     view = (25, -60)
     cfg = OmegaConf.load(next(iter(runs.values())) / "config.yaml")  # every ablation has the same target

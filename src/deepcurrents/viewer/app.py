@@ -19,8 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
+from deepcurrents.cli import user_error_in
 from deepcurrents.config.mesh import MIN_MESH_RESOLUTION
 from deepcurrents.config.viewer import MAX_FINE_RESOLUTION, ViewerSettings
+from deepcurrents.errors import ConfigError
+from deepcurrents.utils.atomic import atomic_path, export_mesh_atomic
 from deepcurrents.viewer.loop_edit import (
     DEFAULT_CONTROL_POINTS,
     LoopEdit,
@@ -251,8 +254,6 @@ class Viewer:
         self.worker.submit("slice", stages)
 
     def _job_failed(self, key: str, e: BaseException) -> None:
-        from deepcurrents.cli import user_error_in
-
         err = user_error_in(e)
         line = f"{key} failed: {err or f'{type(e).__name__}: {e}'}"
         self.status.content = f"**error** — {line}"
@@ -344,8 +345,6 @@ class Viewer:
         """Write the shown mesh as .ply and the page's view as .png into the run's view/ folder (atomic)."""
         import trimesh
 
-        from deepcurrents.utils.atomic import atomic_path, export_mesh_atomic
-
         with self._lock:
             m = self.shown
         if m is None or not len(m.faces):
@@ -381,8 +380,6 @@ class Viewer:
 def check_host(host: str) -> None:
     """`ConfigError` naming the host when this machine cannot listen on it (unknown name, not its address)."""
     import socket
-
-    from deepcurrents.errors import ConfigError
 
     try:
         family = socket.getaddrinfo(host, 0, type=socket.SOCK_STREAM)[0][0]

@@ -24,8 +24,15 @@ import numpy as np
 import torch
 
 from deepcurrents import applications
+from deepcurrents.checkpoint import CheckpointError, load_field
+from deepcurrents.cli import user_error_in
+from deepcurrents.code_fitting import fit_code
 from deepcurrents.config.mesh import PAPER_PRUNE_DELTA
 from deepcurrents.errors import ConfigError
+from deepcurrents.evaluation.reconstruction import orient_like_current
+from deepcurrents.evaluation.shape_space import fixed_shape
+from deepcurrents.geometry.biot_savart import loops_to_segments
+from deepcurrents.mesh_comparison import boundary_error
 from deepcurrents.meshing import DEFAULT_CHUNK, MeshingError, current_at, extract_surface
 from deepcurrents.viewer.loop_edit import LoopEdit, edit_loop
 
@@ -165,8 +172,6 @@ class CurrentView:
 
     def mesh(self, state: ViewState, resolution: int, adaptive: bool = False) -> ViewMesh:
         """The surface of the state's current at `resolution`³ (adaptive: fine only near the level set)."""
-        from deepcurrents.evaluation.reconstruction import orient_like_current
-        from deepcurrents.mesh_comparison import boundary_error
 
         t0 = time.perf_counter()
         one, seg, bverts, loops = self._current(state)
@@ -218,7 +223,6 @@ class SingleCurrentView(CurrentView):
             self._loops = [lp.double() for lp in datamodule.boundary.loops]
             self.bounds = tuple(datamodule.domain)
             self._target = None
-        from deepcurrents.geometry.biot_savart import loops_to_segments
 
         p = next(field.parameters())
         self._seg, self._bverts = loops_to_segments(self._loops).to(p), torch.cat(self._loops).to(p)
@@ -272,8 +276,6 @@ class ShapeSpaceView(CurrentView):
         """The shape's identity code (latent_dim,); a held-out mesh's is fitted on first use (network frozen,
         the run's data.fit_steps) and kept."""
         if label not in self._codes:
-            from deepcurrents.code_fitting import fit_code
-
             self.index(label)
             code, _ = fit_code(self.field, self.item(label), dict(self.dm.sample_kw), self.dm.fit_steps,
                                self.dm.fit_lr, seed=self.dm.seed, init=self.dm.fit_init)
@@ -299,8 +301,6 @@ class ShapeSpaceView(CurrentView):
         return [lp if e.is_identity() else edit_loop(lp, e) for lp, e in zip(blend, edits)]
 
     def _current(self, state):
-        from deepcurrents.evaluation.shape_space import fixed_shape
-
         s = state.code_t
         code = (1 - s) * self.code(state.shape_a) + s * self.code(state.shape_b)
         loops = self.blended_loops(state)
@@ -312,8 +312,6 @@ def open_view(ckpt: str | Path) -> CurrentView:
     """The view of a checkpoint (its network and data rebuilt from the config saved in it); the project's
     one-line errors for a missing, corrupt or foreign file and for a planar (2-D) run."""
     import hydra
-
-    from deepcurrents.checkpoint import CheckpointError, load_field
 
     ckpt = Path(ckpt)
     field, cfg = load_field(ckpt)
@@ -327,8 +325,6 @@ def open_view(ckpt: str | Path) -> CurrentView:
     try:
         datamodule = hydra.utils.instantiate(cfg.data)
     except Exception as e:  # noqa: BLE001 - the data a checkpoint names may be gone
-        from deepcurrents.cli import user_error_in
-
         err = user_error_in(e)
         raise CheckpointError(f"{ckpt}: its data cannot be loaded here ({err or type(e).__name__})") from None
     field.requires_grad_(False)
