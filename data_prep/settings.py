@@ -14,7 +14,7 @@ from deepcurrents.config.rules import FINITE, NON_NEGATIVE, SWITCH, TEXT, Choice
 LAPLACIANS = ("cotangent", "intrinsic_delaunay")
 # Anny's bodies are cut at the bone-group borders in one of these ways (data_prep/README.md).
 SEAM_CUTS = ("quads", "plane", "across", "mitre", "across_elbows")
-SIDES = ("R", "L")
+SIDES = ("R", "L", "both")
 # numpy's seeds are 32-bit.
 MAX_SEED = 2**32 - 1
 

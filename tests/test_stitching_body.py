@@ -1,4 +1,4 @@
-"""A whole prepared body (issue 19): data_prep's body config cuts 14 parts of one Anny body whose 13 seams close it up
+"""A whole prepared body: data_prep's body config cuts 14 parts of one Anny body whose 13 seams close it up
 (the seam table per body), and assembling perfect part "reconstructions" (the prepared parts themselves, as runs)
 gives back the body: one closed, manifold, outward surface with χ = 2, no seam gaps and zero Chamfer. Two bodies
 are prepared, for the stitched shape space: blending them part by part keeps every seam one curve."""
@@ -119,6 +119,21 @@ def test_assembling_the_parts_themselves_gives_back_the_body(body_root, tmp_path
     runs.pop("hands_L")
     r = assemble_body(runs, eval_samples=2_000).report
     assert r["missing_parts"] == ["hands_L"] and not r["welded"]["watertight"]
+
+
+def test_an_assembled_body_is_written_and_summarised(body_root, tmp_path, capsys):
+    """What src/assemble.py runs: body.ply, body.png and report.json under <runs>/assembled, a line per seam."""
+    from deepcurrents.stitching.assembly import assemble_and_write
+
+    fake_runs(body_root, tmp_path / "runs", ["forearms_R", "hands_R"])
+    r = assemble_and_write([tmp_path / "runs"], samples=2_000)
+    out = tmp_path / "runs" / "assembled"
+    assert sorted(p.name for p in out.iterdir()) == ["body.ply", "body.png", "report.json"]
+    assert list(json.loads((out / "report.json").read_text())["seams"]) == list(r["seams"]) == ["forearms_R-hands_R"]
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == f"body 0: 2 part runs (forearms_R, hands_R) -> {out}" and len(lines) == 4
+    assert lines[1].startswith("  welded: ") and lines[2].startswith("  forearms_R-hands_R: gap forearms_R 0.00 mm")
+    assert lines[3].endswith(f"wrote {out / 'body.ply'}, {out / 'body.png'}")
 
 
 def test_assembly_refuses_what_it_cannot_assemble_in_one_line(body_root, tmp_path):

@@ -285,3 +285,22 @@ def assemble_body(runs: dict[str, PartRun], eval_samples: int = BODY_EVAL_SAMPLE
                          for n, r in runs.items()},
     }
     return Assembly(welded.vertices, welded.faces, target, seams, report)
+
+
+def assemble_and_write(paths, out: Path | None = None, samples: int = BODY_EVAL_SAMPLES) -> dict:
+    """The body of the part runs in `paths` (run folders or folders of them, `find_part_runs`) assembled, written
+    under `out` (default <first folder>/assembled: `outputs.write_assembly`) and summarised on stdout; `samples`
+    points per mesh for the body Chamfer. Returns the report."""
+    paths = [Path(p) for p in paths]
+    runs = find_part_runs(paths)
+    out = Path(out or paths[0] / "assembled")
+    body = next(iter(runs.values())).body
+    print(f"body {body}: {len(runs)} part runs ({', '.join(runs)}) -> {out}")
+    assembly = assemble_body(runs, samples)
+    # imported once the folders are read: a refused folder costs no mesh library or renderer
+    from deepcurrents.stitching.outputs import summary_lines, write_assembly
+
+    r = write_assembly(assembly, out)
+    for line in summary_lines(r, out):
+        print(line)
+    return r

@@ -116,7 +116,7 @@ def decode_part(space: PartSpace, code, loops: list[np.ndarray], resolution: int
     when the current has no surface in the box (`what` says which code and loops, e.g. "for body 0")."""
     import torch
 
-    from deepcurrents.evaluation.settings import MeshSettings
+    from deepcurrents.config.mesh import MeshSettings
     from deepcurrents.evaluation.shape_space import decode_surface
 
     cfg = space.cfg
