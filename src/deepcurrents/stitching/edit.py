@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from deepcurrents.geometry.rigid import kabsch_rotation
+from deepcurrents.geometry.rotations import axis_rotation
 from deepcurrents.stitching.seams import Seam, to_prepared_frame
 
 
@@ -22,13 +24,6 @@ def loop_frame(poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return c, area / max(float(np.linalg.norm(area)), 1e-300)
 
 
-def _axis_rotation(axis: np.ndarray, degrees: float) -> np.ndarray:
-    """(3, 3) rotation by `degrees` about unit `axis` (Rodrigues)."""
-    t = np.radians(degrees)
-    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    return np.eye(3) + np.sin(t) * k + (1 - np.cos(t)) * k @ k
-
-
 def edit_loop(poly: np.ndarray, scale: float = 1.0, turn_degrees: float = 0.0, tilt_degrees: float = 0.0,
               shift=(0.0, 0.0, 0.0)) -> np.ndarray:
     """An edited seam (n, 3): scaled about its centroid, turned about its normal (a neck turning, a wrist
@@ -37,7 +32,7 @@ def edit_loop(poly: np.ndarray, scale: float = 1.0, turn_degrees: float = 0.0, t
     c, n = loop_frame(poly)
     first = poly[0] - c
     tilt_axis = first / max(float(np.linalg.norm(first)), 1e-300)
-    R = _axis_rotation(tilt_axis, tilt_degrees) @ _axis_rotation(n, turn_degrees)
+    R = axis_rotation(tilt_axis, tilt_degrees) @ axis_rotation(n, turn_degrees)
     return c + scale * (poly - c) @ R.T + np.asarray(shift, dtype=np.float64)
 
 
@@ -46,8 +41,6 @@ def interpolate_loop(poly_a: np.ndarray, poly_b: np.ndarray, t: float) -> np.nda
     (every body is cut along the same source vertices: vertex i is the same anatomical point in both). Body b's
     seam is first moved rigidly onto a's (centroids, then the rotation that best aligns them), so that t changes
     the seam's shape and size, not where a's limb is posed: t = 1 is b's wrist on a's arm."""
-    from deepcurrents.geometry.rigid import kabsch_rotation
-
     a, b = np.asarray(poly_a, dtype=np.float64), np.asarray(poly_b, dtype=np.float64)
     if a.shape != b.shape:
         raise ValueError(f"seams of {len(a)} and {len(b)} vertices are not the same seam of two bodies")
