@@ -65,7 +65,9 @@ def read_part_run(folder: Path) -> PartRun:
         bounds = [float(b) for b in data.mesh_bounds]
         resolution = int(cfg.mesh.resolution)
     except Exception as err:  # noqa: BLE001 - a config of another kind of run, or a broken file
-        raise AssemblyError(f"{folder / 'config.yaml'}: not the config of a body-part run ({err})") from None
+        first = next((ln.strip() for ln in str(err).splitlines() if ln.strip()), type(err).__name__)
+        raise AssemblyError(f"{folder / 'config.yaml'}: not the config of a body-part run ({first}; part runs "
+                            "come from python src/train.py -m --config-dir sweeps --config-name stitch_body)") from None
     if not (folder / PART_MESH).is_file():
         raise AssemblyError(f"{folder}: no {PART_MESH} (the run did not finish, or extracted no surface); rerun it "
                             f"with data.category={category} data.body={body}")
@@ -83,6 +85,8 @@ def read_parts(paths, what: str, make: str, read) -> dict:
     that no folder holds a run of `what` and how to `make` them."""
     folders = []
     for p in map(Path, paths):
+        if p.is_file():
+            raise AssemblyError(f"{p}: a file; give a run folder or a folder of runs ({what})")
         if not p.is_dir():
             raise AssemblyError(f"{p}: no such folder")
         folders += [p] if _is_run(p) else sorted(q for q in p.iterdir() if q.is_dir() and _is_run(q))

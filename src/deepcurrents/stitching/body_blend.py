@@ -65,13 +65,17 @@ def blend_bodies(spaces: list, steps: int, a: int = 0, b: int = 1, resolution: i
     if out.exists() and any(out.iterdir()):
         raise ConfigError(f"out={out} exists and is not empty: give another out= (nothing is overwritten)")
     root = next(iter(part_spaces.values())).root
-    print(f"bodies {a} and {b} blended part by part through {len(part_spaces)} part shape spaces, {steps} steps at "
-          f"{resolution}³ -> {out}")
     sources = {}
     for end in (a, b):
         parts, _, polylines = prepared_body(root, end, list(part_spaces))
+        if not polylines:
+            raise ConfigError(f"the shape spaces of {', '.join(part_spaces)} (data under {root}) share no seam: "
+                              "give the part shape spaces of one body's neighbouring parts (python src/train.py -m "
+                              "--config-dir sweeps --config-name stitch_space)")
         welded = weld_parts(parts, polylines)
         sources[end] = (welded.vertices, welded.faces)
+    print(f"bodies {a} and {b} blended part by part through {len(part_spaces)} part shape spaces, {steps} steps at "
+          f"{resolution}³ -> {out}")
     out.mkdir(parents=True, exist_ok=True)
     rows, bodies, seam_polys, titles = [], [], [], []
     for t in np.linspace(0.0, 1.0, steps):
