@@ -2,13 +2,13 @@
 `python src/blend_bodies.py spaces=multirun/stitch_space a=0 b=1`.
 
 The part shape spaces (`python src/train.py -m --config-dir sweeps --config-name stitch_space`) each have a code
-per body and read their part's loops. At each t of `steps` values from 0 to 1 every part is decoded from the blend
+per body and read their part's loops. At each t of `bodies` values from 0 to 1 every part is decoded from the blend
 (1 − t) z_a + t z_b of its two codes at the blend of its two bodies' loops (vertex by vertex, in the source frame,
 so pose blends too), in its frame blended alike; the parts that share a seam read one blended curve, and are
 welded along it (`deepcurrents.stitching.space`). Nothing is refit.
 
 Options (key=value): spaces (required: the part shape spaces, a sweep folder or run folders, comma-separated),
-a (0), b (1): the two bodies, steps (5: values of t, both ends included), resolution (128: the decoding grid per
+a (0), b (1): the two bodies, bodies (5: values of t, both ends included), resolution (128: the decoding grid per
 axis), out (<first spaces folder>/blend_<a>_<b>), samples (100000: points per mesh for the end bodies' Chamfer).
 Writes blend.png (one column per t, front above side), body_t<t>.ply for every t and report.json: per t the
 welded mesh's checks and per seam the gaps before welding beside the grid spacing and the normal angles; at
@@ -25,7 +25,7 @@ from deepcurrents.config.mesh import MeshSettings
 from deepcurrents.config.rules import TEXT, Count
 from deepcurrents.config.settings import argument_rules
 
-KEYS = {"spaces": TEXT, "a": Count(0), "b": Count(0), "steps": Count(1), **argument_rules(MeshSettings, "resolution"),
+KEYS = {"spaces": TEXT, "a": Count(0), "b": Count(0), "bodies": Count(1), **argument_rules(MeshSettings, "resolution"),
         "out": TEXT, "samples": Count(1)}
 DEFAULT_STEPS = 5
 
@@ -36,8 +36,8 @@ def parse(argv: list[str]) -> dict:
     args = parse_key_values(argv, KEYS, ("spaces",), "python src/blend_bodies.py spaces=multirun/stitch_space a=0 b=1")
     if args.get("a", 0) == args.get("b", 1):
         raise ConfigError(f"a={args.get('a', 0)} and b={args.get('b', 1)}: blend two different bodies")
-    if args.get("steps", DEFAULT_STEPS) < 2:
-        raise ConfigError(f"steps={args['steps']}: at least 2 (both ends)")
+    if args.get("bodies", DEFAULT_STEPS) < 2:
+        raise ConfigError(f"bodies={args['bodies']}: at least 2 (both ends)")
     return args
 
 
@@ -46,7 +46,7 @@ def blend(argv: list[str]) -> dict:
     from deepcurrents.stitching.body_blend import blend_bodies
 
     spaces = [Path(p) for p in args.pop("spaces").split(",") if p]
-    return blend_bodies(spaces, steps=args.pop("steps", DEFAULT_STEPS), **args)
+    return blend_bodies(spaces, steps=args.pop("bodies", DEFAULT_STEPS), **args)
 
 
 if __name__ == "__main__":

@@ -1,12 +1,12 @@
 """Figure 5 of the paper from a shape-space checkpoint: `python src/interpolate.py ckpt=path/to/last.ckpt`.
 
-For two training shapes a and b of the checkpoint's category, a steps × steps grid: column j interpolates the
+For two training shapes a and b of the checkpoint's category, a grid × grid table: column j interpolates the
 boundary loops linearly (vertex by vertex: loop i is the same anatomical boundary in every mesh), row i the
 identity codes; every cell is meshed from the network and drawn with its interpolated boundary curve. Also a
 strip of boundary-only edits: shape a's code with one loop rescaled about its centroid. The config comes from
 the checkpoint; the loops from its prepared category. The figure itself: `deepcurrents.figures.interpolation`.
 
-Options (key=value): a (0), b (1), steps (5), out (<ckpt dir>/../interpolation), resolution (64),
+Options (key=value): a (0), b (1), grid (5: cells per side), out (<ckpt dir>/../interpolation), resolution (64),
 loop (0: the loop the strip edits), scales (0.8,0.9,1.0,1.1,1.2), view (25,-60: elevation, azimuth),
 category (the category a and b come from; default and only allowed value: the checkpoint's),
 sharpness_samples (32768; 0 skips the sharpness of the cells).
@@ -24,13 +24,13 @@ from deepcurrents.config.mesh import MeshSettings
 from deepcurrents.config.rules import TEXT, Count, Numbers
 from deepcurrents.config.settings import argument_rules
 
-KEYS = {"ckpt": TEXT, "category": TEXT, "a": Count(0), "b": Count(0), "steps": Count(1), "out": TEXT,
+KEYS = {"ckpt": TEXT, "category": TEXT, "a": Count(0), "b": Count(0), "grid": Count(1), "out": TEXT,
         **argument_rules(MeshSettings, "resolution"), "loop": Count(0), "scales": Numbers(), "view": Numbers(),
         "sharpness_samples": Count(0)}
 
 
 def parse(argv: list[str]) -> dict:
-    return parse_key_values(argv, KEYS, ("ckpt",), "python src/interpolate.py ckpt=path/to/last.ckpt [a=0 b=1 steps=5 out=...]")
+    return parse_key_values(argv, KEYS, ("ckpt",), "python src/interpolate.py ckpt=path/to/last.ckpt [a=0 b=1 grid=5 out=...]")
 
 
 def interpolate(argv: list[str]) -> dict:
@@ -52,7 +52,7 @@ def interpolate(argv: list[str]) -> dict:
     from deepcurrents.shape_space_measures import DEFAULT_SHARPNESS_SAMPLES
 
     field, cfg = load_shape_space(ckpt, args.get("category"))
-    a, b, steps = args.get("a", 0), args.get("b", 1), args.get("steps", DEFAULT_STEPS)
+    a, b, steps = args.get("a", 0), args.get("b", 1), args.get("grid", DEFAULT_STEPS)
     resolution, which = args.get("resolution", DEFAULT_RESOLUTION), args.get("loop", 0)
     scales, view = args.get("scales", list(DEFAULT_SCALES)), args.get("view", list(DEFAULT_VIEW))
     check_figure5_args(field, cfg, a, b, steps, which, scales, view)

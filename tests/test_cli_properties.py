@@ -114,7 +114,7 @@ def _assert_contract(code, stderr, argv):
 
 TOOLS = {
     "evaluate": ("resolution", "prune_delta", "trim_outside_boundary", "mass_samples", "adaptive", "prune_relative"),
-    "interpolate": ("a", "b", "steps", "resolution", "loop", "scales", "view"),
+    "interpolate": ("a", "b", "grid", "resolution", "loop", "scales", "view"),
     "fit_shape": ("index", "steps", "lr", "resolution"),
 }
 
@@ -135,7 +135,7 @@ def _check_tool(files, data, name):
     keys = data.draw(st.lists(st.sampled_from(TOOLS[name]), unique=True, max_size=3), label="keys")
     argv = [f"ckpt={ckpt}", *(f"{k}={data.draw(values(), label=k)}" for k in keys)]
     if name != "interpolate":  # keep the successful evaluations quick and inside the test's folder
-        argv.append(("out_dir" if name == "evaluate" else "out") + f"={files['dir'] / 'out'}")
+        argv.append(f"out={files['dir'] / 'out'}")
     if name == "evaluate" and data.draw(st.booleans(), label="small grid"):
         argv = [a for a in argv if not a.startswith("resolution=")] + ["resolution=16"]
     code, stderr, _ = _run_in_process(fn, argv)
@@ -314,7 +314,7 @@ def test_sigkill_mid_evaluation_leaves_nothing_that_looks_finished(files, tmp_pa
     partial files), so the killed evaluation cannot pass for a finished one."""
     out = tmp_path / "eval"
     proc = subprocess.Popen([sys.executable, str(ROOT / "src" / "evaluate.py"), f"ckpt={files['ckpt']}",
-                             "resolution=256", "mass_samples=2000000", f"out_dir={out}"], cwd=ROOT,
+                             "resolution=256", "mass_samples=2000000", f"out={out}"], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
                             env={**os.environ, "PYTHONUNBUFFERED": "1"})
     line = proc.stdout.readline()  # "…: a checkpoint of a … run; evaluating into …" is printed before meshing

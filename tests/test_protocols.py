@@ -197,5 +197,5 @@ def test_a_planar_checkpoint_written_before_the_move_evaluates_to_its_own_metric
     spec = importlib.util.spec_from_file_location("evaluate_script", repo / "src" / "evaluate.py")
     script = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(script)
-    metrics = script.evaluate([f"ckpt={tmp_path / 'old.ckpt'}", f"out_dir={tmp_path / 'ev'}"])
+    metrics = script.evaluate([f"ckpt={tmp_path / 'old.ckpt'}", f"out={tmp_path / 'ev'}"])
     assert metrics == json.loads((tmp_path / "run" / "surface" / "metrics.json").read_text())

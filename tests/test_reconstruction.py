@@ -349,7 +349,7 @@ def test_short_reconstruction_beats_the_untrained_network_and_writes_its_report(
     spec = importlib.util.spec_from_file_location("evaluate_script", REPO / "src" / "evaluate.py")
     script = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(script)
-    again = script.evaluate([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", f"out_dir={tmp_path / 'ev'}",
+    again = script.evaluate([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", f"out={tmp_path / 'ev'}",
                              "resolution=48"])
     assert again["chamfer_symmetric"] == pytest.approx(after["chamfer_symmetric"], rel=1e-6)
     assert (tmp_path / "ev" / "comparison.png").is_file() and (tmp_path / "ev" / "metrics.json").is_file()

@@ -327,7 +327,7 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread, monkeypat
     spec = importlib.util.spec_from_file_location("interpolate_script", REPO / "src" / "interpolate.py")
     script = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(script)
-    out = script.interpolate([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "a=0", "b=2", "steps=2",
+    out = script.interpolate([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "a=0", "b=2", "grid=2",
                               "resolution=20", f"out={tmp_path / 'fig'}"])
     assert out["grid"].is_file() and out["strip"].is_file()
     from deepcurrents.errors import ConfigError

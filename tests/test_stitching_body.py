@@ -247,7 +247,7 @@ def test_a_seam_edit_and_a_blend_decode_both_parts_at_the_new_seam(tiny_spaces, 
     assert set(e["boundary_gap_to_edited_loop"]) == {"forearms_R", "hands_R"}
     assert e["loop_moved_by"] > 1e-3 and (out / "before_after.png").is_file() and (out / "body.ply").is_file()
     out = tmp_path / "blend"
-    done = subprocess.run([sys.executable, "src/blend_bodies.py", f"spaces={tiny_spaces}", "steps=3", "resolution=32",
+    done = subprocess.run([sys.executable, "src/blend_bodies.py", f"spaces={tiny_spaces}", "bodies=3", "resolution=32",
                            "samples=2000", f"out={out}"], cwd=ROOT, capture_output=True, text=True, timeout=600,
                           check=False)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
@@ -272,7 +272,7 @@ def test_the_stitched_space_scripts_refuse_bad_arguments_in_one_line(tiny_spaces
         (["src/edit_body.py", f"spaces={tmp_path}", "seam=forearms_R-hands_R"], "no part shape spaces"),
         (["src/blend_bodies.py"], "missing spaces"),
         (["src/blend_bodies.py", sp, "a=1", "b=1"], "two different bodies"),
-        (["src/blend_bodies.py", sp, "steps=1"], "at least 2"),
+        (["src/blend_bodies.py", sp, "bodies=1"], "at least 2"),
         (["src/blend_bodies.py", sp, "b=5"], "b=5: the part shape spaces have codes for bodies 0..1"),
         (["src/blend_bodies.py", sp, "resolution=-3"], "resolution"),
         (["src/blend_bodies.py", sp, f"out={tmp_path / 'taken'}"], "not empty"),

@@ -32,7 +32,7 @@ CASES = (
     ("figures.py", ("fig2",)),
     ("assemble.py", ("runs=no_such_folder",)),
     ("edit_body.py", ("seam=wrist",)),
-    ("blend_bodies.py", ("steps=1",)),
+    ("blend_bodies.py", ("bodies=1",)),
 )
 # Imports that a refusal should not pay for (each takes seconds).
 HEAVY = ("torch", "pytorch_lightning", "lightning_fabric", "viser", "trimesh", "skimage", "matplotlib", "igl")

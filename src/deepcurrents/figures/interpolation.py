@@ -73,7 +73,7 @@ def check_figure5_args(field, cfg, a: int, b: int, steps: int, which: int, scale
     if a == b:
         raise ConfigError(f"a={a}, b={b}: the grid interpolates between two different shapes")
     if steps < 2:
-        raise ConfigError(f"steps={steps}: need at least 2 (the two shapes themselves)")
+        raise ConfigError(f"grid={steps}: need at least 2 (the two shapes themselves)")
     if min(scales) <= 0:
         raise ConfigError(f"scales={','.join(f'{s:g}' for s in scales)}: loop scales must be positive")
     if len(view) != 2:
