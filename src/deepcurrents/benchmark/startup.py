@@ -25,7 +25,7 @@ CASES = (
     ("train.py", ("model.width=0",)),
     ("train.py", ("budget.train_seconds=-5",)),
     ("evaluate.py", ("ckpt=no_such.ckpt",)),
-    ("interpolate.py", ("ckpt=no_such.ckpt", "steps=0")),
+    ("interpolate.py", ("ckpt=no_such.ckpt", "grid=0")),
     ("fit_shape.py", ("ckpt=no_such.ckpt",)),
     ("evaluate_shape_space.py", ("ckpt=no_such.ckpt",)),
     ("view.py", ("ckpt=no_such.ckpt", "port=-1")),

@@ -151,7 +151,7 @@ def draw_fig5(runs: dict[str, Path], path: Path, repo: Path, preset: str = "cpu"
     steps, resolution = FIG5_GRID[preset]
     if not (out / "grid.png").is_file():
         cmd = [sys.executable, str(repo / "src" / "interpolate.py"), f"ckpt={run / 'checkpoints' / 'last.ckpt'}",
-               f"a={FIG5_SHAPES[0]}", f"b={FIG5_SHAPES[1]}", f"steps={steps}", f"resolution={resolution}", f"out={out}"]
+               f"a={FIG5_SHAPES[0]}", f"b={FIG5_SHAPES[1]}", f"grid={steps}", f"resolution={resolution}", f"out={out}"]
         r = subprocess.run(cmd, cwd=repo, check=False)
         if r.returncode != 0:
             raise ConfigError(f"interpolation of {run} failed (exit {r.returncode})")
