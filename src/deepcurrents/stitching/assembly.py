@@ -15,6 +15,9 @@ import numpy as np
 
 from deepcurrents.errors import DeepCurrentsError
 
+# The weld, the seams, the measures and the renderer (torch, trimesh, matplotlib) are imported in the functions
+# that use them: src/assemble.py reads and refuses its folders first, in under a second.
+
 # Runs whose reconstruction is written here, relative to the run folder (evaluation/reconstruction.py).
 PART_MESH = Path("surface") / "mesh.ply"
 PART_METRICS = Path("surface") / "metrics.json"

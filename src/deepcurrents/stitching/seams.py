@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from deepcurrents.data.prepared import PreparedCategory, split_loops
 from deepcurrents.errors import DeepCurrentsError
 
 
@@ -102,7 +103,6 @@ BODY_PARTS = ("heads", "torsos", *(f"{part}_{side}" for part in ("arms", "forear
 def read_body_parts(root, index: int, categories) -> dict[str, dict]:
     """Mesh `index` of each prepared category: its npz arrays (the source-vertex index and the frame too, which
     the category's items leave out) and its loops, each read once."""
-    from deepcurrents.data.prepared import PreparedCategory, split_loops
 
     out = {}
     for cat in categories:

@@ -21,7 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
+from deepcurrents.checkpoint import load_shape_space
+from deepcurrents.config.mesh import MeshSettings
+from deepcurrents.errors import DeepCurrentsError
+from deepcurrents.evaluation.shape_space import decode_surface
 from deepcurrents.stitching.assembly import AssemblyError, PartRun, read_parts
+from deepcurrents.stitching.seams import read_body_parts, seams_of, to_prepared_frame, to_source_frame
 
 # Where a shape-space run keeps its weights, relative to the run folder (callbacks/default.yaml's checkpoint).
 SPACE_CHECKPOINT = Path("checkpoints") / "last.ckpt"
@@ -47,8 +52,6 @@ class PartSpace:
 
 def read_part_space(folder: Path) -> PartSpace:
     """A run of `exp=stitch_space` (config.yaml + checkpoints/last.ckpt) as a `PartSpace`."""
-    from deepcurrents.checkpoint import load_shape_space
-    from deepcurrents.errors import DeepCurrentsError
 
     folder = Path(folder)
     ckpt = folder / SPACE_CHECKPOINT
@@ -99,7 +102,6 @@ def blended_frame(a: dict, b: dict, t: float) -> dict:
 def blended_loops(a: dict, b: dict, t: float) -> list[np.ndarray]:
     """A part's loops (n_i, 3) in the source frame, vertex-wise (1 − t)·body a's + t·body b's (every body is cut
     along the same source vertices, so loop vertex k is the same anatomical point in both)."""
-    from deepcurrents.stitching.seams import to_source_frame
 
     out = []
     for la, lb in zip(a["loops"], b["loops"]):
@@ -115,9 +117,6 @@ def decode_part(space: PartSpace, code, loops: list[np.ndarray], resolution: int
     `mesh:` settings at `resolution`: (vertices, faces) in the prepared frame, oriented along −ω. `AssemblyError`
     when the current has no surface in the box (`what` says which code and loops, e.g. "for body 0")."""
     import torch
-
-    from deepcurrents.config.mesh import MeshSettings
-    from deepcurrents.evaluation.shape_space import decode_surface
 
     cfg = space.cfg
     mesh = MeshSettings.from_config(cfg.get("mesh"))
@@ -146,7 +145,6 @@ def decoded_runs(spaces: dict[str, PartSpace], body: int, part_loops: dict[str, 
 
     part_loops: {part: its loops (n_i, 3) in its prepared frame} replacing that part's prepared loops (an edited
     seam's two parts, `stitching.edit.edited_part_loops`); every other part reads its own prepared loops."""
-    from deepcurrents.stitching.seams import read_body_parts
 
     root = next(iter(spaces.values())).root
     arrays = read_body_parts(root, body, list(spaces))
@@ -165,7 +163,6 @@ def blended_body(spaces: dict[str, PartSpace], body_a: int, body_b: int, t: floa
     Returns (parts {part: (vertices, faces)}, loops {part: its blended loops (n_i, 3)}, seams {name: (part a,
     part b, polyline (n, 3))}, spacing {part: the extraction's grid spacing in source units}), all in the source
     frame; the seams as `seams.body_in_source_frame` names them."""
-    from deepcurrents.stitching.seams import read_body_parts, seams_of, to_prepared_frame, to_source_frame
 
     root = next(iter(spaces.values())).root
     names = list(spaces)

@@ -15,6 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from deepcurrents.errors import DeepCurrentsError
+from deepcurrents.geometry.mesh_ops import compact, face_components
+from deepcurrents.geometry.polyline_distance import closest_point_on_segments
 
 
 class WeldError(DeepCurrentsError, ValueError):
@@ -110,8 +112,6 @@ def loop_gap(a: np.ndarray, b: np.ndarray, samples_per_segment: int = GAP_SAMPLE
     distance of the two curves, measured at `samples_per_segment` points of every segment to the other's
     segments."""
     import torch
-
-    from deepcurrents.geometry.polyline_distance import closest_point_on_segments
 
     def one_way(x, y):
         y = torch.from_numpy(y)
@@ -217,7 +217,6 @@ def weld_parts(parts: dict[str, tuple[np.ndarray, np.ndarray]], seams: dict[str,
         if directions[0] == directions[1]:
             raise WeldError(f"seam {seam}: parts {pa} and {pb} run along it in the same direction (one of them is "
                             "inside out); they cannot join into one oriented surface")
-    from deepcurrents.geometry.mesh_ops import compact
 
     f_all, used = compact(remap[np.concatenate(faces)])  # drop the merged rim vertices
     return WeldedMesh(np.concatenate(verts)[used], f_all, gaps)
@@ -246,7 +245,6 @@ def mesh_report(vertices: np.ndarray, faces: np.ndarray) -> dict:
 def largest_component(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
     """The largest edge-connected piece of a mesh, unreferenced vertices dropped: (vertices, faces, faces dropped).
     Marching cubes leaves specks of level set around a part (pruned islands); they are no part of its surface."""
-    from deepcurrents.geometry.mesh_ops import compact, face_components
 
     f = np.asarray(faces, dtype=np.int64)
     if len(f) == 0:
