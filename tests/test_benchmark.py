@@ -1,4 +1,4 @@
-"""Benchmark helpers (issue 7): the matmul FLOP counter and the surface-loss setup of the step shapes."""
+"""Benchmark helpers: the matmul FLOP counter and the surface-loss setup of the step shapes."""
 
 import torch
 

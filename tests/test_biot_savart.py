@@ -1,4 +1,4 @@
-"""Exact identities of the Biot–Savart 1-form (issue 2, 'Must show')."""
+"""Exact identities of the Biot–Savart 1-form."""
 
 import math
 

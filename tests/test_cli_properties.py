@@ -1,4 +1,4 @@
-"""Every entry point refuses bad input with one line and leaves nothing that looks finished (issue 15).
+"""Every entry point refuses bad input with one line and leaves nothing that looks finished.
 
 Property tests draw argument values (negative, zero, huge, non-finite, wrong type, empty, garbage and missing
 files) for the entry scripts and check the one contract: the script either finishes (exit 0, strict-JSON

@@ -1,4 +1,4 @@
-"""Every experiment config composes and builds; the entry script reports bad input clearly (issue 2)."""
+"""Every experiment config composes and builds; the entry script reports bad input clearly."""
 
 import subprocess
 import sys

@@ -1,4 +1,4 @@
-"""The explicit input gradient (fast_current.py) against the autograd reference (issue 7).
+"""The explicit input gradient (fast_current.py) against the autograd reference.
 
 f, ∇f and the parameter gradients of the mass loss (and of the condition) must equal the autograd
 version to round-off, for softplus and relu, with and without a condition; bf16 within a stated bound.

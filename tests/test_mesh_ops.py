@@ -1,4 +1,4 @@
-"""One home for mesh formulas and evaluation mode (issue 16): known answers for face normals, areas and
+"""One home for mesh formulas and evaluation mode: known answers for face normals, areas and
 area-uniform samples, and the training flag restored even when an evaluation fails."""
 
 import numpy as np

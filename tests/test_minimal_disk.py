@@ -1,4 +1,4 @@
-"""A short disk run (CI size) held to the exact answer, with bounds that fail for a wrong current (issues 2, 15).
+"""A short disk run (CI size) held to the exact answer, with bounds that fail for a wrong current.
 
 The exact minimal surface spanning a circle of radius 0.5 at z = 0 is the flat disk, area π/4. The run is the
 fast preset's schedule (`exp=minimal_fast`: warm-up + cosine at lr 1e-3) over 600 steps, in fp32 on every machine,

@@ -1,5 +1,5 @@
 """The field / encoding protocols (models/base.py), the evaluator of each application (evaluation/), the mesh
-settings read from the config, and checkpoints naming classes that have moved (issue 16)."""
+settings read from the config, and checkpoints naming classes that have moved."""
 
 import pytest
 import torch
@@ -169,7 +169,7 @@ def test_a_checkpoint_naming_the_planar_classes_where_they_were_reads_them_where
 
 
 def test_a_planar_checkpoint_written_before_the_move_evaluates_to_its_own_metrics(tmp_path, one_thread):
-    """A run's checkpoint with the old `deepcurrents.planar.*` targets (as every planar run before issue 16 wrote
+    """A run's checkpoint with the old `deepcurrents.planar.*` targets (as every planar run before the move wrote
     them) passes the checkpoint check, rebuilds and evaluates to exactly the metrics its run wrote."""
     import importlib.util
     import json

@@ -1,4 +1,4 @@
-"""Single-surface reconstruction (issue 4): the metric, the boundary weights, the surface loss's orientation,
+"""Single-surface reconstruction: the metric, the boundary weights, the surface loss's orientation,
 the mesh distances on exact cases, bad targets, and a short end-to-end run that must beat the untrained net."""
 
 import importlib.util

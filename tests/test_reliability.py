@@ -1,4 +1,4 @@
-"""Resume, reproducibility, atomic and safe checkpoints, non-finite steps (issue 8, for the shared trainer)."""
+"""Resume, reproducibility, atomic and safe checkpoints, non-finite steps."""
 
 import os
 import signal

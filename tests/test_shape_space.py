@@ -1,4 +1,4 @@
-"""Shape spaces (issue 5): the boundary encoder, the conditioned field, the §5.3 augmentation, the batches,
+"""Shape spaces: the boundary encoder, the conditioned field, the §5.3 augmentation, the batches,
 the experiment configs, a short `exp=hands` run, its checkpoint, and `src/interpolate.py`."""
 
 import importlib.util
@@ -340,7 +340,7 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread, monkeypat
     assert "chamfer_target_to_recon" in m and (tmp_path / "fit" / "comparison.png").is_file()
     with pytest.raises(ConfigError, match="held-out"):
         fit.fit_shape([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "index=1"])
-    # a mesh file of another triangulation, size and placement (issue 14): aligned, fitted, reported in its units
+    # a mesh file of another triangulation, size and placement: aligned, fitted, reported in its units
     import trimesh
 
     hand = PreparedCategory(REPO / "data" / "prepared", "hands")[7]

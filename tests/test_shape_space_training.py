@@ -1,4 +1,4 @@
-"""Shape-space training extras (issue 14): the interpolant regulariser, the code penalty, the codes' learning
+"""Shape-space training extras: the interpolant regulariser, the code penalty, the codes' learning
 rate, near-surface sampling of augmented meshes and the interpolant keys of the batches."""
 
 import functools

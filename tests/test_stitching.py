@@ -1,4 +1,4 @@
-"""Stitched parts (issue 19, first part): the seam table of parts cut from one mesh, and welding part meshes along
+"""Stitched parts: the seam table of parts cut from one mesh, and welding part meshes along
 a shared polyline into one closed, manifold, consistently oriented surface with the expected Euler characteristic."""
 
 import math

@@ -1,4 +1,4 @@
-"""Time-to-quality machinery (issue 13): the training clock and budget, the warm-up + cosine schedule, the
+"""Time-to-quality machinery: the training clock and budget, the warm-up + cosine schedule, the
 importance sampler of the current loss (unbiased), and the benchmark's composition of configurations."""
 
 import json

@@ -1,4 +1,4 @@
-"""The validation layer (issue 15): config rules, boundaries inside U and near its walls, checkpoints of
+"""The validation layer: config rules, boundaries inside U and near its walls, checkpoints of
 another problem, wall contact of an extracted surface."""
 
 import logging

@@ -1,4 +1,4 @@
-"""The viewer (issue 17) without a browser: loop edits, the latest-wins worker, the removed parts of the level
+"""The viewer without a browser: loop edits, the latest-wins worker, the removed parts of the level
 set, the views of checkpoints (shape space, reconstruction, minimal surface) against the project's own
 meshing, and `src/view.py`'s errors. The browser test is tests/test_viewer_browser.py."""
 

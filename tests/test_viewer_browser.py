@@ -1,4 +1,4 @@
-"""The viewer in a real browser (issue 17): headless Chromium opens the viewer of a tiny trained shape space,
+"""The viewer in a real browser: headless Chromium opens the viewer of a tiny trained shape space,
 the page draws the surface, the boundary-blend slider makes the server mesh a new surface, the save button
 writes a mesh and a screenshot, and the console stays free of errors.
 
