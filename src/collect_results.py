@@ -35,7 +35,11 @@ def main(argv: list[str]) -> list[dict]:
         write_tables,
     )
 
-    ap = argparse.ArgumentParser(prog="python src/collect_results.py", description=__doc__.splitlines()[0])
+    class OneLineParser(argparse.ArgumentParser):
+        def error(self, message):  # the project's one-line refusal, not argparse's usage block
+            raise ConfigError(f"{message}; usage: {' '.join(self.format_usage().split()[1:])}")
+
+    ap = OneLineParser(prog="python src/collect_results.py", description=__doc__.splitlines()[0])
     ap.add_argument("folders", nargs="+", help="multirun folders or run folders")
     ap.add_argument("--out", help="output path stem (default: <first folder>/results)")
     ap.add_argument("--metrics", help="comma-separated metrics for the Markdown table (default: all)")

@@ -128,8 +128,7 @@ def test_the_result_tools_refuse_before_writing(places, data):
         return
     lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
     assert r.returncode == 2 and "Traceback" not in r.stderr, (argv, r.stderr[-1500:])
-    if tool == "ablation_table.py" or "--metrics" in argv or "--group-by" in argv or "--plot" not in argv:
-        assert len(lines) == 1 and lines[0].startswith("error: "), (argv, r.stderr)
+    assert len(lines) == 1 and lines[0].startswith("error: "), (argv, r.stderr)
     assert _tree(places) == before, (argv, _tree(places) ^ before)
 
 
