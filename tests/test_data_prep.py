@@ -413,10 +413,10 @@ def test_part_without_boundary_and_non_manifold_edges_are_named():
     Vg, Fg = grid(4, 3)
     Vn = np.concatenate([Vg, [[0.2, 0.1, 1.0]]])
     fin = np.concatenate([Fg, [[0, 1, len(Vg)], [1, 0, len(Vg)]]])  # edge (0, 1) in three faces
-    with pytest.raises(DataPrepError, match="non-manifold edges") as err:
+    with pytest.raises(DataPrepError, match="1 non-manifold edge ") as err:
         check_manifold(fin, "fin.ply")
     assert "fin.ply" in str(err.value)
-    with pytest.raises(DataPrepError, match="non-manifold edges") as err:
+    with pytest.raises(DataPrepError, match="1 non-manifold edge ") as err:
         prepare(raw_category([Vn], fin))
     assert "mesh0.ply" in str(err.value)
 

@@ -24,7 +24,8 @@ def manifold_problem(F: np.ndarray) -> str | None:
     und, counts = np.unique(np.sort(E, axis=1), axis=0, return_counts=True)
     if (counts > 2).any():
         e = tuple(int(i) for i in und[np.argmax(counts > 2)])
-        return (f"{int((counts > 2).sum())} non-manifold edges (shared by more than 2 faces), e.g. edge {e}: repair "
+        n = int((counts > 2).sum())
+        return (f"{n} non-manifold edge{'s' if n > 1 else ''} (shared by more than 2 faces), e.g. edge {e}: repair "
                 "the mesh first (e.g. trimesh or MeshLab)")
     d, dcounts = np.unique(E, axis=0, return_counts=True)
     if (dcounts > 1).any():
