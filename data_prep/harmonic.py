@@ -7,8 +7,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from data_prep.errors import DataPrepError
-
-LAPLACIANS = ("cotangent", "intrinsic_delaunay")
+from data_prep.settings import LAPLACIANS
 
 
 def harmonic_weights(

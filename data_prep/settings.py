@@ -8,24 +8,18 @@ from pathlib import Path
 from omegaconf import DictConfig, OmegaConf
 
 from data_prep.errors import DataPrepError
-from deepcurrents.config.rules import FINITE, NON_NEGATIVE, SWITCH, TEXT, Choice, Count, Rule
+from deepcurrents.config.rules import FINITE, NON_NEGATIVE, SWITCH, TEXT, Choice, Count, Maybe, Rule
+from deepcurrents.config.run import MAX_SEED
 
-# Harmonic weights: the cotangent Laplacian (igl.cotmatrix) or the intrinsic Delaunay one (weights in [0, 1]).
+# The names conf/prep chooses among, apart from the modules that implement them (checking a config imports no
+# igl or torch); each implementing module reads its names from here.
+# laplacian: harmonic weights from the cotangent Laplacian (igl.cotmatrix) or the intrinsic Delaunay one
+# (weights in [0, 1]) (`data_prep.harmonic`).
 LAPLACIANS = ("cotangent", "intrinsic_delaunay")
-# Anny's bodies are cut at the bone-group borders in one of these ways (data_prep/README.md).
+# source.seam_cut: Anny's bodies cut at the bone-group borders on its quads, or as `anny_source.BONE_CUTS` says.
 SEAM_CUTS = ("quads", "plane", "across", "mitre", "across_elbows")
+# source.side: which limb of each sided part, or both (a whole body, for stitching) (`anny_source.SIDE_LETTERS`).
 SIDES = ("R", "L", "both")
-# numpy's seeds are 32-bit.
-MAX_SEED = 2**32 - 1
-
-
-class _OptionalCount(Rule):
-    """null (every mesh), or a positive count."""
-
-    allowed = "a positive integer or null"
-
-    def ok(self, v) -> bool:
-        return v is None or Count(1).ok(v)
 
 
 RULES: dict[str, Rule] = {
@@ -33,7 +27,7 @@ RULES: dict[str, Rule] = {
     "progress": SWITCH, "seam_tables": SWITCH,
     "source.n_meshes": Count(1), "source.seed": Count(0, MAX_SEED), "source.side": Choice(SIDES),
     "source.seam_cut": Choice(SEAM_CUTS), "source.pose_scale": NON_NEGATIVE, "source.batch_size": Count(1),
-    "source.max_meshes": _OptionalCount(), "source.mesh_glob": TEXT, "source.labels_file": TEXT,
+    "source.max_meshes": Maybe(Count(1)), "source.mesh_glob": TEXT, "source.labels_file": TEXT,
     "source.root": TEXT,
 }
 

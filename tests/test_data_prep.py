@@ -569,3 +569,10 @@ def test_anny_source_small(tmp_path):
     assert len(hands) == 3 and hands.loop_sizes == [20] and hands[0]["vertices"].shape == (1609, 3)
     assert torsos.n_loops == 5
     assert run(cfg) == {"hands": "up to date", "torsos": "up to date"}
+
+
+def test_the_names_conf_prep_chooses_among_are_the_ones_the_sources_implement():
+    from data_prep.settings import SEAM_CUTS, SIDES
+    from data_prep.sources.anny_source import BONE_CUTS, SIDE_LETTERS
+
+    assert SEAM_CUTS == ("quads", *BONE_CUTS) and tuple(SIDE_LETTERS) == SIDES

@@ -22,6 +22,7 @@ import torch
 
 from data_prep.errors import DataPrepError
 from data_prep.pipeline import RawCategory, SourceMesh
+from data_prep.settings import SEAM_CUTS, SIDES
 from deepcurrents.geometry.rotations import coordinate_rotation
 
 # Segmentation labels (anny/data/segmentation) forming each category; "{s}" is the side (R or L).
@@ -37,7 +38,7 @@ CATEGORY_LABELS = {
     "shins": ["shin.{s}"],
 }
 # ``side: both`` (a whole body, for stitching): a sided category c becomes two, c_R and c_L.
-SIDES = {"R": ("R",), "L": ("L",), "both": ("R", "L")}
+SIDE_LETTERS = {"R": ("R",), "L": ("L",), "both": ("R", "L")}
 
 # The ``body`` label (trunk and limbs) is split by bone groups: a face goes to the group with the largest
 # skinning weight summed over the four vertices of its quad (see quad_scores).
@@ -67,7 +68,6 @@ BONE_CUTS = {
     "mitre": {**_ACROSS, _ELBOW: ("mitre", "upperarm01.{s}:head", "upperarm02.{s}:tail", "lowerarm02.{s}:tail")},
     "across_elbows": {**_ACROSS, _ELBOW: ("across", "lowerarm01.{s}:head", "lowerarm02.{s}:tail")},
 }
-SEAM_CUTS = ("quads", *BONE_CUTS)
 
 # Contact sheet view direction per category (Anny's front faces -y; None: the part's thinnest side).
 CATEGORY_VIEWS = {"heads": (0.6, 1.0, 0.0), "torsos": (0.0, 1.0, 0.0)}
@@ -122,7 +122,7 @@ def sample_parameters(n: int, seed: int, side: str, phenotype_ranges: dict, pose
         R = coordinate_rotation(axis, angle * pose_scale)
         rotations[bone] = rotations[bone] @ R if bone in rotations else R
 
-    sides = SIDES[side]
+    sides = SIDE_LETTERS[side]
     for (bone, axis), (lo, hi) in POSE_LIMITS.items():
         for s in sides if "{s}" in bone else sides[:1]:
             rotate(bone.format(s=s), axis, uniform(lo, hi))
@@ -165,7 +165,7 @@ def face_labels(model, side: str) -> np.ndarray:
         labels[get_face_segmentation_mask(model, [name]).cpu().numpy()] = name
     # split "body" by the dominant bone group of each face
     bone_group = np.full(len(model.bone_labels), -1)
-    sided = [(g, p, s) for g, p in BONE_GROUPS for s in (SIDES[side] if "{s}" in g else ("",))]
+    sided = [(g, p, s) for g, p in BONE_GROUPS for s in (SIDE_LETTERS[side] if "{s}" in g else ("",))]
     groups = [g.format(s=s) for g, _, s in sided]
     for gi, (_, pattern, s) in enumerate(sided):
         rx = re.compile(pattern.replace("{s}", s))
@@ -210,7 +210,7 @@ def category_names(categories: list[str], side: str) -> list[str]:
         return list(categories)
     names = []
     for c in categories:
-        names += [f"{c}_{s}" for s in SIDES[side]] if _is_sided(c) else [c]
+        names += [f"{c}_{s}" for s in SIDE_LETTERS[side]] if _is_sided(c) else [c]
     return names
 
 
@@ -287,7 +287,7 @@ def load_anny(
             how = BONE_CUTS[seam_cut].get(seam)
             return None if how is None else (how[0], *(point(name, t) for name in how[1:]))
 
-        seams = [(a.format(s=t), b.format(s=t), cut((a, b), t)) for t in SIDES[side] for a, b in BONE_SEAMS]
+        seams = [(a.format(s=t), b.format(s=t), cut((a, b), t)) for t in SIDE_LETTERS[side] for a, b in BONE_SEAMS]
         vertices, F, labels, info["seam_cuts"] = cut_seams(template, vertices, F, labels, seams)
     meshes = [SourceMesh(f"anny_{i:04d}", vertices[i], f"anny body {i} (seed {seed})") for i in range(n_meshes)]
     per_mesh = [{k: round(float(v[i]), 6) for k, v in phenotypes.items()} for i in range(n_meshes)]
