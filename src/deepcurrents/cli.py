@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from deepcurrents.config.rules import TEXT, Count, Rule
+from deepcurrents.config.rules import TEXT, Rule
 from deepcurrents.errors import ConfigError, DeepCurrentsError
 
 
@@ -91,11 +91,6 @@ def discard_hydra_folder(job_dir: Path, cwd: Path | None = None) -> bool:
             break
         parent.rmdir()
     return not job_dir.exists()
-
-
-MAX_PORT = 65535  # TCP ports are 16-bit
-# A TCP port to serve on.
-PORT = Count(0, MAX_PORT, "0: any free port")
 
 
 def parse_key_values(argv: list[str], keys: dict[str, Rule] | tuple[str, ...], required: tuple[str, ...],

@@ -24,7 +24,7 @@ from deepcurrents.geometry.polyline_distance import closest_point_on_segments
 
 # Points sampled on each mesh: the sampling error of a mean distance is about std/√n, i.e. < 1% for 100k.
 DEFAULT_SAMPLES = 100_000
-# F-score threshold (the protocol; 1% of the [-0.5, 0.5]³ box).
+# F-score threshold (1% of the [-0.5, 0.5]³ target box).
 DEFAULT_FSCORE_TAU = 0.01
 # Points per unit length sampled along the borders for the boundary error (spacing 1e-3).
 BORDER_SAMPLES_PER_UNIT = 1000

@@ -42,7 +42,7 @@ def check_arguments(node, path: str) -> None:
     """Every key of each `_target_` node under `node` is an argument its target takes (a typo such as
     `+trainer.max_stepz=3` is refused naming the key and the nearest argument, not raised by the constructor)."""
     if isinstance(node, DictConfig):
-        target = node.get("_target_") if "_target_" in node else None
+        target = node.get("_target_")
         if isinstance(target, str):
             try:
                 params = inspect.signature(hydra.utils.get_object(target)).parameters

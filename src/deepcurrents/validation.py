@@ -1,16 +1,15 @@
 """One validation layer for the values a user sets: checked on the composed config before any work is done.
 
 The rules live with what they describe (`deepcurrents.config`: `RunSettings` for the run's own keys,
-`MeshSettings` for `mesh:`, `GROUP_RULES` for the values inside the instantiated groups); a key the composed config
-does not have (another application's, a model without that part) is skipped, so one table serves every experiment. A value that
-breaks a rule raises `ConfigError` with one line: the key, the value, what is allowed. Checks that need more
+`MeshSettings` for `mesh:`, `GROUP_RULES` for the values inside the instantiated groups); a key the composed
+config does not have (another application's, a model without that part) is skipped, so one table serves every
+experiment. A value that breaks a rule raises `ConfigError` with one line: the key, the value, what is allowed. Checks that need more
 than the value (a boundary inside the domain, a checkpoint of this run's kind) live beside what they check and
 run when it is built, still before the first step.
 """
 
 from __future__ import annotations
 
-import math
 import os
 from pathlib import Path
 
@@ -19,8 +18,16 @@ from omegaconf import DictConfig, OmegaConf
 from deepcurrents import applications
 from deepcurrents.config.mesh import PREFIX as MESH_PREFIX
 from deepcurrents.config.mesh import MeshSettings
+from deepcurrents.config.rules import NON_NEGATIVE
 from deepcurrents.config.rules import is_int as _is_int
-from deepcurrents.config.run import GROUP_RULES, GROUPS, IDENTITY_ENCODING, RFF_ONLY_KEYS, RunSettings
+from deepcurrents.config.run import (
+    GROUP_RULES,
+    GROUPS,
+    IDENTITY_ENCODING,
+    RFF_ONLY_KEYS,
+    Anything,
+    RunSettings,
+)
 from deepcurrents.config.settings import check_fields, rules_of, unknown_key
 from deepcurrents.errors import ConfigError
 from deepcurrents.utils.memory import estimate_grid_bytes, require_memory
@@ -65,10 +72,10 @@ def validate_config(cfg: DictConfig) -> None:
     for key in cfg:
         if key not in own and key not in GROUPS:
             raise unknown_key("", key, [*own, *GROUPS])
-    for key in ("task_name", "seed", "ckpt_path", "resume", "resume_anyway", "optimized_metric", "matmul_precision"):
+    for key, rule in own.items():  # the values a rule of its own describes (the others are checked below)
         present, v = _select(cfg, key)
-        if present:
-            own[key].check(key, v)
+        if present and not isinstance(rule, Anything):
+            rule.check(key, v)
     present, mesh = _select(cfg, "mesh")
     if present and mesh is not None:
         check_fields(MeshSettings, MESH_PREFIX, mesh)
@@ -79,8 +86,7 @@ def validate_config(cfg: DictConfig) -> None:
             rule.check(key, v)
     present, weights = _select(cfg, "loss_weights")
     for name, w in (weights.items() if present and weights is not None else ()):
-        _rule(f"loss_weights.{name}", w, isinstance(w, (int, float)) and not isinstance(w, bool)
-              and math.isfinite(w) and w >= 0, "a non-negative finite number")
+        NON_NEGATIVE.check(f"loss_weights.{name}", w)
     present, level = _select(cfg, "mesh.level")
     if present:
         app = applications.of_target(_select(cfg, "data._target_")[1])

@@ -160,19 +160,13 @@ class Pair(Rule):
         return "[lo, hi] with 0 < lo <= hi" if self.positive_range else "[lo, hi] with lo < hi"
 
     def ok(self, v) -> bool:
-        pair = list(v) if isinstance(v, Sequence) and not isinstance(v, str) or _is_list_config(v) else None
+        pair = list(v) if isinstance(v, Sequence) and not isinstance(v, str) else None  # ListConfig is one
         if pair is None or len(pair) != 2 or not all(is_number(x) for x in pair):
             return False
         return 0 < pair[0] <= pair[1] if self.positive_range else pair[0] < pair[1]
 
     def from_text(self, text: str):
         return Numbers().from_text(text)
-
-
-def _is_list_config(v) -> bool:
-    from omegaconf import ListConfig
-
-    return isinstance(v, ListConfig)
 
 
 INTERVAL = Pair()
@@ -201,6 +195,20 @@ class Text(Rule):
 
     def ok(self, v) -> bool:
         return isinstance(v, str) and v != ""
+
+
+class Maybe(Rule):
+    """null, or a value of `rule`."""
+
+    def __init__(self, rule: Rule):
+        self.rule = rule
+
+    @property
+    def allowed(self) -> str:
+        return f"{self.rule.allowed} or null"
+
+    def ok(self, v) -> bool:
+        return v is None or self.rule.ok(v)
 
 
 TEXT = Text()

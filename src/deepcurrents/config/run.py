@@ -24,6 +24,7 @@ from deepcurrents.config.rules import (
     TEXT,
     Choice,
     Count,
+    Maybe,
     Number,
     Rule,
 )
@@ -35,20 +36,6 @@ MAX_SEED = 2**32 - 1
 # `RunSettings`' fields.
 GROUPS = ("paths", "model", "boundary", "data", "objective", "optimizer", "scheduler", "trainer", "logger",
           "callbacks", "hydra")
-
-
-class Maybe(Rule):
-    """null, or a value of `rule`."""
-
-    def __init__(self, rule: Rule):
-        self.rule = rule
-
-    @property
-    def allowed(self) -> str:
-        return f"{self.rule.allowed} or null"
-
-    def ok(self, v) -> bool:
-        return v is None or self.rule.ok(v)
 
 
 class Anything(Rule):

@@ -9,7 +9,7 @@ that the Hydra ConfigStore composes (`deepcurrents.config.store`).
 from __future__ import annotations
 
 import difflib
-from dataclasses import MISSING, asdict, field, fields
+from dataclasses import asdict, field, fields
 
 from deepcurrents.config.rules import Rule
 from deepcurrents.errors import ConfigError
@@ -33,9 +33,6 @@ def argument_rules(cls, *names: str) -> dict[str, Rule]:
 
 def defaults(cls) -> dict:
     """The defaults of a settings class as a plain mapping (every field has one)."""
-    missing = [f.name for f in fields(cls) if f.default is MISSING and f.default_factory is MISSING]
-    if missing:
-        raise TypeError(f"{cls.__name__}: fields without a default: {missing}")
     return asdict(cls())
 
 
