@@ -7,6 +7,8 @@ loop count comes from the prepared category itself (conf/data/shape_space.yaml: 
 
 from __future__ import annotations
 
+from pathlib import Path
+
 CATEGORY_EXPERIMENTS: dict[str, tuple[str, str, str]] = {
     # §5.3 as published
     "heads": ("shape_space", "heads", "shape_space_heads"),
@@ -36,6 +38,4 @@ def experiment_node(parent: str, category: str, task_name: str) -> dict:
 
 def experiment_names(conf_dir) -> list[str]:
     """Every name `exp=` takes: the files of <conf_dir>/exp and the rows above."""
-    from pathlib import Path
-
     return sorted({p.stem for p in (Path(conf_dir) / "exp").glob("*.yaml")} | set(CATEGORY_EXPERIMENTS))
