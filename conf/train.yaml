@@ -9,6 +9,8 @@ defaults:
   - boundary: circle        # Γ: a named curve or a polyline file
   - data: minimal           # samplers feeding the objective
   - objective: minimal      # loss terms (current loss, later metric / surface loss)
+  # eval: the chosen data option's evaluation settings (deepcurrents/config/evaluation.py; none for minimal, planar)
+  - optional eval: ${data}
   - optimizer: adam
   - scheduler: step
   - trainer: default

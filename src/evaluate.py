@@ -44,7 +44,7 @@ def evaluate(argv: list[str]) -> dict:
     out = Path(args.get("out") or ckpt.parent.parent / f"eval_{ckpt.stem}")
     print(f"{ckpt}: a checkpoint of a {application} run ({cfg.get('task_name', '?')}); evaluating into {out}")
     datamodule = hydra.utils.instantiate(cfg.data)
-    metrics = evaluate_run(datamodule, field, out, title=f"{ckpt.name}", mesh=mesh)
+    metrics = evaluate_run(datamodule, field, out, title=f"{ckpt.name}", mesh=mesh, evaluation=cfg.get("eval"))
     for k, v in metrics.items():
         print(f"  {k}: {v:.6g}" if isinstance(v, float) else f"  {k}: {v}")
     return metrics

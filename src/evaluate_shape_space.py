@@ -4,10 +4,10 @@ Training fidelity (every training shape decoded from its code: mean and worst Ch
 (held-out meshes fitted by code optimisation with the network frozen: mean and worst, beside the nearest
 training mesh moved onto their loops), code usage and the sharpness of interpolants against that of the
 training shapes (`deepcurrents.evaluation.shape_space`). The config comes from the checkpoint; the options
-override its data.* settings for this evaluation only.
+override its eval.* settings for this evaluation only.
 
 Options (key=value): shapes (training shapes to decode: all, or e.g. 0,3; default all), heldout (held-out
-meshes to fit: all, none, or e.g. 8,9; default: the run's data.heldout_shapes), pairs (code-usage pairs, e.g.
+meshes to fit: all, none, or e.g. 8,9; default: the run's eval.heldout_shapes), pairs (code-usage pairs, e.g.
 0:3,1:5, or none; default: the run's), fit_steps (the run's), fit_init (where each fitted code starts: mean or
 best_training; the run's), fit_points (points per fitting step for the current loss and for the surface loss
 each: the run's data.points_per_shape and data.surface_points_per_shape; set it to compare runs trained on
@@ -22,14 +22,14 @@ import sys
 from pathlib import Path
 
 from deepcurrents.cli import parse_key_values, run_script
+from deepcurrents.config.evaluation import ShapeSpaceEval
 from deepcurrents.config.mesh import MeshSettings
 from deepcurrents.config.rules import TEXT, Count
-from deepcurrents.config.run import GROUP_RULES
 from deepcurrents.config.settings import argument_rules
 from deepcurrents.errors import ConfigError
 
-KEYS = {"ckpt": TEXT, "shapes": TEXT, "heldout": TEXT, "pairs": TEXT, "fit_steps": Count(1),
-        "fit_init": GROUP_RULES["data.fit_init"], "fit_points": Count(1), "sharpness_samples": Count(0),
+KEYS = {"ckpt": TEXT, "shapes": TEXT, "heldout": TEXT, "pairs": TEXT,
+        **argument_rules(ShapeSpaceEval, "fit_steps", "fit_init", "sharpness_samples"), "fit_points": Count(1),
         **argument_rules(MeshSettings, "resolution", "level"), "out": TEXT}
 USAGE = "python src/evaluate_shape_space.py ckpt=path/to/last.ckpt [shapes=all heldout=8,9 pairs=0:3]"
 # The summary lines printed at the end (all keys are in summary.json).
@@ -75,28 +75,30 @@ def evaluate_shape_space(argv: list[str]) -> dict:
     ckpt = check_checkpoint_file(args["ckpt"])  # before the imports of torch and the evaluation
     import hydra
 
+    from deepcurrents.applications import eval_settings_of
     from deepcurrents.checkpoint import load_shape_space
     from deepcurrents.evaluation.shape_space import evaluate_shape_space as evaluate_space
 
     field, cfg = load_shape_space(ckpt)
-    over = {"num_workers": 0, "eval_shapes": _indices("shapes", args.get("shapes", "all"))}
+    changes = {"train_shapes": _indices("shapes", args.get("shapes", "all"))}
     if "heldout" in args:
-        over["heldout_shapes"] = _indices("heldout", args["heldout"])
+        changes["heldout_shapes"] = _indices("heldout", args["heldout"])
     if "pairs" in args:
-        over["code_usage_pairs"] = _pairs(args["pairs"])
-    for key in ("fit_steps", "fit_init", "sharpness_samples"):
-        if key in args:
-            over[key] = args[key]
+        changes["code_usage_pairs"] = _pairs(args["pairs"])
+    changes.update({k: args[k] for k in ("fit_steps", "fit_init", "sharpness_samples") if k in args})
+    over = {"num_workers": 0}
     if "fit_points" in args:  # the fit samples as the training stream does (data.sample_kw), so set both counts
         over["points_per_shape"] = over["surface_points_per_shape"] = args["fit_points"]
     dm = hydra.utils.instantiate(cfg.data, **over)
+    evaluation = eval_settings_of(cfg).with_(**changes).checked(dm)
     mesh = MeshSettings.from_config(cfg.get("mesh"), resolution=args.get("resolution"),
                                     level=args.get("level"))
     resolution = mesh.resolution
     out = Path(args.get("out") or ckpt.parent.parent / "shape_space_eval")
-    print(f"{ckpt}: {cfg.data.category}, {len(dm.eval_shapes)} training shapes, {len(dm.heldout_shapes)} held-out, "
-          f"pairs {dm.code_usage_pairs}, resolution {resolution}, level {mesh.level} -> {out}")
-    metrics = evaluate_space(dm, field, out, title=ckpt.name, mesh=mesh.with_(adaptive=False))
+    print(f"{ckpt}: {cfg.data.category}, {len(evaluation.train_shapes)} training shapes, "
+          f"{len(evaluation.heldout_shapes)} held-out, pairs {[list(p) for p in evaluation.code_usage_pairs]}, "
+          f"resolution {resolution}, level {mesh.level} -> {out}")
+    metrics = evaluate_space(dm, field, out, title=ckpt.name, mesh=mesh.with_(adaptive=False), evaluation=evaluation)
     for k in HEADLINE:
         if k in metrics:
             print(f"  {k}: {metrics[k]:.6g}")

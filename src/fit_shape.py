@@ -9,8 +9,8 @@ boundary encoders; its distances are also reported in the file's own units.
 
 Options (key=value): index or mesh (one of them), units (mesh only: the factor from the file's units to the
 category's source units, metres for Anny, e.g. 0.001 for millimetres; default: the mesh's area is matched to the
-mean training mesh), steps (300), lr (1e-2), init (where the code starts: mean or best_training; default the
-run's data.fit_init), out (<ckpt dir>/../fit_<index or file name>), resolution (the
+mean training mesh), steps (the run's eval.fit_steps), lr (the run's eval.fit_lr), init (where the code starts: mean or best_training; default the
+run's eval.fit_init), out (<ckpt dir>/../fit_<index or file name>), resolution (the
 run's mesh.resolution), category (the mesh's category; default and only allowed value: the checkpoint's).
 Writes mesh.ply, comparison.png, metrics.json (and for a file: aligned.ply, the aligned input).
 """
@@ -19,13 +19,17 @@ import sys
 from pathlib import Path
 
 from deepcurrents.cli import parse_key_values, run_script
+from deepcurrents.config.evaluation import ShapeSpaceEval
 from deepcurrents.config.mesh import MeshSettings
 from deepcurrents.config.rules import POSITIVE, TEXT, Count
 from deepcurrents.config.settings import argument_rules
 from deepcurrents.errors import ConfigError
 
-KEYS = {"ckpt": TEXT, "category": TEXT, "index": Count(0), "mesh": TEXT, "units": POSITIVE, "steps": Count(1),
-        "lr": POSITIVE, "init": TEXT, "out": TEXT, **argument_rules(MeshSettings, "resolution")}
+# steps, lr and init: the fit settings of `eval:` under short names.
+FIT_KEYS = {"steps": "fit_steps", "lr": "fit_lr", "init": "fit_init"}
+KEYS = {"ckpt": TEXT, "category": TEXT, "index": Count(0), "mesh": TEXT, "units": POSITIVE,
+        **{k: argument_rules(ShapeSpaceEval)[v] for k, v in FIT_KEYS.items()}, "out": TEXT,
+        **argument_rules(MeshSettings, "resolution")}
 USAGE = "python src/fit_shape.py ckpt=path/to/last.ckpt (index=<held-out mesh> | mesh=path/to/mesh.ply) [steps=300]"
 # Distances of metrics.json that are also given in the user's units for a mesh file.
 LENGTH_METRICS = ("chamfer_target_to_recon", "chamfer_recon_to_target", "chamfer_symmetric", "boundary_error")
@@ -43,14 +47,15 @@ def fit_shape(argv: list[str]) -> dict:
     import hydra
     import trimesh
 
+    from deepcurrents.applications import eval_settings_of
     from deepcurrents.checkpoint import load_shape_space
     from deepcurrents.evaluation.shape_space import compare_item, fit_item
     from deepcurrents.user_mesh import prepare_user_mesh
     from deepcurrents.utils.atomic import export_mesh_atomic, write_metrics_json
 
     field, cfg = load_shape_space(ckpt, args.get("category"))
-    over = {"fit_init": args["init"]} if "init" in args else {}
-    dm = hydra.utils.instantiate(cfg.data, heldout_shapes=[], eval_shapes=[0], num_workers=0, **over)
+    dm = hydra.utils.instantiate(cfg.data, num_workers=0)
+    evaluation = eval_settings_of(cfg).with_(**{v: args.get(k) for k, v in FIT_KEYS.items()})
     if "index" in args:
         index = args["index"]
         if index < field.num_shapes:
@@ -65,11 +70,11 @@ def fit_shape(argv: list[str]) -> dict:
         label = path.stem
         print(f"{path}: {len(item['vertices'])} vertices, {len(item['loops'])} loop(s); aligned to the mean "
               f"{cfg.data.category} mesh (scale {similarity.scale:.6g}, mean distance {align_err:.4f})")
-    cond, history = fit_item(dm, field, item, args.get("steps"), args.get("lr"))
+    cond, history = fit_item(dm, field, item, evaluation)
     out = Path(args.get("out") or ckpt.parent.parent / f"fit_{label}")
     mesh = MeshSettings(resolution=MeshSettings.from_config(cfg.get("mesh"), resolution=args.get("resolution")).resolution)
     m, _ = compare_item(dm, field, item, cond, f"{'held out' if similarity is None else 'user mesh'}, code fitted in "
-                        f"{len(history)} steps", out, title=f"{ckpt.name}", mesh=mesh)
+                        f"{len(history)} steps", out, title=f"{ckpt.name}", mesh=mesh, evaluation=evaluation)
     m.update(fit_loss_first=history[0], fit_loss_last=history[-1])
     if similarity is not None:
         m.update(alignment_error=align_err, alignment_scale=similarity.scale, source_mesh=str(path))

@@ -9,9 +9,9 @@ the checkpoint; the loops from its prepared category. The figure itself: `deepcu
 Options (key=value): a (0), b (1), grid (5: cells per side), out (<ckpt dir>/../interpolation), resolution (64),
 loop (0: the loop the strip edits), scales (0.8,0.9,1.0,1.1,1.2), view (25,-60: elevation, azimuth),
 category (the category a and b come from; default and only allowed value: the checkpoint's),
-sharpness_samples (32768; 0 skips the sharpness of the cells).
+sharpness_samples (the run's eval.sharpness_samples, 32768 by default; 0 skips the sharpness of the cells).
 Writes grid.png, strip.png and metrics.json (faces, boundary error and sharpness of every cell: the ratio of the
-mass-derived area to the mesh area, the share of |ω| mass within data.sharpness_radius of the mesh and the
+mass-derived area to the mesh area, the share of |ω| mass within eval.sharpness_radius of the mesh and the
 share of the mesh's area outside its largest component; the
 grid's interpolated cells beside its corner cells, the training shapes, as `sharpness`).
 """
@@ -40,6 +40,7 @@ def interpolate(argv: list[str]) -> dict:
     ckpt = check_checkpoint_file(args["ckpt"])  # before the imports of torch and the renderer
     import numpy as np
 
+    from deepcurrents.applications import eval_settings_of
     from deepcurrents.checkpoint import load_shape_space
     from deepcurrents.figures.interpolation import (
         DEFAULT_RESOLUTION,
@@ -49,7 +50,6 @@ def interpolate(argv: list[str]) -> dict:
         check_figure5_args,
         figure5,
     )
-    from deepcurrents.shape_space_measures import DEFAULT_SHARPNESS_SAMPLES
 
     field, cfg = load_shape_space(ckpt, args.get("category"))
     a, b, steps = args.get("a", 0), args.get("b", 1), args.get("grid", DEFAULT_STEPS)
@@ -59,7 +59,7 @@ def interpolate(argv: list[str]) -> dict:
     out = Path(args.get("out") or ckpt.parent.parent / "interpolation")  # created by its first finished file
     print(f"{ckpt}: {cfg.data.category} shapes {a} and {b}, {steps}×{steps} grid at resolution {resolution} -> {out}")
     report = figure5(field, cfg, out, a, b, steps, resolution, which, scales, view,
-                     args.get("sharpness_samples", DEFAULT_SHARPNESS_SAMPLES), label=str(ckpt))
+                     args.get("sharpness_samples", eval_settings_of(cfg).sharpness_samples), label=str(ckpt))
     errs = [m["boundary_error"] for m in report["grid_cells"] + report["strip_cells"] if "boundary_error" in m]
     sh = report["sharpness"]
     if sh:

@@ -5,7 +5,7 @@
 # each, so the CPU version shortens the schedule and the samples (state it when reporting its numbers):
 #   python src/train.py -m --config-dir sweeps --config-name table1_recon \
 #       trainer.max_steps=600 scheduler.step_size=200 data.points_per_step=1000 data.surface_points_per_step=1000 \
-#       mesh.resolution=96 data.eval_samples=20000 callbacks.surface.every_n_steps=0 num_threads=1 logger=csv
+#       mesh.resolution=96 eval.samples=20000 callbacks.surface.every_n_steps=0 num_threads=1 logger=csv
 # With the CPU fast preset instead (a documented departure: the multiresolution grid instead of the RFF
 # network, 1000 + 1000 points, warm-up + cosine over 15k steps):
 #   python src/train.py -m --config-dir sweeps --config-name table1_recon exp=recon_hand_fast task_name=recon_table1_fast

@@ -67,8 +67,8 @@ def one_thread():
 
 # A shape space trained for 2 steps on 3 hands with a tiny network (seconds): for the tools that read checkpoints.
 # debug=tiny's mesh resolution is restated: CPU_TEST_OVERRIDES (command-line overrides) would replace it.
-TINY_SHAPE_SPACE = ["exp=hands", "debug=tiny", "mesh.resolution=24", "trainer.max_steps=2", "data.heldout_shapes=[3]",
-                    "data.fit_steps=3", "data.code_usage_pairs=[[0,1]]"]
+TINY_SHAPE_SPACE = ["exp=hands", "debug=tiny", "mesh.resolution=24", "trainer.max_steps=2", "eval.heldout_shapes=[3]",
+                    "eval.fit_steps=3", "eval.code_usage_pairs=[[0,1]]"]
 
 
 @pytest.fixture(scope="session")

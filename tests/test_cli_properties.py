@@ -286,6 +286,17 @@ def test_a_refused_value_creates_no_run_folder(tmp_path):
     assert not out.exists()
 
 
+def test_an_evaluation_key_named_where_it_was_is_refused_with_where_it_is(tmp_path):
+    """The evaluation settings left `data:` for `eval:`: the old key is one line naming the new one, no folder."""
+    out = tmp_path / "run"
+    r = subprocess.run([sys.executable, str(ROOT / "src" / "train.py"), "exp=hands", "data.heldout_shapes=[97]",
+                        f"hydra.run.dir={out}"], capture_output=True, text=True, cwd=ROOT, timeout=300, check=False)
+    expected = ("error: data.heldout_shapes is now eval.heldout_shapes (the evaluation's settings left data:); use "
+                "eval.heldout_shapes=[97]")
+    assert r.returncode == 2 and r.stderr.strip().splitlines() == [expected], r.stderr
+    assert not out.exists()
+
+
 def test_a_run_refused_by_its_data_leaves_no_folder_and_one_that_fails_after_starting_writes_error_txt(tmp_path):
     """A refusal past composition but before the run writes anything (here: a boundary outside U, found when the
     datamodule is built) leaves no run folder; a failure once training has started (a loss weight that makes

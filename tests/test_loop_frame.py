@@ -6,7 +6,7 @@ import math
 import pytest
 import torch
 
-from deepcurrents.data.augmentation import scale_loop
+from deepcurrents.geometry.loops import scale_loop
 from deepcurrents.geometry.rigid import kabsch
 from deepcurrents.geometry.rotations import euler_rotation
 from deepcurrents.models.fourier import RandomFourierFeatures

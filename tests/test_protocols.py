@@ -85,7 +85,7 @@ def test_each_application_has_its_evaluator_and_an_unknown_datamodule_is_one_cle
     with pytest.raises(ConfigError, match="no application is registered for datamodule MyData"):
         evaluator_for(MyData())
 
-    def mine(dm, field, out_dir=None, title="", mesh=None):
+    def mine(dm, field, out_dir=None, title="", mesh=None, evaluation=None):
         return {"mine": 1.0}
 
     here = f"{__name__}.{MyData.__qualname__}"

@@ -295,7 +295,7 @@ def test_stream_batch_carries_metric_data_and_oriented_surface_samples():
 # A small prepared mesh (a foot, 2144 faces), a tiny network and a short constant-lr schedule: seconds of CPU.
 E2E_OVERRIDES = ["exp=recon_hand_quick", "model=tiny", "data.category=feet", "trainer.max_steps=100",
                  "scheduler.step_size=1000", "optimizer.lr=3e-3", "data.points_per_step=1000",
-                 "data.surface_points_per_step=1000", "data.eval_samples=10000", "mesh.resolution=48",
+                 "data.surface_points_per_step=1000", "eval.samples=10000", "mesh.resolution=48",
                  "callbacks.surface.every_n_steps=0", "callbacks.checkpoint.every_n_train_steps=50",
                  f"paths.root_dir={REPO}"]
 
@@ -331,8 +331,8 @@ def test_short_reconstruction_beats_the_untrained_network_and_writes_its_report(
     field, saved_cfg = load_field(tmp_path / "run" / "checkpoints" / "last.ckpt")
     untrained = hydra.utils.instantiate(saved_cfg.model)
     dm = hydra.utils.instantiate(saved_cfg.data)
-    before = evaluate_run(dm, untrained, None, mesh=MeshSettings(resolution=48))
-    after = evaluate_run(dm, field, None, mesh=MeshSettings(resolution=48))
+    before = evaluate_run(dm, untrained, None, mesh=MeshSettings(resolution=48), evaluation=saved_cfg.eval)
+    after = evaluate_run(dm, field, None, mesh=MeshSettings(resolution=48), evaluation=saved_cfg.eval)
     assert after["chamfer_target_to_recon"] == pytest.approx(metrics["chamfer_target_to_recon"], rel=1e-6)
     # The untrained level set fills the box (Σ→Σ* is already small against it, Σ*→Σ is large): both must drop.
     assert after["chamfer_symmetric"] < 0.3 * before["chamfer_symmetric"], (before, after)

@@ -154,7 +154,7 @@ RESUME_APPS = {
     "shape_space": ["exp=hands", "data.num_shapes=3", "data.shapes_per_batch=2", "data.points_per_shape=128",
                     "data.surface_points_per_shape=128", "data.num_workers=0", "model.encoding.num_frequencies=16",
                     "model.width=16", "model.hidden_layers=2", "model.latent_dim=8", "model.boundary_channels=8",
-                    "data.heldout_shapes=[]", "callbacks.surface=null", "scheduler.step_size=5",
+                    "eval.heldout_shapes=[]", "callbacks.surface=null", "scheduler.step_size=5",
                     f"paths.root_dir={ROOT}"],
 }
 

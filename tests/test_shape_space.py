@@ -12,14 +12,10 @@ import torch
 from conftest import TINY_SHAPE_SPACE
 from omegaconf import OmegaConf
 
-from deepcurrents.data.augmentation import (
-    AugmentParams,
-    augment_vertices,
-    principal_axes,
-    scale_loop,
-)
+from deepcurrents.data.augmentation import AugmentParams, augment_vertices
 from deepcurrents.data.minimal import step_generator
 from deepcurrents.data.reconstruction import oriented_loops
+from deepcurrents.geometry.loops import principal_axes, scale_loop
 from deepcurrents.geometry.rotations import euler_rotation
 from deepcurrents.models.boundary_encoder import BoundaryEncoder
 from deepcurrents.models.fourier import RandomFourierFeatures
@@ -142,7 +138,7 @@ def test_batches_are_augmented_reproducible_and_their_loops_stay_loops(one_threa
     from deepcurrents.data.shape_space import ShapeSpaceData
 
     dm = ShapeSpaceData(root=REPO / "data" / "prepared", category="hands", num_shapes=3, shapes_per_batch=2,
-                        points_per_shape=300, surface_points_per_shape=200, eval_shapes=[0])
+                        points_per_shape=300, surface_points_per_shape=200)
     stream = dm.stream()
     b = stream.sample(step_generator(0, 5))
     assert b["points"].shape == (2, 300, 3) and b["surface_points"].shape == (2, 200, 3)
@@ -180,8 +176,13 @@ def test_a_category_with_other_loops_is_a_clear_error():
         ShapeSpaceData(root=REPO / "data" / "prepared", category="hands", num_shapes=2, num_loops=5)
     with pytest.raises(ShapeSpaceDataError, match="num_shapes"):
         ShapeSpaceData(root=REPO / "data" / "prepared", category="hands", num_shapes=1000)
-    with pytest.raises(ShapeSpaceDataError, match="data.fit_init='nearest': must be one of mean, best_training"):
-        ShapeSpaceData(root=REPO / "data" / "prepared", category="hands", num_shapes=2, fit_init="nearest")
+    from deepcurrents.config.evaluation import ShapeSpaceEval
+    from deepcurrents.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="^eval.fit_init='nearest': must be one of mean, best_training$"):
+        ShapeSpaceEval(fit_init="nearest")
+    with pytest.raises(ConfigError, match="^eval.fit_stepz: unknown setting; did you mean eval.fit_steps\\?"):
+        ShapeSpaceEval.from_config({"fit_stepz": 3})
 
 
 def test_a_fit_starts_at_the_mean_code_or_at_the_training_code_ranked_best():
@@ -238,7 +239,7 @@ def test_cpu_presets_of_other_categories_keep_the_hands_cpu_budget(exp, loops, t
     assert cfg.data.category == category and cfg.data.num_loops == cfg.model.num_loops == loops
     assert cfg.task_name == f"shape_space_{category}_cpu"
     for key in ("trainer.max_steps", "data.num_shapes", "data.points_per_shape", "model.width", "model.latent_dim",
-                "optimizer.lr", "scheduler.step_size", "data.heldout_shapes"):
+                "optimizer.lr", "scheduler.step_size", "eval.heldout_shapes"):
         assert OmegaConf.select(cfg, key) == OmegaConf.select(ref, key), key
 
 
@@ -261,7 +262,7 @@ def test_fast_presets_are_the_paper_objective_plus_the_documented_departures(exp
     assert paper.objective._target_ == "deepcurrents.objectives.ReconstructionObjective"
     assert paper.data.interpolant_points == 0 and paper.data.near_surface_fraction == 0 and paper.model.code_lr_scale == 1
     assert cfg.model.frame == "loops" and paper.model.frame == "none"
-    assert cfg.data.fit_init == "best_training" and paper.data.fit_init == "mean"  # the paper starts at the mean
+    assert cfg.eval.fit_init == "best_training" and paper.eval.fit_init == "mean"  # the paper starts at the mean
     # hands_fast is 4 x 128 (measured at 110 min); the other categories keep the 3 x 128 they were measured with
     assert (cfg.model.width, cfg.model.hidden_layers) == (128, 4 if exp == "hands_fast" else 3)
 
@@ -280,9 +281,9 @@ RECIPE_OVERRIDES = {
     "heads_fast": {"data.category"},
     "feet_fast": {"data.category"},
     "torsos_fast": {"data.category"},  # its 5 loops: the prepared category's (data.num_loops: ${loops_of:...})
-    "hands_demo": {"budget.train_seconds", "data.heldout_shapes", "data.fit_steps", "data.code_usage_pairs"},
+    "hands_demo": {"budget.train_seconds", "eval.heldout_shapes", "eval.fit_steps", "eval.code_usage_pairs"},
     "stitch_space": {"model.frame", "budget.train_seconds", "data.root", "data.category",
-                     "data.num_shapes", "data.heldout_shapes", "data.code_usage_pairs", "data.sharpness_samples",
+                     "data.num_shapes", "eval.heldout_shapes", "eval.code_usage_pairs", "eval.sharpness_samples",
                      "data.interpolant_points", "data.num_workers"},
 }
 
@@ -408,7 +409,7 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread, monkeypat
         return v, it["faces"].numpy(), np.concatenate([v[np.asarray(lp)] for lp in it["loops"]])
 
     v3, f3, l3 = flat(dm.category[3])
-    lookup = lookup_baseline((v3, f3), l3, [flat(it) for it in dm.items], dm.eval_samples)
+    lookup = lookup_baseline((v3, f3), l3, [flat(it) for it in dm.items], cfg.eval.samples)
     assert fp["heldout3/lookup_chamfer_target_to_recon"] == pytest.approx(lookup["lookup_chamfer_target_to_recon"])
     assert fp["heldout3/lookup_shape"] == lookup["lookup_shape"] and 0 <= lookup["lookup_shape"] < len(dm.items)
     assert fp["heldout/fit_to_lookup"] == pytest.approx(fp["heldout3/chamfer_target_to_recon"]
@@ -435,7 +436,7 @@ def test_train_hands_then_reload_and_interpolate(tmp_path, one_thread, monkeypat
         ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "level=gamma"])
     with pytest.raises(ConfigError, match="pairs="):
         ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "pairs=0-2"])
-    with pytest.raises(Exception, match="code_usage_pairs"):  # Hydra wraps it; the script prints its one line
+    with pytest.raises(ConfigError, match=r"^eval.code_usage_pairs \[\[0, 9\]\]: each pair must be two different"):
         ev.evaluate_shape_space([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "pairs=0:9"])
     with pytest.raises(ConfigError, match="out of range"):
         script.interpolate([f"ckpt={tmp_path / 'run' / 'checkpoints' / 'last.ckpt'}", "b=3"])
@@ -469,7 +470,7 @@ def test_ddp_two_cpu_processes_keep_codes_and_weights_in_sync(tmp_path):
 
     from deepcurrents.training import build
 
-    cfg = compose_config(["exp=hands", f"paths.root_dir={REPO}", *TINY, "data.num_shapes=6", "data.heldout_shapes=[]",
+    cfg = compose_config(["exp=hands", f"paths.root_dir={REPO}", *TINY, "data.num_shapes=6", "eval.heldout_shapes=[]",
                           "trainer.max_steps=3", "trainer=ddp_cpu",
                           "trainer.enable_checkpointing=false", "~callbacks.checkpoint", "~callbacks.surface"],
                          tmp_path)

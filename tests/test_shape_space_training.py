@@ -115,7 +115,7 @@ def test_batches_carry_reproducible_interpolants_and_near_surface_points(one_thr
     from deepcurrents.data.shape_space import ShapeSpaceData
 
     dm_kw = {"root": REPO / "data" / "prepared", "category": "hands", "num_shapes": 4, "shapes_per_batch": 3,
-             "points_per_shape": 400, "surface_points_per_shape": 100, "eval_shapes": [0], "interpolant_points": 50,
+             "points_per_shape": 400, "surface_points_per_shape": 100, "interpolant_points": 50,
              "near_surface_fraction": 0.5}
     dm = ShapeSpaceData(**dm_kw)
     stream = dm.stream()
@@ -151,18 +151,28 @@ def test_batches_carry_reproducible_interpolants_and_near_surface_points(one_thr
 
 def test_bad_interpolant_and_pair_settings_are_one_clear_error():
     prepared_or_skip()
+    from deepcurrents.config.evaluation import ShapeSpaceEval
     from deepcurrents.data.shape_space import ShapeSpaceData, ShapeSpaceDataError
+    from deepcurrents.errors import ConfigError
 
-    kw = {"root": REPO / "data" / "prepared", "category": "hands", "num_shapes": 3, "eval_shapes": [0]}
-    with pytest.raises(ShapeSpaceDataError, match="code_usage_pairs"):
-        ShapeSpaceData(**kw, code_usage_pairs=[[0, 0]])
-    with pytest.raises(ShapeSpaceDataError, match="code_usage_pairs"):
-        ShapeSpaceData(**kw, code_usage_pairs=[[0, 7]])
+    kw = {"root": REPO / "data" / "prepared", "category": "hands", "num_shapes": 3}
     with pytest.raises(ShapeSpaceDataError, match="interpolant_points"):
         ShapeSpaceData(**kw, interpolant_points=-1)
     with pytest.raises(ShapeSpaceDataError, match="interpolant_start_step"):
         ShapeSpaceData(**kw, interpolant_start_step=-5)
-    with pytest.raises(ShapeSpaceDataError, match="eval_shapes"):
-        ShapeSpaceData(**dict(kw, eval_shapes="every"))
-    dm = ShapeSpaceData(**dict(kw, eval_shapes="all", heldout_shapes="all"))
-    assert dm.eval_shapes == [0, 1, 2] and dm.heldout_shapes[0] == 3 and len(dm.heldout_shapes) == len(dm.category) - 3
+    # the evaluation's settings: each value by its rule, the shape indices against the data
+    dm = ShapeSpaceData(**kw)
+    with pytest.raises(ConfigError, match=r"^eval.code_usage_pairs=\[\[0, 0\]\]: must be a list of pairs"):
+        ShapeSpaceEval.from_config({"code_usage_pairs": [[0, 0]]})
+    with pytest.raises(ConfigError, match=r"^eval.code_usage_pairs \[\[0, 7\]\]: each pair must be two different "
+                                          r"training shapes \(0..2\)$"):
+        ShapeSpaceEval(code_usage_pairs=((0, 7),)).checked(dm)
+    with pytest.raises(ConfigError, match="^eval.train_shapes='every': must be all or a list of mesh indices"):
+        ShapeSpaceEval.from_config({"train_shapes": "every"})
+    with pytest.raises(ConfigError, match=r"^eval.train_shapes \[3\] are not training shapes \(0..2\)$"):
+        ShapeSpaceEval(train_shapes=(3,)).checked(dm)
+    with pytest.raises(ConfigError, match=rf"^eval.heldout_shapes \[1\] are not held-out meshes of hands "
+                                          rf"\(3..{len(dm.category) - 1}\)$"):
+        ShapeSpaceEval(heldout_shapes=(1,)).checked(dm)
+    ev = ShapeSpaceEval.from_config({"train_shapes": "all", "heldout_shapes": "all"}).checked(dm)
+    assert ev.train_shapes == (0, 1, 2) and ev.heldout_shapes == tuple(range(3, len(dm.category)))

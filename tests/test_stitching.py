@@ -203,7 +203,8 @@ def test_a_seam_edit_moves_both_sides_boundaries_exactly():
     1.3×, turned 20°, shifted) is handed to both halves in their own frames and loop orders; taken back, both are
     the edited ring vertex for vertex and the halves' other ends are untouched. Both halves deformed onto it (their
     harmonic weights) end on it exactly and weld into one open tube again."""
-    from deepcurrents.stitching.edit import deformed_part, edit_loop, edited_part_loops
+    from deepcurrents.geometry.loops import LoopEdit, edit_loop
+    from deepcurrents.stitching.edit import deformed_part, edited_part_loops
     from deepcurrents.stitching.seams import to_source_frame
 
     v, f = cylinder(n=24, heights=(-1.0, -0.5, 0.0, 0.5, 1.0))
@@ -212,7 +213,7 @@ def test_a_seam_edit_moves_both_sides_boundaries_exactly():
             enumerate((("bottom", z <= 0.0), ("top", z >= 0.0)))}
     seam = find_seams({n: [a["source_vertex_index"][lp] for lp in a["loops"]] for n, a in body.items()})[0]
     ring = v[seam.source_vertices]  # the middle ring in the body's frame, in part a's order
-    edited = edit_loop(ring, scale=1.3, turn_degrees=20.0, shift=(0.0, 0.0, 0.1))
+    edited = edit_loop(ring, LoopEdit(scale=1.3, turn_deg=20.0, translate=(0.0, 0.0, 0.1)))
     assert np.allclose(edited[:, 2], 0.1) and np.allclose(np.linalg.norm(edited[:, :2], axis=1), 1.3)
     turn = np.degrees(np.arctan2(edited[:, 1], edited[:, 0]) - np.arctan2(ring[:, 1], ring[:, 0])) % 360
     assert np.allclose(np.minimum(turn, 360 - turn), 20.0)  # turned about the ring's axis

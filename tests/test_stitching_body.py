@@ -201,7 +201,7 @@ def test_two_bodies_blend_part_by_part_into_frames_and_seams_both_parts_agree_on
 
 
 TINY_SPACE = ["exp=stitch_space", "debug=tiny", "mesh.resolution=24", "trainer.max_steps=200", "data.num_shapes=2",
-              "data.eval_shapes=[0]", "data.code_usage_pairs=[]", "model.width=32"]
+              "eval.train_shapes=[0]", "eval.code_usage_pairs=[]", "model.width=32"]
 
 
 @pytest.fixture(scope="module")

@@ -90,9 +90,9 @@ def test_shape_space_ablation_sweep_runs_and_tabulates(tmp_path):
 @pytest.mark.long
 def test_fast_shape_space_ablation_sweep_runs_with_and_without_the_interpolant_term(tmp_path):
     _prepared_or_skip("hands")
-    tiny = [o for o in SHAPE_TINY if not o.startswith("data.eval_shapes")]
-    r = _sweep("ablation_shape_space_fast", *tiny, "data.eval_shapes=[0,1]",
-               "data.interpolant_start_step=0", "data.code_usage_pairs=[[0,1]]", "data.sharpness_samples=256",
+    tiny = [o for o in SHAPE_TINY if not o.startswith("eval.train_shapes")]
+    r = _sweep("ablation_shape_space_fast", *tiny, "eval.train_shapes=[0,1]",
+               "data.interpolant_start_step=0", "eval.code_usage_pairs=[[0,1]]", "eval.sharpness_samples=256",
                "data.near_surface_fraction=0", "budget.train_seconds=null", "model.precision=fp32",
                f"hydra.sweep.dir={tmp_path}")
     assert r.returncode == 0, r.stderr[-4000:]

@@ -7,7 +7,8 @@ import torch
 import trimesh
 from scipy.spatial.transform import Rotation
 
-from deepcurrents.user_mesh import UserMeshError, arc_length_fractions, prepare_user_mesh, resample_loop
+from deepcurrents.geometry.loops import arc_length_fractions
+from deepcurrents.user_mesh import UserMeshError, prepare_user_mesh, resample_loop
 from tests.test_shape_space import REPO, prepared_or_skip
 
 

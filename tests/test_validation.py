@@ -73,9 +73,9 @@ def test_rules_follow_the_application(make_config):
         validate_config(make_config(["data.near_boundary_fraction=0.3", "data.near_boundary_radius=0"]))
     with pytest.raises(ConfigError, match="^model.frame='world': must be one of none, loops$"):
         validate_config(make_config(["exp=hands_cpu", "model.frame=world"]))
-    validate_config(make_config(["exp=hands_fast", "data.fit_init=best_training"]))
-    with pytest.raises(ConfigError, match="^data.fit_init='zero': must be one of mean, best_training$"):
-        validate_config(make_config(["exp=hands_fast", "data.fit_init=zero"]))
+    validate_config(make_config(["exp=hands_fast", "eval.fit_init=best_training"]))
+    with pytest.raises(ConfigError, match="^eval.fit_init='zero': must be one of mean, best_training$"):
+        validate_config(make_config(["exp=hands_fast", "eval.fit_init=zero"]))
     validate_config(make_config(["exp=hands_fast", "objective.code_penalty=true", "+loss_weights.code_norm=0"]))
     with pytest.raises(ConfigError, match="^objective.code_penalty='yes': must be true or false$"):
         validate_config(make_config(["exp=hands_fast", "objective.code_penalty=yes"]))
@@ -83,6 +83,47 @@ def test_rules_follow_the_application(make_config):
         validate_config(make_config(["exp=hands_cpu", "data.shapes_per_batch=0"]))
     with pytest.raises(ConfigError, match="^model.encoding.levels=0"):
         validate_config(make_config(["model=grid", "model.encoding.levels=0"]))
+
+
+def test_the_evaluation_settings_are_the_applications_own_typed_eval_group(make_config):
+    """`eval:` holds the chosen application's evaluation settings (config.evaluation), composed from its data option
+    with each default written once; an unknown key is refused with the nearest one; a run without settings (a
+    minimal surface) has no `eval:` and refuses one."""
+    from omegaconf import OmegaConf
+
+    from deepcurrents.config.evaluation import ReconstructionEval, ShapeSpaceEval
+    from deepcurrents.config.settings import defaults
+
+    ss, recon, minimal = (make_config([o]) for o in ("exp=hands", "exp=recon_hand", "exp=minimal_trefoil"))
+    assert OmegaConf.to_container(recon.eval) == defaults(ReconstructionEval)
+    assert ShapeSpaceEval.from_config(ss.eval) == ShapeSpaceEval(heldout_shapes=(96, 97, 98, 99), fit_steps=500)
+    assert set(ss.eval) == set(defaults(ShapeSpaceEval))  # exp=hands (the paper's) fits four held-out hands
+    assert "eval" not in minimal and not any(k in ss.data for k in ("eval_samples", "heldout_shapes", "fit_steps"))
+    for override, message in [
+        ("eval.samples=0", "^eval.samples=0: must be a positive integer$"),
+        ("eval.fscore_tau=-1", "^eval.fscore_tau=-1: must be a positive finite number$"),
+        ("eval.heldout_shapes=[-1]", "^eval.heldout_shapes=\\[-1\\]: must be all or a list of mesh indices"),
+        ("+eval.sample=5", "^eval.sample: unknown setting; did you mean eval.samples\\?"),
+    ]:
+        with pytest.raises(ConfigError, match=message):
+            validate_config(make_config(["exp=hands", override]))
+    with pytest.raises(ConfigError, match="^eval.samples: a minimal surface run has no eval: settings$"):
+        validate_config(make_config(["exp=minimal_trefoil", "+eval.samples=5"]))
+
+
+def test_a_config_saved_with_the_evaluation_under_data_is_read_with_it_under_eval():
+    from deepcurrents.checkpoint import upgraded_config
+    from deepcurrents.config.evaluation import MOVED_KEYS
+
+    old = {"data": {"_target_": "deepcurrents.data.shape_space.ShapeSpaceData", "num_shapes": 8,
+                    "eval_samples": 20000, "eval_shapes": "all", "heldout_shapes": [8], "fit_steps": None,
+                    "fit_init": "best_training", "code_usage_pairs": [[0, 3]]}, "seed": 1}
+    new = upgraded_config(old)
+    assert new["data"] == {"_target_": "deepcurrents.data.shape_space.ShapeSpaceData", "num_shapes": 8}
+    assert new["eval"] == {"samples": 20000, "train_shapes": "all", "heldout_shapes": [8],
+                           "fit_init": "best_training", "code_usage_pairs": [[0, 3]]}  # a null fit_steps: default
+    assert new["seed"] == 1 and upgraded_config(new) == new
+    assert all(k.startswith("data.") and v.startswith("eval.") for k, v in MOVED_KEYS.items())
 
 
 def _saddle_square(reach=0.8, n=50):

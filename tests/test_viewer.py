@@ -17,7 +17,8 @@ from omegaconf import OmegaConf
 
 from deepcurrents.errors import ConfigError
 from deepcurrents.geometry.curves import circle
-from deepcurrents.viewer.loop_edit import LoopEdit, control_indices, direction_colors, edit_loop, hat_weights
+from deepcurrents.geometry.loops import LoopEdit, control_indices, edit_loop, hat_weights
+from deepcurrents.viewer.loop_colors import direction_colors
 from deepcurrents.viewer.views import ViewState, plane_points, slice_colors
 from deepcurrents.viewer.worker import LatestWins
 

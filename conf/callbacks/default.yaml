@@ -14,6 +14,7 @@ surface:
   _target_: deepcurrents.callbacks.SurfaceExport
   out_dir: ${paths.output_dir}
   mesh: ${mesh}              # every meshing setting of the run, as src/evaluate.py reads them
+  evaluation: ${oc.select:eval,null}  # the application's eval: settings (none for minimal and planar runs)
   every_n_steps: 0          # > 0: also mesh every n steps
 clock:                     # training wall-clock (evaluation excluded), an optional time budget and quality curve
   _target_: deepcurrents.callbacks.TrainingClock
@@ -21,3 +22,4 @@ clock:                     # training wall-clock (evaluation excluded), an optio
   train_seconds: ${budget.train_seconds}
   eval_at_seconds: ${budget.eval_at_seconds}
   mesh: ${mesh}              # every meshing setting of the run, as src/evaluate.py reads them
+  evaluation: ${oc.select:eval,null}

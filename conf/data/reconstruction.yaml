@@ -11,9 +11,7 @@ domain: [-1.0, 1.0]             # U = [lo, hi]³ (paper: [-1, 1]³)
 boundary_weighted_fraction: 0.5 # share of U samples weighted by exp(-d_Γ²/2σ²) (paper: half; 0 = off)
 boundary_sigma: 0.1             # σ of the boundary weighting (eq. 23)
 surface_eps: [0.0199, 0.0201]   # ε ~ U[lo, hi] of the surface loss (eq. 24)
-mesh_bounds: [-0.6, 0.6]        # marching-cubes box for evaluation (target box + margin)
-eval_samples: 100000            # points per mesh for Chamfer / F-score / normal consistency
-fscore_tau: 0.01                # F-score threshold
+mesh_bounds: [-0.6, 0.6]        # marching-cubes box for evaluation (target box + margin; the comparison: eval.*)
 near_surface_fraction: 0.0      # importance sampling (not the paper's): share of U samples drawn near Σ, reweighted
 near_surface_radius: 0.05       #   to keep the loss unbiased (deepcurrents/data/importance.py); 0 = uniform (paper)
 seed: ${seed}

@@ -16,20 +16,10 @@ rotation_deg: 10.0              # Euler angles ~ U[-r, r]° each
 loop_scale: [0.85, 1.15]        # each loop rescaled by U[lo, hi] along each of its two principal directions
 shift: 0.05                     # offset ~ U[-s, s]³
 max_extent: 0.6                 # keep the augmented mesh inside |x|∞ <= this (clamps the shift)
-mesh_bounds: [-0.6, 0.6]        # marching-cubes box for evaluation
-eval_samples: 30000             # points per mesh for Chamfer / F-score at the end of training
-fscore_tau: 0.01                # F-score threshold
-eval_shapes: [0, 1]             # training shapes meshed from their codes at the end of training
-heldout_shapes: []              # held-out meshes (>= num_shapes) fitted by code optimisation, network frozen
-fit_steps: 300                  # Adam steps of that fit (fresh samples of the held-out mesh each step)
-fit_lr: 1.0e-2                  # its learning rate (codes live at scale 0.1)
-fit_init: mean                  # where the fitted code starts: mean (of the training codes) or best_training
+mesh_bounds: [-0.6, 0.6]        # marching-cubes box for evaluation (the evaluation itself: eval.*)
 seed: ${seed}
 num_workers: 0                  # DataLoader workers running the augmentation (0: in the main process)
 near_surface_fraction: 0.0      # share of the current-loss points drawn near each augmented mesh (0: the paper's uniform)
 near_surface_radius: 0.05       # the band those points are drawn from
 interpolant_points: 0           # P > 0: per mesh, a random code/loop mixture and P points for its Euclidean mass (0: off)
 interpolant_start_step: 0       # the first step with interpolants (let the data terms form the sheets first)
-code_usage_pairs: [[0, 1]]      # pairs of training shapes: code usage + interpolant sharpness at the end of training
-sharpness_samples: 32768        # points of each sharpness estimate (0: skip the sharpness measures)
-sharpness_radius: 0.02          # |ω| mass within this distance of the mesh counts as on the sheet

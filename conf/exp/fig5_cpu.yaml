@@ -8,5 +8,5 @@ trainer:
   max_steps: 500
 scheduler:
   step_size: 170
-data:
+eval:
   heldout_shapes: []

@@ -15,8 +15,9 @@ data:
   points_per_shape: 1500
   surface_points_per_shape: 1500
   num_workers: 1                # one worker augments while the main process trains
-  eval_samples: 20000
-  eval_shapes: [0, 3]           # two distinct poses of the 8
+eval:
+  samples: 20000
+  train_shapes: [0, 3]          # two distinct poses of the 8
   heldout_shapes: [8]           # an unseen hand, its code fitted with the network frozen
   fit_steps: 200
 model:

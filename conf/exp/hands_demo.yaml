@@ -8,7 +8,7 @@ defaults:
 task_name: shape_space_hands_demo
 budget:
   train_seconds: 1020          # 17 min of training, so that the whole `make demo` stays a short job
-data:
+eval:
   heldout_shapes: [8]
   fit_steps: 100
   code_usage_pairs: [[0, 3]]

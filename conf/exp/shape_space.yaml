@@ -14,6 +14,7 @@ data:
   points_per_shape: 4000
   surface_points_per_shape: 4000
   num_workers: 4              # augmentation in DataLoader workers
+eval:
   heldout_shapes: [96, 97, 98, 99]  # fitted by code optimisation at the end (network frozen)
   fit_steps: 500
 model:

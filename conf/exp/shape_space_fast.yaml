@@ -29,8 +29,9 @@ data:
   interpolant_points: 250       # per mesh: one code/loop mixture with its partner in the batch
   interpolant_start_step: 1500  # not from step 0: on from the start it collapses every shape onto its wrist's disk
   num_workers: 1                # one worker augments while the main process trains
-  eval_samples: 20000
-  eval_shapes: all
+eval:
+  samples: 20000
+  train_shapes: all
   heldout_shapes: [8, 9, 10, 11]
   fit_steps: 200
   fit_init: best_training       # a held-out fit starts nearer its shape than from the mean code

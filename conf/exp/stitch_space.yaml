@@ -18,11 +18,12 @@ data:
   category: hands_R
   num_loops: ${loops_of:${.root},${.category}}
   num_shapes: 4                 # every body of make prep-body (4 bodies)
-  heldout_shapes: []
-  eval_shapes: all
-  code_usage_pairs: [[0, 1]]
-  sharpness_samples: 0          # the interpolant-sharpness measure is for shape spaces of many meshes
   interpolant_points: 0         # off: the interpolant regulariser starts at step 1500 in the recipe, after this budget
   num_workers: 0                # one process per job: the sweep runs two jobs on two cores
+eval:
+  heldout_shapes: []
+  train_shapes: all
+  code_usage_pairs: [[0, 1]]
+  sharpness_samples: 0          # the interpolant-sharpness measure is for shape spaces of many meshes
 mesh:
   resolution: 96

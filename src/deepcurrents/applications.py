@@ -5,9 +5,9 @@ torch or of the evaluators), the datamodule classes that are this application, i
 shows it, and which application-specific settings it accepts. A new application is one `register(Application(...))`
 beside its code (see docs/architecture.md, "Adding a new application").
 
-    minimal surface    MinimalSurfaceData                 evaluate_minimal          no target mesh
-    reconstruction     ReconstructionData, BodyPartData   evaluate_reconstruction   reads mesh.prune_relative
-    shape space        ShapeSpaceData                     evaluate_shape_space
+    minimal surface    MinimalSurfaceData                 evaluate_minimal          no target mesh, no eval:
+    reconstruction     ReconstructionData, BodyPartData   evaluate_reconstruction   eval: ReconstructionEval
+    shape space        ShapeSpaceData                     evaluate_shape_space      eval: ShapeSpaceEval
     planar             PlanarPairData                     evaluate_planar           2-D: not in the 3-D viewer
 """
 
@@ -17,6 +17,8 @@ import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from deepcurrents.config.evaluation import PREFIX as EVAL_PREFIX
+from deepcurrents.config.evaluation import ReconstructionEval, ShapeSpaceEval
 from deepcurrents.errors import ConfigError
 
 # How the viewer shows a run: one current, a shape space's two shapes and blend, or not at all (planar runs).
@@ -32,7 +34,7 @@ class Application:
     import path of `(datamodule, field, out_dir=None, title="", mesh: MeshSettings) -> metrics`; view: one of
     `VIEWS`; has_target_surface: its data has a target mesh (so `mesh.level=surface` can average f over it);
     reads_prune_relative: its evaluator passes `mesh.prune_relative` on to the meshing (others refuse a non-zero
-    one).
+    one); evaluation: the class of its `eval:` settings (`deepcurrents.config.evaluation`), None if it has none.
     """
 
     name: str
@@ -41,6 +43,7 @@ class Application:
     view: str | None
     has_target_surface: bool = False
     reads_prune_relative: bool = False
+    evaluation: type | None = None
 
     def __post_init__(self):
         if not self.datamodules:
@@ -51,6 +54,16 @@ class Application:
     def load_evaluator(self) -> Callable[..., dict]:
         """The evaluator function (imported now)."""
         return _load(self.evaluator)
+
+    def eval_settings(self, node=None):
+        """Its `eval:` settings from a config mapping (None: the defaults); None for an application without any,
+        which refuses a non-empty `eval:` in one line."""
+        if self.evaluation is None:
+            if node:
+                key = next(iter(node))
+                raise ConfigError(f"{EVAL_PREFIX}{key}: a {self.name} run has no eval: settings")
+            return None
+        return self.evaluation.from_config(node)
 
 
 def _load(path: str):
@@ -64,9 +77,10 @@ APPLICATIONS: list[Application] = [
     Application("single-surface reconstruction", ("deepcurrents.data.reconstruction.ReconstructionData",
                                                   "deepcurrents.data.reconstruction.BodyPartData"),
                 "deepcurrents.evaluation.reconstruction.evaluate_reconstruction", "single",
-                has_target_surface=True, reads_prune_relative=True),
+                has_target_surface=True, reads_prune_relative=True, evaluation=ReconstructionEval),
     Application("shape space", ("deepcurrents.data.shape_space.ShapeSpaceData",),
-                "deepcurrents.evaluation.shape_space.evaluate_shape_space", "shape_space", has_target_surface=True),
+                "deepcurrents.evaluation.shape_space.evaluate_shape_space", "shape_space", has_target_surface=True,
+                evaluation=ShapeSpaceEval),
     Application("planar (Figure 1)", ("deepcurrents.data.planar.PlanarPairData",),
                 "deepcurrents.evaluation.planar.evaluate_planar", None),
 ]
@@ -103,3 +117,10 @@ def of_config(cfg) -> Application | None:
     """The application of a run config (its `data._target_`), or None for a datamodule registered nowhere."""
     data = cfg.get("data") if cfg is not None else None
     return of_target(str(data.get("_target_"))) if data is not None else None
+
+
+def eval_settings_of(cfg):
+    """The `eval:` settings of a run config (or a saved one): its application's class with the config's values;
+    None for an application without settings or a datamodule registered nowhere."""
+    app = of_config(cfg)
+    return None if app is None else app.eval_settings(cfg.get("eval"))

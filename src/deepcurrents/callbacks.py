@@ -115,19 +115,21 @@ class SurfaceExport(pl.Callback):
 
     The evaluator of the datamodule's application (`deepcurrents.evaluation.evaluate_run`: minimal surfaces
     compare with an exact solution where one is known, reconstruction with the target mesh, ...) meshes it with
-    the meshing settings `mesh` (a mapping of `MeshSettings`' fields: the run's `mesh:` config). Writes <out_dir>/surface[_step<k>]/{mesh.ply, surface.png,
+    the meshing settings `mesh` (a mapping of `MeshSettings`' fields: the run's `mesh:` config) and the run's
+    `eval:` settings `evaluation` (None: the application's defaults). Writes <out_dir>/surface[_step<k>]/{mesh.ply, surface.png,
     metrics.json}; logs the metrics.
     """
 
-    def __init__(self, out_dir: str, every_n_steps: int = 0, mesh=None):
+    def __init__(self, out_dir: str, every_n_steps: int = 0, mesh=None, evaluation=None):
         self.out_dir = Path(out_dir)
         self.mesh = MeshSettings.from_config(mesh)
+        self.evaluation = None if evaluation is None else dict(evaluation)
         self.every_n_steps = every_n_steps
         self.metrics: dict = {}
 
     def _export(self, trainer, pl_module, name: str) -> dict:
         metrics = evaluate_run(trainer.datamodule, pl_module.field, self.out_dir / name,
-                               title=f"step {trainer.global_step}", mesh=self.mesh)
+                               title=f"step {trainer.global_step}", mesh=self.mesh, evaluation=self.evaluation)
         for lg in trainer.loggers:
             lg.log_metrics({f"surface/{k}": v for k, v in metrics.items() if isinstance(v, (int, float))},
                            step=trainer.global_step)
@@ -166,15 +168,17 @@ class TrainingClock(pl.Callback):
         train_seconds: budget of training time (> 0), or None (max_steps alone decides).
         eval_at_seconds: increasing training times (> 0) at which to evaluate.
         mesh: the meshing of each evaluation (a mapping of `MeshSettings`' fields, the run's `mesh:`; missing
-            ones: its defaults).
+            ones: its defaults). evaluation: the run's `eval:` (None: the application's defaults).
     """
 
-    def __init__(self, out_dir: str, train_seconds: float | None = None, eval_at_seconds=(), mesh=None):
+    def __init__(self, out_dir: str, train_seconds: float | None = None, eval_at_seconds=(), mesh=None,
+                 evaluation=None):
         train_seconds, times = budget_seconds(train_seconds, eval_at_seconds)
         self.out_dir = Path(out_dir)
         self.budget = None if train_seconds is None else float(train_seconds)
         self.eval_at = times
         self.mesh = MeshSettings.from_config(mesh)
+        self.evaluation = None if evaluation is None else dict(evaluation)
         self.curve: list[dict] = []
         self.metrics: dict = {}
         self.stopped = False  # the budget has ended training (a resumed run does not train on)
@@ -232,7 +236,8 @@ class TrainingClock(pl.Callback):
         point = {"step": trainer.global_step, "train_seconds": t_train}
         try:
             metrics = evaluate_run(trainer.datamodule, pl_module.field, folder,
-                                   title=f"step {trainer.global_step}, {t_train:.0f} s of training", mesh=self.mesh)
+                                   title=f"step {trainer.global_step}, {t_train:.0f} s of training", mesh=self.mesh,
+                                   evaluation=self.evaluation)
 
             point.update(strict_json_metrics({k: float(v) for k, v in metrics.items() if isinstance(v, (int, float))}))
         except DeepCurrentsError as e:  # e.g. no level set yet early in training: a point without a surface

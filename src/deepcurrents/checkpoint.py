@@ -6,6 +6,7 @@ from pathlib import Path
 
 from omegaconf import OmegaConf
 
+from deepcurrents.config.evaluation import MOVED_KEYS
 from deepcurrents.errors import DeepCurrentsError
 
 
@@ -118,12 +119,30 @@ MOVED_TARGETS = {"deepcurrents.planar.PlanarPairData": "deepcurrents.data.planar
 
 
 def upgraded_config(node):
-    """A saved config (plain containers) with every moved `_target_` renamed (`MOVED_TARGETS`)."""
+    """A saved run config (plain containers) as this version reads it: every moved `_target_` renamed
+    (`MOVED_TARGETS`), and the evaluation settings an older run kept under `data:` moved to `eval:`
+    (`config.evaluation.MOVED_KEYS`; a null there was "the default" and is dropped)."""
+    node = _renamed_targets(node)
+    if isinstance(node, dict) and isinstance(node.get("data"), dict):
+        data, evaluation = dict(node["data"]), dict(node.get("eval") or {})
+        for old, new in MOVED_KEYS.items():
+            key = old.split(".", 1)[1]
+            if key in data:
+                value = data.pop(key)
+                if value is not None:
+                    evaluation.setdefault(new.split(".", 1)[1], value)
+        node = {**node, "data": data}
+        if evaluation:
+            node["eval"] = evaluation
+    return node
+
+
+def _renamed_targets(node):
     if isinstance(node, dict):
-        return {k: MOVED_TARGETS.get(v, v) if k == "_target_" and isinstance(v, str) else upgraded_config(v)
+        return {k: MOVED_TARGETS.get(v, v) if k == "_target_" and isinstance(v, str) else _renamed_targets(v)
                 for k, v in node.items()}
     if isinstance(node, list):
-        return [upgraded_config(v) for v in node]
+        return [_renamed_targets(v) for v in node]
     return node
 
 

@@ -8,7 +8,7 @@ a name is written once.
 ACTIVATIONS = ("softplus", "relu", "silu", "tanh")
 # model.frame: none, the paper's world coordinates; loops, the loops' rigid frame (`deepcurrents.models.loop_frame`).
 FRAMES = ("none", "loops")
-# data.fit_init: where a held-out fit starts (`deepcurrents.code_fitting`).
+# eval.fit_init: where a held-out fit starts (`deepcurrents.code_fitting`).
 FIT_INITS = ("mean", "best_training")
 # model.precision: the training matmuls' dtype (`deepcurrents.models.field.resolve_precision`).
 PRECISIONS = ("fp32", "bf16", "auto")

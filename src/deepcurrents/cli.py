@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from deepcurrents.config.evaluation import MOVED_KEYS
 from deepcurrents.config.rules import TEXT, Rule
 from deepcurrents.errors import ConfigError, DeepCurrentsError
 
@@ -158,6 +159,12 @@ def precheck_overrides(config_dir: Path, config_name: str, argv: list[str], vali
     is created for a run that cannot start. Runs with flags (-m, --cfg, --help, ...) go to Hydra unchanged."""
     if any(a.startswith(("-", "hydra.mode", "hydra/sweeper")) for a in argv):
         return
+    for a in argv:
+        key = a.lstrip("+~").split("=", 1)[0]
+        if key in MOVED_KEYS:
+            print(f"error: {key} is now {MOVED_KEYS[key]} (the evaluation's settings left data:); "
+                  f"use {MOVED_KEYS[key]}={a.split('=', 1)[1] if '=' in a else '...'}", file=sys.stderr)
+            sys.exit(2)
     from hydra import compose, initialize_config_dir
     from hydra.errors import HydraException
     from omegaconf.errors import OmegaConfBaseException

@@ -12,13 +12,11 @@ from __future__ import annotations
 import torch
 
 from deepcurrents.choices import FIT_INITS
+from deepcurrents.config.evaluation import DEFAULT_FIT_LR, DEFAULT_FIT_STEPS
 from deepcurrents.data.sampling import step_generator
 from deepcurrents.data.shape_space import ShapeSpaceStream
 from deepcurrents.objectives import ReconstructionObjective
 
-# Adam on a 256-d code: the codes live at scale 0.1 (N(0, 0.1²) at initialisation), so steps of 1e-2.
-DEFAULT_FIT_LR = 1e-2
-DEFAULT_FIT_STEPS = 300
 # Batches the objective is averaged over when ranking training codes: one batch's spread is 2–7 % of the loss
 # (hands_fast, 1000 + 1000 points), about the gap between the two best codes; 4 batches picked the code 8 did in
 # all 24 held-out fits measured (docs/results.md).

@@ -19,13 +19,10 @@ import numpy as np
 import torch
 import trimesh
 
+from deepcurrents.config.evaluation import DEFAULT_FSCORE_TAU, RECONSTRUCTION_SAMPLES
 from deepcurrents.geometry.mesh_ops import closest_points_on_mesh, face_normals, mesh_area, sample_surface  # noqa: F401 (re-exported)
 from deepcurrents.geometry.polyline_distance import closest_point_on_segments
 
-# Points sampled on each mesh: the sampling error of a mean distance is about std/√n, i.e. < 1% for 100k.
-DEFAULT_SAMPLES = 100_000
-# F-score threshold (1% of the [-0.5, 0.5]³ target box).
-DEFAULT_FSCORE_TAU = 0.01
 # Points per unit length sampled along the borders for the boundary error (spacing 1e-3).
 BORDER_SAMPLES_PER_UNIT = 1000
 
@@ -58,7 +55,7 @@ def _one_way(src_pts, src_normals, dst_vertices, dst_faces, dst_normals):
     return dist, cos
 
 
-def compare_meshes(target_vertices, target_faces, recon_vertices, recon_faces, n_samples: int = DEFAULT_SAMPLES,
+def compare_meshes(target_vertices, target_faces, recon_vertices, recon_faces, n_samples: int = RECONSTRUCTION_SAMPLES,
                    tau: float = DEFAULT_FSCORE_TAU, seed: int = 0) -> dict:
     """The distances of the module docstring between a target and a reconstruction (both (V,3), (F,3)).
 

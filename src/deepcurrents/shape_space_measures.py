@@ -39,6 +39,7 @@ import math
 import numpy as np
 import torch
 
+from deepcurrents.config.evaluation import DEFAULT_SHARPNESS_RADIUS, DEFAULT_SHARPNESS_SAMPLES
 from deepcurrents.current import field_device_dtype, mass_to_area
 from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE
 from deepcurrents.geometry.mesh_ops import closest_points_on_mesh, face_areas, face_components
@@ -46,16 +47,10 @@ from deepcurrents.geometry.rigid import kabsch_rotation
 from deepcurrents.mesh_comparison import compare_meshes, face_normals, mesh_area, sample_surface
 from deepcurrents.meshing import current_at
 
-# Half-width r of the band counted as "on the mesh": the surface loss's offset ε (0.02) — a current whose jump
-# is narrower than the surface loss's probe is as sharp as training asks it to be.
-DEFAULT_SHARPNESS_RADIUS = 0.02
-# Points of the band and of the rest of U: 2**15 each keeps the share's quadrature error below 1 % on the
-# constructed sheets of tests/test_shape_space_measures.py and costs ~1 s per cell for the CPU preset network.
-DEFAULT_SHARPNESS_SAMPLES = 2**15
 # Points per mesh for the Chamfer distances of code usage.
 DEFAULT_USAGE_SAMPLES = 20_000
 # Points on a held-out mesh for its distance to each training mesh of the lookup baseline (as many as a fit's
-# Chamfer is measured with, data.eval_samples in the presets).
+# Chamfer is measured with, eval.samples in the presets).
 DEFAULT_LOOKUP_SAMPLES = 20_000
 # Two training meshes closer than this (symmetric Chamfer) coincide: closest-point rounding is ~1e-16, and a
 # ratio to it would be noise.

@@ -16,7 +16,9 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 import deepcurrents.resolvers  # noqa: F401  (registers ${run_group:...} of conf/logger/wandb.yaml, ${loops_of:...})
 from deepcurrents.checkpoint import CheckpointError, check_resume, load_checkpoint
 from deepcurrents.cli import user_error_in
+from deepcurrents.config.mesh import MeshSettings
 from deepcurrents.errors import ConfigError
+from deepcurrents.evaluation import checked_settings
 from deepcurrents.models.field import describe_precision
 from deepcurrents.systems.current_module import CurrentModule
 from deepcurrents.systems.safety import AtomicCheckpointIO
@@ -71,6 +73,7 @@ def build(cfg: DictConfig):
     if cfg.get("num_threads"):  # one process per core when several share a small machine (sweeps, CI)
         torch.set_num_threads(int(cfg.num_threads))
     datamodule = hydra.utils.instantiate(cfg.data)
+    checked_settings(datamodule, MeshSettings.from_config(cfg.get("mesh")), cfg.get("eval"))  # e.g. held-out indices
     field = hydra.utils.instantiate(cfg.model)
     if getattr(field, "needs_frame_template", False):  # model.frame=loops: the category's mean loops
         field.set_frame_template(datamodule.frame_template())

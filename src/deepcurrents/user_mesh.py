@@ -30,6 +30,7 @@ import torch
 
 from deepcurrents.data.reconstruction import ReconstructionDataError, oriented_loops, read_target_mesh
 from deepcurrents.errors import DeepCurrentsError
+from deepcurrents.geometry.loops import arc_length_fractions
 from deepcurrents.geometry.mesh_ops import closest_points_on_mesh, face_areas, manifold_problem
 from deepcurrents.geometry.rigid import kabsch_rotation
 from deepcurrents.mesh_comparison import face_normals, sample_surface
@@ -111,12 +112,6 @@ def align_to(v: np.ndarray, f: np.ndarray, ref_v: np.ndarray, ref_f: np.ndarray,
         if best is None or err < best[1]:
             best = (sim, err)
     return best
-
-
-def arc_length_fractions(loop: np.ndarray) -> np.ndarray:
-    """Cumulative arc length of a closed polyline's vertices (n, 3) as fractions of its length: (n,), from 0."""
-    seg = np.linalg.norm(np.diff(np.vstack([loop, loop[:1]]), axis=0), axis=1)
-    return np.concatenate([[0.0], np.cumsum(seg)[:-1]]) / seg.sum()
 
 
 def resample_loop(points: np.ndarray, fractions: np.ndarray, start_near: np.ndarray) -> np.ndarray:

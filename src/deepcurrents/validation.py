@@ -1,7 +1,7 @@
 """One validation layer for the values a user sets: checked on the composed config before any work is done.
 
 The rules live with what they describe (`deepcurrents.config`: `RunSettings` for the run's own keys,
-`MeshSettings` for `mesh:`, `GROUP_RULES` for the values inside the instantiated groups); a key the composed
+`MeshSettings` for `mesh:`, the application's `eval:` class, `GROUP_RULES` for the values inside the instantiated groups); a key the composed
 config does not have (another application's, a model without that part) is skipped, so one table serves every
 experiment. A value that breaks a rule raises `ConfigError` with one line: the key, the value, what is allowed. Checks that need more
 than the value (a boundary inside the domain, a checkpoint of this run's kind) live beside what they check and
@@ -79,6 +79,10 @@ def validate_config(cfg: DictConfig) -> None:
     present, mesh = _select(cfg, "mesh")
     if present and mesh is not None:
         check_fields(MeshSettings, MESH_PREFIX, mesh)
+    present, evaluation = _select(cfg, "eval")
+    app = applications.of_target(_select(cfg, "data._target_")[1])
+    if present and app is not None:
+        app.eval_settings(evaluation)  # its class's keys and rules (config.evaluation)
     identity = _select(cfg, "model.encoding._target_")[1] == IDENTITY_ENCODING
     for key, rule in GROUP_RULES.items():
         present, v = _select(cfg, key)

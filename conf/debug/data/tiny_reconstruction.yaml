@@ -3,4 +3,5 @@
 data:
   points_per_step: 256
   surface_points_per_step: 256
-  eval_samples: 2000
+eval:
+  samples: 2000

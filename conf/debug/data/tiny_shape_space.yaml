@@ -7,8 +7,9 @@ data:
   points_per_shape: 128
   surface_points_per_shape: 128
   num_workers: 0
-  eval_samples: 2000
-  eval_shapes: [0]
+eval:
+  samples: 2000
+  train_shapes: [0]
   heldout_shapes: []
   code_usage_pairs: []
 model:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from deepcurrents.choices import ACTIVATIONS, FIT_INITS, FRAMES, GRAD_MODES, MATMUL_PRECISIONS, PRECISIONS
+from deepcurrents.choices import ACTIVATIONS, FRAMES, GRAD_MODES, MATMUL_PRECISIONS, PRECISIONS
 from deepcurrents.config.mesh import MeshSettings
 from deepcurrents.config.rules import (
     FINITE,
@@ -34,7 +34,7 @@ from deepcurrents.config.settings import defaults, setting
 MAX_SEED = 2**32 - 1
 # The instantiated groups of a run (conf/<group>/), and Hydra's own: keys of the composed config beside
 # `RunSettings`' fields.
-GROUPS = ("paths", "model", "boundary", "data", "objective", "optimizer", "scheduler", "trainer", "logger",
+GROUPS = ("paths", "model", "boundary", "data", "eval", "objective", "optimizer", "scheduler", "trainer", "logger",
           "callbacks", "hydra")
 
 
@@ -109,16 +109,14 @@ GROUP_RULES: dict[str, Rule] = {
     # data: every application's datamodule (conf/data/*.yaml)
     "data.points_per_step": _COUNT, "data.surface_points_per_step": _COUNT, "data.points_per_shape": _COUNT,
     "data.surface_points_per_shape": _COUNT, "data.shapes_per_batch": _COUNT, "data.num_shapes": _COUNT,
-    "data.num_loops": _COUNT, "data.eval_samples": _COUNT, "data.fit_steps": _COUNT, "data.num_workers": _COUNT0,
-    "data.index": _COUNT0, "data.interpolant_points": _COUNT0, "data.sharpness_samples": _COUNT0,
+    "data.num_loops": _COUNT, "data.num_workers": _COUNT0, "data.index": _COUNT0, "data.interpolant_points": _COUNT0,
     "data.interpolant_start_step": _COUNT0,
     "data.boundary_sigma": POSITIVE, "data.near_surface_radius": POSITIVE, "data.near_boundary_radius": POSITIVE,
-    "data.fit_lr": POSITIVE, "data.fscore_tau": POSITIVE, "data.sharpness_radius": POSITIVE,
     "data.shift": NON_NEGATIVE, "data.rotation_deg": NON_NEGATIVE,
     "data.boundary_weighted_fraction": FRACTION, "data.near_surface_fraction": _SHARE,
     "data.near_boundary_fraction": _SHARE, "data.surface_bend_fraction": _SHARE,
     "data.augment": SWITCH, "data.fit_to_box": SWITCH, "data.domain": INTERVAL, "data.mesh_bounds": INTERVAL,
-    "data.surface_eps": POSITIVE_RANGE, "data.loop_scale": POSITIVE_RANGE, "data.fit_init": Choice(FIT_INITS),
+    "data.surface_eps": POSITIVE_RANGE, "data.loop_scale": POSITIVE_RANGE,
     # model: f_θ and the shape space's auto-decoder (conf/model/*.yaml)
     "model.width": _COUNT, "model.hidden_layers": _COUNT, "model.latent_dim": _COUNT,
     "model.boundary_channels": _COUNT, "model.num_shapes": _COUNT, "model.num_loops": _COUNT,

@@ -4,7 +4,8 @@ For one mesh with boundary loops Γ_i (vertex indices into V) and harmonic skinn
 columns follow the concatenated loops (identity on boundary rows, rows summing to 1):
 
     1. each loop is rescaled about its centroid c_i by factors (s₁, s₂) ~ U[0.85, 1.15]² along its two
-       principal directions e₁, e₂ (PCA of the loop's vertices; the third direction is left alone):
+       principal directions e₁, e₂ (PCA of the loop's vertices; the third direction is left alone;
+       `geometry.loops.scale_loop`):
            p' = c + s₁ ((p − c)·e₁) e₁ + s₂ ((p − c)·e₂) e₂ + ((p − c)·e₃) e₃,   D = p' − p   (B, 3)
     2. the loop displacements are carried into the surface:  V' = V + W D
     3. rotation R by Euler angles (x, y, z) ~ U[−10°, 10°]³ about the origin (the box centre)
@@ -22,6 +23,7 @@ from dataclasses import dataclass
 
 import torch
 
+from deepcurrents.geometry.loops import scale_loop
 from deepcurrents.geometry.rotations import euler_rotation
 
 # §5.3's ranges.
@@ -45,22 +47,6 @@ class AugmentParams:
     def identity(n_loops: int) -> AugmentParams:
         return AugmentParams(torch.zeros(3, dtype=torch.float64), torch.ones(n_loops, 2, dtype=torch.float64),
                              torch.zeros(3, dtype=torch.float64))
-
-
-def principal_axes(points: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """Centroid (3,) and principal directions (3, 3) of a loop's vertices (b, 3): rows e₁, e₂, e₃ by
-    decreasing variance (PCA about the centroid)."""
-    c = points.mean(0)
-    _, _, vh = torch.linalg.svd(points - c, full_matrices=True)
-    return c, vh
-
-
-def scale_loop(points: torch.Tensor, factors: torch.Tensor) -> torch.Tensor:
-    """The loop (b, 3) rescaled about its centroid by factors (2,) along its first two principal directions."""
-    c, axes = principal_axes(points)
-    s = torch.cat([factors.to(points), points.new_ones(1)])
-    a = (points - c) @ axes.t()  # coordinates in the principal frame
-    return c + (a * s) @ axes
 
 
 def loop_displacements(vertices: torch.Tensor, loops: list[torch.Tensor], loop_scales: torch.Tensor) -> torch.Tensor:

@@ -30,7 +30,6 @@ from deepcurrents.data.sampling import StepStream, uniform_box
 from deepcurrents.errors import DeepCurrentsError
 from deepcurrents.geometry.biot_savart import loops_to_segments
 from deepcurrents.geometry.mesh_ops import face_areas_torch, face_normals, manifold_problem
-from deepcurrents.mesh_comparison import DEFAULT_FSCORE_TAU, DEFAULT_SAMPLES
 from deepcurrents.objectives import PAPER_SURFACE_EPS_RANGE
 from deepcurrents.riemannian_metric import (
     PAPER_BOUNDARY_SIGMA,
@@ -244,8 +243,8 @@ class ReconstructionData(pl.LightningDataModule):
         boundary_weighted_fraction: share of the N samples with the Gaussian weight of eq. 23 (paper: ½; 0: off).
         boundary_sigma: σ of eq. 23 (paper: 0.1).
         surface_eps: range of ε in eq. 24 (paper: [0.0199, 0.0201]).
-        mesh_bounds: box over which the current is meshed for evaluation.
-        eval_samples: points per mesh for the distances; fscore_tau: F-score threshold.
+        mesh_bounds: box over which the current is meshed for evaluation (the comparison's settings are the run's
+            `eval:`, `deepcurrents.config.evaluation.ReconstructionEval`).
         seed: seed of the sample stream. num_workers: DataLoader workers (0: samples in the main process).
         near_surface_fraction, near_surface_radius: importance sampling of the current loss
             (`deepcurrents.data.importance`): this share of the N points is drawn uniformly from the voxels
@@ -260,8 +259,7 @@ class ReconstructionData(pl.LightningDataModule):
                  surface_points_per_step: int = 4000, domain=(-1.0, 1.0),
                  boundary_weighted_fraction: float = PAPER_BOUNDARY_WEIGHTED_FRACTION,
                  boundary_sigma: float = PAPER_BOUNDARY_SIGMA, surface_eps=PAPER_SURFACE_EPS_RANGE,
-                 mesh_bounds=DEFAULT_MESH_BOUNDS, eval_samples: int = DEFAULT_SAMPLES,
-                 fscore_tau: float = DEFAULT_FSCORE_TAU, seed: int = 0, num_workers: int = 0,
+                 mesh_bounds=DEFAULT_MESH_BOUNDS, seed: int = 0, num_workers: int = 0,
                  near_surface_fraction: float = 0.0, near_surface_radius: float = 0.05,
                  surface_bend_fraction: float = 0.0):
         super().__init__()
@@ -270,7 +268,7 @@ class ReconstructionData(pl.LightningDataModule):
         if min(self.domain) > -TARGET_HALF_EXTENT or max(self.domain) < TARGET_HALF_EXTENT:
             raise ReconstructionDataError(f"data.domain {list(self.domain)} must contain the target box "
                                           f"[-{TARGET_HALF_EXTENT}, {TARGET_HALF_EXTENT}]³")
-        self.eval_samples, self.fscore_tau, self.num_workers = eval_samples, fscore_tau, num_workers
+        self.num_workers = num_workers
         self.stream_kw = {"points_per_step": points_per_step, "surface_points_per_step": surface_points_per_step,
                           "domain": self.domain, "boundary_weighted_fraction": boundary_weighted_fraction,
                           "boundary_sigma": boundary_sigma, "surface_eps": surface_eps, "seed": seed,

@@ -31,7 +31,6 @@ import pytorch_lightning as pl
 import torch
 from torch.utils.data import DataLoader
 
-from deepcurrents.choices import FIT_INITS
 from deepcurrents.data.augmentation import (
     DEFAULT_MAX_EXTENT,
     PAPER_LOOP_SCALE,
@@ -51,16 +50,10 @@ from deepcurrents.data.sampling import StepStream, step_generator, uniform_box
 from deepcurrents.errors import ConfigError
 from deepcurrents.geometry.biot_savart import pad_segments
 from deepcurrents.geometry.mesh_ops import face_normals
-from deepcurrents.mesh_comparison import DEFAULT_FSCORE_TAU
 from deepcurrents.objectives import PAPER_SURFACE_EPS_RANGE
 from deepcurrents.riemannian_metric import PAPER_BOUNDARY_SIGMA, PAPER_BOUNDARY_WEIGHTED_FRACTION
-from deepcurrents.shape_space_measures import DEFAULT_SHARPNESS_RADIUS, DEFAULT_SHARPNESS_SAMPLES
 
 log = logging.getLogger(__name__)
-
-# Points per mesh for the end-of-training Chamfer distances (fewer than single-surface reconstruction's 100k:
-# a shape space is evaluated on several meshes).
-DEFAULT_EVAL_SAMPLES = 30_000
 
 
 class ShapeSpaceDataError(ConfigError):
@@ -143,15 +136,6 @@ class ShapeSpaceStream(StepStream):
         return self.sample(generator, step)
 
 
-def _all_or(shapes, everything: range, key: str) -> list[int]:
-    """A list of shape indices, or every index of `everything` for the string "all"."""
-    if isinstance(shapes, str):
-        if shapes != "all":
-            raise ShapeSpaceDataError(f"{key}={shapes!r}: a list of mesh indices or 'all'")
-        return list(everything)
-    return [int(i) for i in shapes]
-
-
 class ShapeSpaceData(pl.LightningDataModule):
     """The first `num_shapes` meshes of a prepared category, augmented on the fly (§5.3).
 
@@ -162,12 +146,8 @@ class ShapeSpaceData(pl.LightningDataModule):
         shapes_per_batch: meshes per step (paper: 8). points_per_shape, surface_points_per_shape: N, M (paper: 4000).
         domain, boundary_weighted_fraction, boundary_sigma, surface_eps: as `ReconstructionData`.
         augment: on/off; rotation_deg, loop_scale, shift: §5.3's ranges; max_extent: keep |x|∞ below this.
-        mesh_bounds, eval_samples, fscore_tau: evaluation as `ReconstructionData`.
-        eval_shapes: training shapes meshed and compared at the end of training (their own codes, unaugmented).
-        heldout_shapes: meshes of the category (>= num_shapes) fitted by code optimisation with the network
-            frozen (`deepcurrents.code_fitting`), then meshed and compared; fit_steps, fit_lr: that fit (None: the
-            defaults of `deepcurrents.code_fitting`); fit_init: where its code starts (mean: the mean training
-            code; best_training: the training code the mesh's objective ranks first).
+        mesh_bounds: the box the current is meshed over (the prepared frame); its evaluation settings are the
+            run's `eval:` (`deepcurrents.config.evaluation.ShapeSpaceEval`).
         seed, num_workers: sample stream seed; DataLoader workers doing the augmentation (0: main process).
         near_surface_fraction, near_surface_radius: importance sampling of the current loss around each
             augmented mesh (`deepcurrents.data.importance`, occupancy from area samples); 0: the paper's uniform.
@@ -175,10 +155,6 @@ class ShapeSpaceData(pl.LightningDataModule):
             regulariser of `ShapeSpaceObjective`; 0 (the paper): none. interpolant_start_step: the first step that
             carries them (the data terms first form the training shapes' sheets: from step 0 the regulariser
             wins and every shape collapses onto the minimal surface of its loops, measured on hands).
-        code_usage_pairs: pairs of training shapes [a, b] whose code usage and interpolant sharpness are measured
-            at the end of training (`deepcurrents.evaluation.shape_space`); sharpness_samples: points of each
-            sharpness estimate (0: skip the sharpness measures); sharpness_radius: the band counted as the sheet.
-        eval_shapes and heldout_shapes also take "all": every training mesh / every held-out mesh.
     """
 
     def __init__(self, root: str = "data/prepared", category: str = "hands", num_shapes: int = 100,
@@ -188,16 +164,11 @@ class ShapeSpaceData(pl.LightningDataModule):
                  boundary_sigma: float = PAPER_BOUNDARY_SIGMA, surface_eps=PAPER_SURFACE_EPS_RANGE,
                  augment: bool = True, rotation_deg: float = PAPER_ROTATION_DEG, loop_scale=PAPER_LOOP_SCALE,
                  shift: float = PAPER_SHIFT, max_extent: float = DEFAULT_MAX_EXTENT,
-                 mesh_bounds=DEFAULT_MESH_BOUNDS, eval_samples: int = DEFAULT_EVAL_SAMPLES,
-                 fscore_tau: float = DEFAULT_FSCORE_TAU, eval_shapes=(0, 1), heldout_shapes=(),
-                 fit_steps: int | None = None, fit_lr: float | None = None, fit_init: str = "mean", seed: int = 0,
-                 num_workers: int = 0, near_surface_fraction: float = 0.0, near_surface_radius: float = 0.05,
-                 interpolant_points: int = 0, interpolant_start_step: int = 0, code_usage_pairs=(),
-                 sharpness_samples: int = DEFAULT_SHARPNESS_SAMPLES, sharpness_radius: float = DEFAULT_SHARPNESS_RADIUS):
+                 mesh_bounds=DEFAULT_MESH_BOUNDS, seed: int = 0, num_workers: int = 0,
+                 near_surface_fraction: float = 0.0, near_surface_radius: float = 0.05, interpolant_points: int = 0,
+                 interpolant_start_step: int = 0):
         super().__init__()
         self.category = PreparedCategory(root, category, in_memory=False)
-        eval_shapes = _all_or(eval_shapes, range(num_shapes), "data.eval_shapes")
-        heldout_shapes = _all_or(heldout_shapes, range(num_shapes, len(self.category)), "data.heldout_shapes")
         if not 1 <= num_shapes <= len(self.category):
             raise ShapeSpaceDataError(f"data.num_shapes={num_shapes}: category {category} has {len(self.category)} "
                                       f"meshes (need 1 <= num_shapes <= {len(self.category)})")
@@ -205,28 +176,11 @@ class ShapeSpaceData(pl.LightningDataModule):
             raise ShapeSpaceDataError(f"data.num_loops={num_loops} but every mesh of {category} has "
                                       f"{self.category.n_loops} boundary loops (set data.num_loops="
                                       f"{self.category.n_loops})")
-        bad = [i for i in eval_shapes if not 0 <= int(i) < num_shapes]
-        if bad:
-            raise ShapeSpaceDataError(f"data.eval_shapes {bad} are not training shapes (0..{num_shapes - 1})")
-        bad = [i for i in heldout_shapes if not num_shapes <= int(i) < len(self.category)]
-        if bad:
-            raise ShapeSpaceDataError(f"data.heldout_shapes {bad} are not held-out meshes of {category} "
-                                      f"({num_shapes}..{len(self.category) - 1})")
-        pairs = [tuple(int(i) for i in p) for p in (code_usage_pairs or ())]
-        bad = [list(p) for p in pairs if len(p) != 2 or p[0] == p[1] or not all(0 <= i < num_shapes for i in p)]
-        if bad:
-            raise ShapeSpaceDataError(f"data.code_usage_pairs {bad}: each pair must be two different training "
-                                      f"shapes (0..{num_shapes - 1})")
         if interpolant_points < 0:
             raise ShapeSpaceDataError(f"data.interpolant_points={interpolant_points}: must be >= 0 (0: off)")
         if interpolant_start_step < 0:
             raise ShapeSpaceDataError(f"data.interpolant_start_step={interpolant_start_step}: must be >= 0")
-        self.code_usage_pairs, self.interpolant_points = pairs, int(interpolant_points)
-        self.interpolant_start_step = int(interpolant_start_step)
-        self.sharpness_samples, self.sharpness_radius = int(sharpness_samples), float(sharpness_radius)
-        if fit_init not in FIT_INITS:
-            raise ShapeSpaceDataError(f"data.fit_init={fit_init!r}: must be one of {', '.join(FIT_INITS)}")
-        self.heldout_shapes, self.fit_steps, self.fit_lr, self.fit_init = heldout_shapes, fit_steps, fit_lr, fit_init
+        self.interpolant_points, self.interpolant_start_step = int(interpolant_points), int(interpolant_start_step)
         self.category_name, self.num_shapes, self.num_loops = category, num_shapes, num_loops
         self.items = [self.category[i] for i in range(num_shapes)]
         self.shapes_per_batch, self.augment = shapes_per_batch, augment
@@ -238,8 +192,7 @@ class ShapeSpaceData(pl.LightningDataModule):
         if near_surface_fraction > 0:  # the occupancy of every augmented mesh from area samples (~10 ms)
             self.sample_kw.update(near_surface_fraction=near_surface_fraction, near_surface_radius=near_surface_radius,
                                   near_surface_occupancy="samples")
-        self.mesh_bounds, self.eval_samples, self.fscore_tau = tuple(mesh_bounds), eval_samples, fscore_tau
-        self.eval_shapes = eval_shapes
+        self.mesh_bounds = tuple(mesh_bounds)
         self.seed, self.num_workers = seed, num_workers
 
     def frame_template(self) -> torch.Tensor:

@@ -138,8 +138,9 @@ def evaluate_surface(field, boundary, domain=(-1.0, 1.0), exact=None, out_dir: s
 
 
 def evaluate_minimal(data: MinimalSurfaceData, field, out_dir=None, title: str = "",
-                     mesh: MeshSettings = DEFAULT_MESH) -> dict:
-    """Mesh the current, compare with the exact minimal surface where one is known (disk, catenoid)."""
+                     mesh: MeshSettings = DEFAULT_MESH, evaluation=None) -> dict:
+    """Mesh the current, compare with the exact minimal surface where one is known (disk, catenoid); a minimal
+    surface has no `eval:` settings (`evaluation` is None)."""
     settings = mesh.as_dict()
     if settings.pop("level") != "boundary":
         raise ConfigError(f"mesh.level={mesh.level!r}: a minimal surface has no target mesh to average f over; "

@@ -40,10 +40,10 @@ def sample_current(data: PlanarPairData, field, n: int = PLANAR_GRID) -> dict[st
             "omega": cs.omega.reshape(n, n, 2).numpy()}
 
 
-def evaluate_planar(data: PlanarPairData, field, out_dir, title: str = "", mesh=None) -> dict:
+def evaluate_planar(data: PlanarPairData, field, out_dir, title: str = "", mesh=None, evaluation=None) -> dict:
     """Mass-derived length (Euclidean), and for the segment and the semicircle over [a, b] the mass-weighted
     mean distance of |ω| to each and the fraction of the mass within `NEAR_BAND` of each; writes
-    field.npz, planar.png and metrics.json to out_dir. `mesh` (MeshSettings) is unused: nothing is meshed."""
+    field.npz, planar.png and metrics.json to out_dir. `mesh` (MeshSettings) is unused: nothing is meshed; there are no `eval:` settings."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with eval_mode(field):

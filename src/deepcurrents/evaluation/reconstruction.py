@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from deepcurrents.config.evaluation import ReconstructionEval
 from deepcurrents.config.mesh import DEFAULT_MESH, MeshSettings
 from deepcurrents.current import current_in_chunks, field_device_dtype
 from deepcurrents.data.reconstruction import ReconstructionData, TargetSurface
@@ -21,6 +22,9 @@ from deepcurrents.meshing import MeshingError, extract_surface
 from deepcurrents.render import render_comparison
 from deepcurrents.utils.atomic import atomic_path, export_mesh_atomic, write_metrics_json
 from deepcurrents.utils.modes import evaluates
+
+# The reconstruction evaluation of a run that sets no `eval:` (the paper's: 100k points, τ = 0.01).
+DEFAULT_EVAL = ReconstructionEval()
 
 log = logging.getLogger(__name__)
 
@@ -82,10 +86,11 @@ def oriented_normal_consistency(field, target: TargetSurface, recon_vertices: np
 
 
 def evaluate_reconstruction(data: ReconstructionData, field, out_dir=None, title: str = "",
-                            mesh: MeshSettings = DEFAULT_MESH) -> dict:
-    """Mesh the current over `data.mesh_bounds`³ and compare it with `data.target` (`compare_with_target`)."""
-    return compare_with_target(field, data.target, data.mesh_bounds, data.eval_samples, data.fscore_tau, out_dir,
-                               title, mesh)[0]
+                            mesh: MeshSettings = DEFAULT_MESH, evaluation: ReconstructionEval = DEFAULT_EVAL) -> dict:
+    """Mesh the current over `data.mesh_bounds`³ and compare it with `data.target` (`compare_with_target`) with
+    the run's `eval:` sample count and F-score threshold."""
+    return compare_with_target(field, data.target, data.mesh_bounds, evaluation.samples, evaluation.fscore_tau,
+                               out_dir, title, mesh)[0]
 
 
 @evaluates("field")

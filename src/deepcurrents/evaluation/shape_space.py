@@ -1,15 +1,15 @@
 """Evaluation of a trained shape space, shared by the end of training, `src/evaluate_shape_space.py`,
 `src/fit_shape.py` and `src/interpolate.py`.
 
-For a `ShapeSpaceData` datamodule and its field:
-- **training fidelity**: every shape of `eval_shapes` decoded from its code at its own loops and compared with
+For a `ShapeSpaceData` datamodule, its field and the run's `eval:` settings (`config.evaluation.ShapeSpaceEval`):
+- **training fidelity**: every shape of `eval.train_shapes` decoded from its code at its own loops and compared with
   its mesh (`deepcurrents.evaluation.reconstruction`'s metrics, and the decoded mesh's `fragments`), mean under
   the plain names and worst under ``worst/``;
-- **generalisation**: every mesh of `heldout_shapes` fitted by code optimisation (network frozen), mean under
+- **generalisation**: every mesh of `eval.heldout_shapes` fitted by code optimisation (network frozen), mean under
   ``heldout/`` and worst under ``heldout_worst/``, beside its lookup baseline (the nearest training mesh moved
   onto its loops, `deepcurrents.shape_space_measures.lookup_baseline`) under ``heldout/lookup_…`` and the
   ratio ``heldout/fit_to_lookup`` of the two means (below 1: the fits beat every training mesh);
-- for every pair (a, b) of `code_usage_pairs`: **code usage** (`deepcurrents.shape_space_measures.code_usage`,
+- for every pair (a, b) of `eval.code_usage_pairs`: **code usage** (`deepcurrents.shape_space_measures.code_usage`,
   at Γ_a and at Γ_b) and the **sharpness of interpolants** — the cells (code ½, Γ_a), (code a, Γ ½) and
   (code ½, Γ ½) of the a → b grid — beside the sharpness of the training shapes a and b themselves.
 
@@ -31,10 +31,12 @@ import numpy as np
 import torch
 
 from deepcurrents.code_fitting import fit_condition
+from deepcurrents.config.evaluation import ShapeSpaceEval
 from deepcurrents.config.mesh import MeshSettings
 from deepcurrents.data.shape_space import ShapeSpaceData, target_of
 from deepcurrents.evaluation.reconstruction import compare_with_target, orient_like_current
 from deepcurrents.geometry.biot_savart import loops_to_segments
+from deepcurrents.geometry.loops import blend_loops
 from deepcurrents.meshing import MeshingError, extract_surface
 from deepcurrents.models.shape_space import FixedCondition
 from deepcurrents.shape_space_measures import code_usage, field_omega, fragments, lookup_baseline, sharpness
@@ -53,6 +55,8 @@ INTERPOLANT_CELLS = ("cell_code_half", "cell_boundary_half", "cell_both_half")
 # Mesh settings a cell is decoded with when the caller gives none (the run's `mesh.*` are usually passed).
 DEFAULT_CELL_RESOLUTION = 96
 DEFAULT_SHAPE_MESH = MeshSettings(resolution=DEFAULT_CELL_RESOLUTION, mass_samples=0)
+# The evaluation of a run that sets no `eval:`.
+DEFAULT_EVAL = ShapeSpaceEval()
 
 
 def fixed_shape(field, code: torch.Tensor, loops: list[torch.Tensor]):
@@ -117,13 +121,13 @@ def shape_condition(dm: ShapeSpaceData, field, index: int) -> torch.Tensor:
 
 
 def compare_item(dm: ShapeSpaceData, field, item: dict, condition: torch.Tensor, label: str, out_dir=None,
-                 title: str = "", mesh: MeshSettings = DEFAULT_SHAPE_MESH
+                 title: str = "", mesh: MeshSettings = DEFAULT_SHAPE_MESH, evaluation: ShapeSpaceEval = DEFAULT_EVAL
                  ) -> tuple[dict, tuple[np.ndarray, np.ndarray]]:
-    """Mesh one shape (condition (1, C)) and compare it with mesh `item` (`compare_with_target`): its metrics
-    and the decoded mesh (vertices (V, 3), faces (F, 3))."""
+    """Mesh one shape (condition (1, C)) and compare it with mesh `item` (`compare_with_target`, with the
+    `evaluation`'s sample count and τ): its metrics and the decoded mesh (vertices (V, 3), faces (F, 3))."""
     target = target_of(item, name=f"{dm.category_name}/{item['name']} ({label})")
-    return compare_with_target(FixedCondition(field, condition), target, dm.mesh_bounds, dm.eval_samples,
-                               dm.fscore_tau, out_dir, title, mesh)
+    return compare_with_target(FixedCondition(field, condition), target, dm.mesh_bounds, evaluation.samples,
+                               evaluation.fscore_tau, out_dir, title, mesh)
 
 
 def _mesh_and_loops(item: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -133,47 +137,50 @@ def _mesh_and_loops(item: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return v, item["faces"].numpy(), v[item["loop_vertices"].numpy()]
 
 
-def fit_item(dm: ShapeSpaceData, field, item: dict, steps: int | None = None, lr: float | None = None):
+def fit_item(dm: ShapeSpaceData, field, item: dict, evaluation: ShapeSpaceEval = DEFAULT_EVAL):
     """(condition (1, C), loss history) of a mesh item (prepared, or `deepcurrents.user_mesh`'s with its
-    ``encoder_loops``) fitted by code optimisation with the network frozen, with `dm`'s samples and fit settings."""
-    return fit_condition(field, item, dict(dm.sample_kw), steps or dm.fit_steps, lr or dm.fit_lr, seed=dm.seed,
-                         init=dm.fit_init)
+    ``encoder_loops``) fitted by code optimisation with the network frozen: `dm`'s samples, the `evaluation`'s
+    fit settings (steps, learning rate, start)."""
+    return fit_condition(field, item, dict(dm.sample_kw), evaluation.fit_steps, evaluation.fit_lr, seed=dm.seed,
+                         init=evaluation.fit_init)
 
 
 @evaluates("field")
 def evaluate_shape_space(dm: ShapeSpaceData, field, out_dir=None, title: str = "",
-                         mesh: MeshSettings = DEFAULT_SHAPE_MESH) -> dict:
+                         mesh: MeshSettings = DEFAULT_SHAPE_MESH, evaluation: ShapeSpaceEval = DEFAULT_EVAL) -> dict:
     """The measures of the module docstring.
 
     Writes <out_dir>/shape<i>/ and heldout<i>/ {mesh.ply, comparison.png, metrics.json} and summary.json;
     returns per-shape metrics as ``shape<i>/<name>`` and ``heldout<i>/<name>``, per pair as ``pair<a>-<b>/…``,
-    plus the summary keys. `mesh.mass_samples` is unused (sharpness has its own count).
+    plus the summary keys. `mesh.mass_samples` is unused (sharpness has its own count). `evaluation` is
+    checked against `dm` here (`ShapeSpaceEval.checked`: "all" expanded, indices in range).
     """
+    ev = evaluation.checked(dm)
     mesh_kw = {"resolution": mesh.resolution, "prune_delta": mesh.prune_delta,
                "trim_outside_boundary": mesh.trim_outside_boundary, "adaptive": mesh.adaptive}
-    sharp_n, radius = dm.sharpness_samples, dm.sharpness_radius
+    sharp_n, radius = ev.sharpness_samples, ev.sharpness_radius
     domain = dm.sample_kw["domain"]
     metrics: dict = {}
     train, heldout, decoded = [], [], {}  # decoded: training shape i → its mesh (vertices, faces)
-    for i in dm.eval_shapes:
+    for i in ev.train_shapes:
         sub = None if out_dir is None else Path(out_dir) / f"shape{i}"
         cond = shape_condition(dm, field, i)
-        m, decoded[i] = compare_item(dm, field, dm.items[i], cond, f"code {i}", sub, title, mesh)
+        m, decoded[i] = compare_item(dm, field, dm.items[i], cond, f"code {i}", sub, title, mesh, ev)
         m.update(fragments(*decoded[i]))
         train.append(m)
         metrics.update({f"shape{i}/{k}": v for k, v in m.items()})
-    training = [_mesh_and_loops(it) for it in dm.items] if dm.heldout_shapes else []  # the lookup's table
-    for i in dm.heldout_shapes:
-        cond, history = fit_item(dm, field, dm.category[i])
+    training = [_mesh_and_loops(it) for it in dm.items] if ev.heldout_shapes else []  # the lookup's table
+    for i in ev.heldout_shapes:
+        cond, history = fit_item(dm, field, dm.category[i], ev)
         sub = None if out_dir is None else Path(out_dir) / f"heldout{i}"
         m, fitted = compare_item(dm, field, dm.category[i], cond, f"held out, code fitted in {len(history)} steps",
-                                 sub, title, mesh)
+                                 sub, title, mesh, ev)
         m.update(fragments(*fitted))
         m["fit_loss_first"], m["fit_loss_last"] = history[0], history[-1]
         tv, tf, target_loops = _mesh_and_loops(dm.category[i])
         lookup = None
         if all(t[2].shape == target_loops.shape for t in training):
-            lookup = lookup_baseline((tv, tf), target_loops, training, dm.eval_samples)
+            lookup = lookup_baseline((tv, tf), target_loops, training, ev.samples)
             m["lookup_chamfer_target_to_recon"] = lookup["lookup_chamfer_target_to_recon"]
         else:  # loops that do not correspond vertex by vertex cannot be aligned: no baseline, the fit stands
             log.warning("held-out mesh %d: its loops do not correspond to the training meshes' vertex by vertex; "
@@ -188,14 +195,14 @@ def evaluate_shape_space(dm: ShapeSpaceData, field, out_dir=None, title: str = "
         metrics["heldout/fit_to_lookup"] = (metrics["heldout/chamfer_target_to_recon"]
                                             / metrics["heldout/lookup_chamfer_target_to_recon"])
     usages, sharp = [], {(group, k): [] for group in ("train", "interp") for k in SHARPNESS_KEYS}
-    for a, b in dm.code_usage_pairs:
+    for a, b in ev.code_usage_pairs:
         pm = _pair_measures(field, dm, a, b, decoded, mesh_kw, sharp_n, radius, domain)
         metrics.update({f"pair{a}-{b}/{k}": v for k, v in pm.items()})
         usages.append(pm["code_usage"])
         for k in SHARPNESS_KEYS:
             sharp["train", k] += [pm[f"train{j}/{k}"] for j in (a, b) if f"train{j}/{k}" in pm]
             sharp["interp", k] += [pm[f"{c}/{k}"] for c in INTERPOLANT_CELLS if f"{c}/{k}" in pm]
-    if dm.code_usage_pairs:
+    if ev.code_usage_pairs:
         metrics["code_usage"] = _mean(usages)
     for (group, k), vals in sharp.items():
         if vals:
@@ -250,7 +257,7 @@ def _pair_measures(field, dm, a: int, b: int, decoded: dict, mesh_kw: dict, shar
     out["code_usage"] = _mean(ratios)
     if sharp_n:
         mid_code = 0.5 * (codes[a] + codes[b])
-        mid_loops = [0.5 * (la + lb) for la, lb in zip(loops[a], loops[b])]
+        mid_loops = blend_loops(loops[a], loops[b], 0.5)
         cells = dict(zip(INTERPOLANT_CELLS, ((mid_code, loops[a]), (codes[a], mid_loops), (mid_code, mid_loops))))
         for name, (code, lps) in cells.items():
             v, f, one, seg = decode_surface(field, code, lps, bounds, **mesh_kw)

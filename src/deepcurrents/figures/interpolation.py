@@ -18,14 +18,15 @@ import matplotlib.pyplot as plt
 import numpy as np
 import torch
 
+from deepcurrents.applications import eval_settings_of
+from deepcurrents.config.evaluation import DEFAULT_SHARPNESS_SAMPLES
 from deepcurrents.config.mesh import MeshSettings
-from deepcurrents.data.augmentation import scale_loop
 from deepcurrents.data.prepared import PreparedCategory
 from deepcurrents.errors import ConfigError
 from deepcurrents.evaluation.shape_space import SHARPNESS_KEYS, cell_sharpness, decode_surface
+from deepcurrents.geometry.loops import blend_loops, scale_loop
 from deepcurrents.mesh_comparison import boundary_error
 from deepcurrents.render import draw_surface
-from deepcurrents.shape_space_measures import DEFAULT_SHARPNESS_RADIUS, DEFAULT_SHARPNESS_SAMPLES
 from deepcurrents.utils.atomic import save_figure_atomic, write_metrics_json
 
 # Figure 5's defaults: a 5 × 5 grid, cells at 64³, the strip's loop scales and the 3-D view (elevation, azimuth).
@@ -47,7 +48,7 @@ def mesh_cell(field, code, loops, cfg, resolution, sharpness_samples: int = 0):
         return v, f, {"mesh_faces": 0}
     m = {"mesh_faces": len(f), **boundary_error(v, f, seg.numpy())}
     if sharpness_samples:
-        radius = float(cfg.data.get("sharpness_radius", DEFAULT_SHARPNESS_RADIUS))
+        radius = eval_settings_of(cfg).sharpness_radius
         m.update(cell_sharpness(one, seg, (v, f), tuple(cfg.data.domain), sharpness_samples, radius))
     return v, f, m
 
@@ -114,7 +115,7 @@ def figure5(field, cfg, out: Path, a: int = 0, b: int = 1, steps: int = DEFAULT_
     for r, s in enumerate(ts):  # rows: identity codes
         code = (1 - s) * codes[0] + s * codes[1]
         for c, t in enumerate(ts):  # columns: boundaries
-            lps = [(1 - t) * la + t * lb for la, lb in zip(*loops)]
+            lps = blend_loops(*loops, t)
             v, f, m = mesh_cell(field, code, lps, cfg, resolution, sharp_n)
             report["grid_cells"].append({"code_t": float(s), "boundary_t": float(t), **m})
             ax = fig.add_subplot(steps, steps, r * steps + c + 1, projection="3d")

@@ -24,7 +24,7 @@ PART_METRICS = Path("surface") / "metrics.json"
 # Around each seam point, the part normals averaged over faces within this many grid spacings (a rim face alone
 # is a sliver cut by the boundary trim; its normal says little about the surface's tangent plane there).
 NORMAL_RADIUS_CELLS = 2.0
-# Points per mesh for the body Chamfer (as the part evaluations' data.eval_samples default).
+# Points per mesh for the body Chamfer (as the part evaluations' eval.samples default).
 BODY_EVAL_SAMPLES = 100_000
 # The body F-score's threshold, in the body's units: 1 cm on Anny (metres).
 BODY_FSCORE_TAU = 0.01

@@ -1,6 +1,6 @@
 """One seam of a stitched body edited in the body's frame, both its parts following it, and the body welded again.
 
-The seam's loop (`stitching.edit`) is scaled, turned, tilted, shifted, or first taken part of the way to another
+The seam's loop (`geometry.loops.edit_loop`) is scaled, turned, tilted, shifted, or first taken part of the way to another
 body's same seam. Each of its two parts gets the edited loop in its own frame and its target follows it by the
 part's harmonic weights. The parts then come either from part runs, each refit from its weights on its deformed
 target (a reconstruction's f_θ is not conditioned on Γ), or from part shape spaces decoded at the edited loops
@@ -21,6 +21,7 @@ from omegaconf import OmegaConf
 from deepcurrents.data.prepared import PreparedCategory
 from deepcurrents.data.reconstruction import TARGET_HALF_EXTENT
 from deepcurrents.errors import ConfigError
+from deepcurrents.geometry.loops import LoopEdit, edit_loop, loop_frame
 from deepcurrents.geometry.mesh_ops import compact
 from deepcurrents.render import render_comparison
 from deepcurrents.stitching.assembly import (
@@ -31,13 +32,7 @@ from deepcurrents.stitching.assembly import (
     find_part_runs,
     read_part_run,
 )
-from deepcurrents.stitching.edit import (
-    deformed_part,
-    edit_loop,
-    edited_part_loops,
-    interpolate_loop,
-    loop_frame,
-)
+from deepcurrents.stitching.edit import deformed_part, edited_part_loops, interpolate_loop
 from deepcurrents.stitching.outputs import BODY_RENDER_FACES, write_assembly
 from deepcurrents.stitching.seams import Seam, read_body_parts, seams_of, to_source_frame
 from deepcurrents.stitching.space import DEFAULT_DECODE_RESOLUTION, check_body, decoded_runs, find_part_spaces
@@ -151,7 +146,8 @@ def edit_seam(seam: str, edit: dict, train_script: Path, runs: list | None = Non
     start = before_poly
     if edit["towards_body"] is not None:
         start = interpolate_loop(before_poly, other_body_seam(root, index, chosen, edit["towards_body"]), edit["t"])
-    after_poly = edit_loop(start, edit["scale"], edit["turn_degrees"], edit["tilt_degrees"], edit["shift"])
+    after_poly = edit_loop(start, LoopEdit(scale=edit["scale"], turn_deg=edit["turn_degrees"],
+                                           tilt_deg=edit["tilt_degrees"], translate=tuple(edit["shift"])))
     loops = edited_part_loops(parts, chosen, after_poly)
     targets = {p: deformed_part(parts[p], loops[p]) for p in loops}
     for p, v in targets.items():  # a reconstruction's target box, or where a shape space's augmentation keeps meshes

@@ -3,37 +3,17 @@
 A part's current is ω = ∇f + α_Γ with Γ its loops in its prepared frame, and its surface ends exactly on Γ (α is
 singular there). A seam is one loop of two parts, so editing it means: transform the polyline once, in the body's
 frame, and hand each of the two parts its own copy in its own prepared frame and loop order (the seam's vertex
-correspondence). Both parts then end on the same edited curve, and welding joins them there again.
+correspondence). Both parts then end on the same edited curve, and welding joins them there again. The edit
+itself is `deepcurrents.geometry.loops.edit_loop` (the viewer's, with a seam's turn and tilt).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from deepcurrents.geometry.loops import blend_loops
 from deepcurrents.geometry.rigid import kabsch_rotation
-from deepcurrents.geometry.rotations import axis_rotation
 from deepcurrents.stitching.seams import Seam, to_prepared_frame
-
-
-def loop_frame(poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(centroid (3,), unit normal (3,)) of a closed polyline (n, 3): the vertex mean and the direction of its
-    vector area ½ Σ pᵢ × pᵢ₊₁ (about the centroid), right-handed with the loop's direction."""
-    c = poly.mean(0)
-    q = poly - c
-    area = 0.5 * np.cross(q, np.roll(q, -1, axis=0)).sum(0)
-    return c, area / max(float(np.linalg.norm(area)), 1e-300)
-
-
-def edit_loop(poly: np.ndarray, scale: float = 1.0, turn_degrees: float = 0.0, tilt_degrees: float = 0.0,
-              shift=(0.0, 0.0, 0.0)) -> np.ndarray:
-    """An edited seam (n, 3): scaled about its centroid, turned about its normal (a neck turning, a wrist
-    twisting), tilted about the axis from its centroid to its first vertex, then shifted by `shift` (3,)."""
-    poly = np.asarray(poly, dtype=np.float64)
-    c, n = loop_frame(poly)
-    first = poly[0] - c
-    tilt_axis = first / max(float(np.linalg.norm(first)), 1e-300)
-    R = axis_rotation(tilt_axis, tilt_degrees) @ axis_rotation(n, turn_degrees)
-    return c + scale * (poly - c) @ R.T + np.asarray(shift, dtype=np.float64)
 
 
 def interpolate_loop(poly_a: np.ndarray, poly_b: np.ndarray, t: float) -> np.ndarray:
@@ -46,7 +26,7 @@ def interpolate_loop(poly_a: np.ndarray, poly_b: np.ndarray, t: float) -> np.nda
         raise ValueError(f"seams of {len(a)} and {len(b)} vertices are not the same seam of two bodies")
     ca, cb = a.mean(0), b.mean(0)
     aligned = (b - cb) @ kabsch_rotation(b - cb, a - ca).T + ca
-    return (1 - t) * a + t * aligned
+    return blend_loops([a], [aligned], t)[0]
 
 
 def edited_part_loops(body: dict[str, dict], seam: Seam, polyline: np.ndarray) -> dict[str, list[np.ndarray]]:

@@ -25,6 +25,7 @@ from deepcurrents.checkpoint import load_shape_space
 from deepcurrents.config.mesh import MeshSettings
 from deepcurrents.errors import DeepCurrentsError
 from deepcurrents.evaluation.shape_space import decode_surface
+from deepcurrents.geometry.loops import blend_loops
 from deepcurrents.stitching.assembly import AssemblyError, PartRun, read_parts
 from deepcurrents.stitching.seams import read_body_parts, seams_of, to_prepared_frame, to_source_frame
 
@@ -102,13 +103,8 @@ def blended_frame(a: dict, b: dict, t: float) -> dict:
 def blended_loops(a: dict, b: dict, t: float) -> list[np.ndarray]:
     """A part's loops (n_i, 3) in the source frame, vertex-wise (1 − t)·body a's + t·body b's (every body is cut
     along the same source vertices, so loop vertex k is the same anatomical point in both)."""
-
-    out = []
-    for la, lb in zip(a["loops"], b["loops"]):
-        pa = to_source_frame(np.asarray(a["vertices"])[la], a)
-        pb = to_source_frame(np.asarray(b["vertices"])[lb], b)
-        out.append((1 - t) * pa + t * pb)
-    return out
+    return blend_loops([to_source_frame(np.asarray(a["vertices"])[lp], a) for lp in a["loops"]],
+                       [to_source_frame(np.asarray(b["vertices"])[lp], b) for lp in b["loops"]], t)
 
 
 def decode_part(space: PartSpace, code, loops: list[np.ndarray], resolution: int, what: str

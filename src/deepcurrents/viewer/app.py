@@ -23,14 +23,9 @@ from deepcurrents.cli import user_error_in
 from deepcurrents.config.mesh import MIN_MESH_RESOLUTION
 from deepcurrents.config.viewer import MAX_FINE_RESOLUTION, ViewerSettings
 from deepcurrents.errors import ConfigError
+from deepcurrents.geometry.loops import DEFAULT_CONTROL_POINTS, LoopEdit, control_indices, edit_loop
 from deepcurrents.utils.atomic import atomic_path, export_mesh_atomic
-from deepcurrents.viewer.loop_edit import (
-    DEFAULT_CONTROL_POINTS,
-    LoopEdit,
-    control_indices,
-    direction_colors,
-    edit_loop,
-)
+from deepcurrents.viewer.loop_colors import direction_colors
 from deepcurrents.viewer.views import CurrentView, ShapeSpaceView, ViewMesh, slice_colors
 from deepcurrents.viewer.worker import LatestWins
 
@@ -201,8 +196,7 @@ class Viewer:
         edit = self.state.edits[i]
         blended = self.view.blended_loops(self._state_without_edit(i))[i]
         controls = control_indices(len(blended), DEFAULT_CONTROL_POINTS, blended)
-        rigid = LoopEdit(edit.scale, edit.rotate_deg, edit.translate)  # the edit without its control offsets
-        starts = edit_loop(blended, rigid)[controls]
+        starts = edit_loop(blended, edit.rigid())[controls]
         for k, start in enumerate(starts):
             h = self.server.scene.add_transform_controls(f"/controls/{k}", scale=HANDLE_SIZE * self.width,
                                                          disable_rotations=True,
@@ -229,7 +223,7 @@ class Viewer:
         if isinstance(v, ShapeSpaceView):
             waiting = [lb for lb in (state.shape_a, state.shape_b) if not v.is_fitted(lb)]
             if waiting:
-                self.status.content = (f"fitting the code of {' and '.join(waiting)} ({v.dm.fit_steps} steps, network "
+                self.status.content = (f"fitting the code of {' and '.join(waiting)} ({v.evaluation.fit_steps} steps, network "
                                        "frozen) …")
         stages = [(lambda r=self.coarse: v.mesh(state, r), lambda m: self._show(m, "coarse", generation))]
         if fine > self.coarse:

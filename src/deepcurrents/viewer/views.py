@@ -32,9 +32,9 @@ from deepcurrents.errors import ConfigError
 from deepcurrents.evaluation.reconstruction import orient_like_current
 from deepcurrents.evaluation.shape_space import fixed_shape
 from deepcurrents.geometry.biot_savart import loops_to_segments
+from deepcurrents.geometry.loops import LoopEdit, blend_loops, edit_loop
 from deepcurrents.mesh_comparison import boundary_error
 from deepcurrents.meshing import DEFAULT_CHUNK, MeshingError, current_at, extract_surface
-from deepcurrents.viewer.loop_edit import LoopEdit, edit_loop
 
 # |ω| colour scale of the slice: log10 from δ/10 (well inside what pruning removes) up to this quantile of the
 # slice, so that the wire's 1/r singularity does not wash out the sheet.
@@ -242,9 +242,10 @@ class ShapeSpaceView(CurrentView):
     def __init__(self, ckpt, field, cfg, datamodule):
         super().__init__(ckpt, field, cfg)
         self.dm = datamodule
+        self.evaluation = applications.eval_settings_of(cfg).checked(datamodule)  # the run's held-out fits
         self.bounds = tuple(datamodule.mesh_bounds)
         self.train_labels = [f"shape {i}" for i in range(field.num_shapes)]
-        self.heldout_labels = [f"held-out {int(j)}" for j in datamodule.heldout_shapes]
+        self.heldout_labels = [f"held-out {int(j)}" for j in self.evaluation.heldout_shapes]
         self.shapes = self.train_labels + self.heldout_labels
         self._codes: dict[str, torch.Tensor] = {
             lb: field.codes.weight.detach()[i] for i, lb in enumerate(self.train_labels)}
@@ -274,11 +275,12 @@ class ShapeSpaceView(CurrentView):
 
     def code(self, label: str) -> torch.Tensor:
         """The shape's identity code (latent_dim,); a held-out mesh's is fitted on first use (network frozen,
-        the run's data.fit_steps) and kept."""
+        the run's eval.fit_steps) and kept."""
         if label not in self._codes:
             self.index(label)
-            code, _ = fit_code(self.field, self.item(label), dict(self.dm.sample_kw), self.dm.fit_steps,
-                               self.dm.fit_lr, seed=self.dm.seed, init=self.dm.fit_init)
+            ev = self.evaluation
+            code, _ = fit_code(self.field, self.item(label), dict(self.dm.sample_kw), ev.fit_steps, ev.fit_lr,
+                               seed=self.dm.seed, init=ev.fit_init)
             self._codes[label] = code.detach()
         return self._codes[label]
 
@@ -295,8 +297,7 @@ class ShapeSpaceView(CurrentView):
 
     def blended_loops(self, state: ViewState) -> list[np.ndarray]:
         """Γ of the state: (1 − t) Γ_A + t Γ_B vertex by vertex, then each loop's edit."""
-        t = state.boundary_t
-        blend = [(1 - t) * a + t * b for a, b in zip(self.shape_loops(state.shape_a), self.shape_loops(state.shape_b))]
+        blend = blend_loops(self.shape_loops(state.shape_a), self.shape_loops(state.shape_b), state.boundary_t)
         edits = state.edits or [LoopEdit() for _ in blend]
         return [lp if e.is_identity() else edit_loop(lp, e) for lp, e in zip(blend, edits)]
 
