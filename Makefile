@@ -7,7 +7,7 @@ TORCH_SPEC ?= torch==2.13.0
 # (marked xdist_group) runs whole on one worker.
 TEST_WORKERS ?= 2
 
-.PHONY: help install install-data install-browser prep prep-body demo demo-disk train view test test-full mutants bench figures lint clean
+.PHONY: help install install-data install-browser prep prep-body demo disk train view test test-full mutants bench figures docs lint clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-12s %s\n", $$1, $$2}'
@@ -45,8 +45,8 @@ demo: install-data  ## the main job: Anny hands -> a hand shape space on 2 CPU c
 	$(PY) src/train.py exp=hands_demo hydra.run.dir=$(DEMO_DIR)
 	$(PY) src/interpolate.py ckpt=$(DEMO_DIR)/checkpoints/last.ckpt a=0 b=3
 
-demo-disk: install  ## a short minimal surface (the disk spanning a circle, a few minutes): outputs/demo/
-	$(PY) src/train.py exp=demo
+disk: install  ## a short minimal surface (the disk spanning a circle, a few minutes): outputs/disk/
+	$(PY) src/train.py exp=disk
 
 train: install  ## python src/train.py with ARGS, e.g. make train ARGS="exp=minimal_trefoil"
 	$(PY) src/train.py $(ARGS)
@@ -77,9 +77,12 @@ figures: install-data  ## the paper's figures 1, 3-6 from this project's own run
 	$(PY) -m data_prep
 	$(PY) src/figures.py all $(ARGS)
 
+docs: install  ## the documentation site (mkdocs-material) into site/; open site/index.html
+	$(PY) -m mkdocs build --strict
+
 lint:  ## ruff, and the package's layer and no-cycle contracts (import-linter, pyproject.toml)
 	$(PY) -m ruff check src tests data_prep
 	lint-imports --no-cache --no-logo
 
 clean:  ## remove outputs and caches (not data/)
-	rm -rf outputs multirun .pytest_cache
+	rm -rf outputs multirun site .pytest_cache

@@ -10,9 +10,9 @@ from deepcurrents.cli import canonical_overrides, precheck_overrides, run_report
 from deepcurrents.validation import validate_run_config
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "conf"
-# What a bare `python src/train.py` runs: the few-minute disk of `make demo-disk`, not the 10⁵-step default.
-BARE_RUN = "exp=demo"
-BARE_RUN_NOTE = ("python src/train.py with no arguments runs the short demo (exp=demo: the disk spanning a circle, a "
+# What a bare `python src/train.py` runs: the few-minute disk of `make disk`, not the 10⁵-step default.
+BARE_RUN = "exp=disk"
+BARE_RUN_NOTE = ("python src/train.py with no arguments runs the short disk (exp=disk: the disk spanning a circle, a "
                  "few minutes on 2 cores). The published experiments: exp=minimal_trefoil, exp=recon_hand, "
                  "exp=hands, ...; python src/train.py exp=does_not_exist lists them all.")
 

@@ -13,7 +13,7 @@ from deepcurrents.training import build, train
 
 ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENTS = experiment_names(ROOT / "conf")
-MINIMAL_EXPERIMENTS = [e for e in EXPERIMENTS if e.startswith("minimal_") or e == "demo"]
+MINIMAL_EXPERIMENTS = [e for e in EXPERIMENTS if e.startswith("minimal_") or e == "disk"]
 TINY = ["model=tiny", "trainer.max_steps=3", "data.points_per_step=256", "mesh.resolution=24",
         "mesh.mass_samples=1024"]
 
@@ -156,7 +156,7 @@ def test_a_bare_run_is_the_short_demo_and_says_how_to_run_the_papers(make_config
     argv = script.with_default_run([])
     assert "exp=minimal_trefoil" in capsys.readouterr().err
     cfg = make_config(argv)
-    assert cfg.task_name == "demo" and cfg.trainer.max_steps == 600  # minutes, not the 10⁵-step default
+    assert cfg.task_name == "disk" and cfg.trainer.max_steps == 600  # minutes, not the 10⁵-step default
 
 
 def _cfg_job(*overrides):
@@ -180,7 +180,7 @@ def test_exp_ablation_and_debug_are_chosen_without_a_plus_and_the_plus_form_stil
     assert _cfg_job("+exp=hands", "+ablation=no_rff") == _cfg_job("exp=hands", "ablation=no_rff")
 
 
-@pytest.mark.parametrize("exp,data_key,value", [("demo", "points_per_step", 256),
+@pytest.mark.parametrize("exp,data_key,value", [("disk", "points_per_step", 256),
                                                 ("planar_segment", "points_per_step", 256),
                                                 ("recon_hand", "surface_points_per_step", 256),
                                                 ("hands_fast", "points_per_shape", 128)])

@@ -261,7 +261,7 @@ def untrained_checkpoint(tmp_path, overrides, name):
 def test_single_current_views_use_the_run_boundary(tmp_path):
     from deepcurrents.viewer.views import SingleCurrentView, open_view
 
-    disk = open_view(untrained_checkpoint(tmp_path, ["exp=demo", "model=tiny"], "disk"))
+    disk = open_view(untrained_checkpoint(tmp_path, ["exp=disk", "model=tiny"], "disk"))
     assert isinstance(disk, SingleCurrentView) and disk.kind == "minimal surface" and disk.target(None) is None
     (lp,) = disk.loops(disk.default_state())
     np.testing.assert_allclose(np.linalg.norm(lp[:, :2], axis=1), np.linalg.norm(lp[0, :2]), rtol=1e-6)  # a circle

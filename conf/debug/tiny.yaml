@@ -1,6 +1,6 @@
 # @package _global_
 # debug=tiny: any experiment shrunk to 3 steps of a 16-wide network with a coarse mesh, seconds on a CPU: a smoke
-# test of the whole pipeline (train, evaluate, export), used by the tests and `python src/figures.py --preset tiny`.
+# test of the whole pipeline (train, evaluate, export), used by the tests and `python src/figures.py fig1 preset=tiny`.
 # Its numbers and pictures mean nothing. The sample counts per data group: conf/debug/data/tiny_<data>.yaml;
 # the RFF's feature count: conf/debug/encoding/tiny_rff.yaml (a grid keeps its levels).
 defaults:

@@ -1,6 +1,6 @@
 # @package _global_
 # A CPU-sized hand reconstruction (2 cores): the paper's losses, network and data, a shorter schedule
-# (lr ×0.6 every 300 of 1000 steps) and a coarser evaluation.
+# (lr ×0.6 every 300 of 1000 steps), and the surface meshed every 250 steps.
 defaults:
   - recon_hand
   - override /logger: csv

@@ -322,7 +322,7 @@ def open_view(ckpt: str | Path) -> CurrentView:
         raise CheckpointError(f"{ckpt}: a run of datamodule {target}, which the viewer does not know")
     if app.view is None:
         raise ConfigError(f"{ckpt}: a {app.name} run, which the viewer does not show (the viewer shows 3-D currents; "
-                          "a planar run's figure: python src/figures.py planar)")
+                          "a planar run's figure: python src/figures.py fig1)")
     try:
         datamodule = hydra.utils.instantiate(cfg.data)
     except Exception as e:  # noqa: BLE001 - the data a checkpoint names may be gone
