@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 PAGES = [ROOT / "README.md", *sorted(DOCS.rglob("*.md"))]
 # Fenced blocks holding commands a reader types.
-SHELL_BLOCK = re.compile(r"```(?:bash|sh|shell|console)\n(.*?)```", re.S)
+SHELL_BLOCK = re.compile(r"```(?:bash|sh|shell|console)\n(.*?)```", re.DOTALL)
 # Words of a command that stand for something the reader fills in (a run folder, more options).
 PLACEHOLDER = re.compile(r"^(…|\.\.\.|\$\w+|\$\{\w+\})$")
 
@@ -104,7 +104,7 @@ def _check(command: str) -> None:
     if words[0] == "make":
         makefile = (ROOT / "Makefile").read_text()
         for target in [w for w in words[1:] if "=" not in w and not w.startswith("-")]:
-            assert re.search(rf"^{re.escape(target)}:", makefile, re.M), f"make {target}: no such target"
+            assert re.search(rf"^{re.escape(target)}:", makefile, re.MULTILINE), f"make {target}: no such target"
         return
     if words[0] not in ("python", "python3"):
         return  # pip, git, cd, ...: not ours to check

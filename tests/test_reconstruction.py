@@ -15,6 +15,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from deepcurrents.config.experiments import experiment_names
+from deepcurrents.config.objective import PAPER_SURFACE_MARGIN
 from deepcurrents.current import EuclideanMetric
 from deepcurrents.data.reconstruction import (
     ReconstructionDataError,
@@ -26,7 +27,7 @@ from deepcurrents.data.reconstruction import (
 from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE, biot_savart, loops_to_segments
 from deepcurrents.geometry.mesh_ops import closest_points_on_mesh
 from deepcurrents.mesh_comparison import boundary_error, compare_meshes, face_normals, sample_surface
-from deepcurrents.objectives import PAPER_SURFACE_MARGIN, ReconstructionObjective, surface_hinge
+from deepcurrents.objectives import ReconstructionObjective, surface_hinge
 from deepcurrents.riemannian_metric import (
     AnisotropicMetric,
     boundary_weights,

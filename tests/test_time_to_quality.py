@@ -424,8 +424,9 @@ def test_the_surface_loss_reads_the_bend_weights():
     """With f ≡ 0 every hinge is δ, so the weighted surface term is δ · mean(w) exactly."""
     from test_reconstruction import target_of
 
+    from deepcurrents.config.objective import PAPER_SURFACE_MARGIN
     from deepcurrents.data.reconstruction import ReconstructionStream
-    from deepcurrents.objectives import PAPER_SURFACE_MARGIN, ReconstructionObjective
+    from deepcurrents.objectives import ReconstructionObjective
 
     v, f = _folded_square()
     stream = ReconstructionStream(target_of(v.double().numpy(), f.numpy()), points_per_step=64,

@@ -260,3 +260,52 @@ def test_a_warm_start_loads_the_network_only_and_refuses_what_does_not_fit(tmp_p
     with pytest.raises(ConfigError, match="either resumes"):
         train(make_config(["model=tiny", f"init_from={ckpt}", f"ckpt_path={ckpt}", "trainer.max_steps=2",
                            "data.points_per_step=64", "mesh.resolution=16", "mesh.mass_samples=0"]))
+
+
+@pytest.mark.parametrize("option", ["minimal", "reconstruction", "body_part", "shape_space", "planar"])
+def test_each_data_default_is_written_once_in_its_settings_class(make_config, option):
+    """conf/data/<option>.yaml holds its `_target_` and the run's interpolations only; every other key and value
+    composed into `data:` is its settings class's (config.data), and the datamodule's keyword defaults are the same."""
+    import inspect
+
+    import hydra
+    from omegaconf import OmegaConf
+
+    from deepcurrents.config.data import DATA_SETTINGS, INTERPOLATED_KEYS, SETTINGS_OF_TARGET
+    from deepcurrents.config.settings import defaults
+
+    cfg = make_config([f"data={option}"])
+    data = OmegaConf.to_container(cfg.data, resolve=False)
+    target = data.pop("_target_")
+    settings = DATA_SETTINGS[option]
+    assert SETTINGS_OF_TARGET[target] is settings
+    own = {k: v for k, v in data.items() if k not in INTERPOLATED_KEYS and not OmegaConf.is_interpolation(cfg.data, k)}
+    expected = {k: list(v) if isinstance(v, tuple) else v for k, v in defaults(settings).items()
+                if not (k in cfg.data and OmegaConf.is_interpolation(cfg.data, k))}  # body_part: index is ${.body}
+    assert own == expected
+    params = inspect.signature(hydra.utils.get_class(target)).parameters
+    for key, value in defaults(settings).items():
+        if key in expected and key in params and params[key].default is not inspect.Parameter.empty:
+            assert params[key].default == value, (option, key)
+
+
+@pytest.mark.parametrize("option", ["reconstruction", "shape_space"])
+def test_each_objective_default_is_written_once_in_its_settings_class(make_config, option):
+    """conf/objective/<option>.yaml is its `_target_` over config.objective's defaults, which the objective's
+    keyword defaults are too; a bad value is refused by that class's rule."""
+    import inspect
+
+    import hydra
+    from omegaconf import OmegaConf
+
+    from deepcurrents.config.objective import OBJECTIVE_SETTINGS, SETTINGS_OF_TARGET
+    from deepcurrents.config.settings import defaults
+
+    cfg = make_config([f"data={option}", f"objective={option}"])
+    node = OmegaConf.to_container(cfg.objective)
+    target = node.pop("_target_")
+    assert SETTINGS_OF_TARGET[target] is OBJECTIVE_SETTINGS[option] and node == defaults(OBJECTIVE_SETTINGS[option])
+    params = inspect.signature(hydra.utils.get_class(target)).parameters
+    assert all(params[k].default == v for k, v in node.items())
+    with pytest.raises(ConfigError, match="^objective.margin=0: must be a positive finite number$"):
+        validate_config(make_config([f"data={option}", f"objective={option}", "objective.margin=0"]))

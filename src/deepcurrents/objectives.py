@@ -16,6 +16,9 @@ import math
 
 import torch
 
+from deepcurrents.config.objective import PAPER_SURFACE_MARGIN
+from deepcurrents.config.objective import ReconstructionObjective as ReconstructionSettings
+from deepcurrents.config.objective import ShapeSpaceObjective as ShapeSpaceSettings
 from deepcurrents.current import EuclideanMetric, evaluate_current, mass_density
 from deepcurrents.geometry.biot_savart import biot_savart, loops_to_segments
 from deepcurrents.geometry.point_pair import point_pair_form
@@ -53,10 +56,9 @@ class CurrentObjective:
         return {"current": density.mean()}
 
 
-# The surface loss of eq. 24: the margin δ that f must drop by across Σ, and the range of the offset ε.
-# A converged current jumps by 4π·scale ≈ 0.0126 across Σ (scale 1e-3), so δ = 0.01 is reachable.
-PAPER_SURFACE_MARGIN = 0.01
-PAPER_SURFACE_EPS_RANGE = (0.0199, 0.0201)
+# The defaults of the objectives with settings (config.objective: each written there once; the surface loss's
+# offsets ε are the data's, config.data.PAPER_SURFACE_EPS_RANGE).
+_R, _S = ReconstructionSettings(), ShapeSpaceSettings()
 
 
 def surface_hinge(field, points: torch.Tensor, normals: torch.Tensor, eps: torch.Tensor,
@@ -148,7 +150,7 @@ class ReconstructionObjective(CurrentObjective):
     surface_eps (B, M) (ε ~ U[0.0199, 0.0201], drawn by the datamodule), optionally surface_weights (B, M).
     """
 
-    def __init__(self, metric=None, surface_loss: bool = True, margin: float = PAPER_SURFACE_MARGIN):
+    def __init__(self, metric=None, surface_loss: bool = _R.surface_loss, margin: float = _R.margin):
         if metric is None:
             metric = AnisotropicMetric()
         super().__init__(metric)
@@ -211,8 +213,8 @@ class ShapeSpaceObjective(ReconstructionObjective):
     With neither (the defaults), the terms are exactly `ReconstructionObjective`'s.
     """
 
-    def __init__(self, metric=None, surface_loss: bool = True, margin: float = PAPER_SURFACE_MARGIN,
-                 code_penalty: bool = False):
+    def __init__(self, metric=None, surface_loss: bool = _S.surface_loss, margin: float = _S.margin,
+                 code_penalty: bool = _S.code_penalty):
         super().__init__(metric, surface_loss, margin)
         self.code_penalty = bool(code_penalty)
 

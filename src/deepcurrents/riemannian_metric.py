@@ -22,15 +22,12 @@ from __future__ import annotations
 
 import torch
 
+from deepcurrents.config.data import PAPER_BOUNDARY_SIGMA, PAPER_BOUNDARY_WEIGHTED_FRACTION
 from deepcurrents.current import project_out
 from deepcurrents.errors import ConfigError
 from deepcurrents.geometry.mesh_ops import closest_points_on_mesh
 from deepcurrents.geometry.polyline_distance import closest_point_on_segments
 
-# σ of the boundary weighting (eq. 23), in the units of meshes scaled into [-0.5, 0.5]³ (paper: 0.1).
-PAPER_BOUNDARY_SIGMA = 0.1
-# Fraction of ambient samples that carry the boundary weight; the rest have w = 1 (paper: half).
-PAPER_BOUNDARY_WEIGHTED_FRACTION = 0.5
 # A closest point closer than this to Γ counts as "on the boundary" (Euclidean metric). The closest point of
 # a point beyond a border edge lies on that edge up to float64 rounding (~1e-16 relative); 1e-9 in units of
 # a [-0.5, 0.5]³ mesh is far above rounding and far below any edge length.

@@ -16,8 +16,10 @@ from pathlib import Path
 from omegaconf import DictConfig, OmegaConf
 
 from deepcurrents import applications
+from deepcurrents.config.data import SETTINGS_OF_TARGET as DATA_OF_TARGET
 from deepcurrents.config.mesh import PREFIX as MESH_PREFIX
 from deepcurrents.config.mesh import MeshSettings
+from deepcurrents.config.objective import SETTINGS_OF_TARGET as OBJECTIVE_OF_TARGET
 from deepcurrents.config.rules import NON_NEGATIVE
 from deepcurrents.config.rules import is_int as _is_int
 from deepcurrents.config.run import (
@@ -79,6 +81,12 @@ def validate_config(cfg: DictConfig) -> None:
     present, mesh = _select(cfg, "mesh")
     if present and mesh is not None:
         check_fields(MeshSettings, MESH_PREFIX, mesh)
+    for group, classes in (("data", DATA_OF_TARGET), ("objective", OBJECTIVE_OF_TARGET)):
+        settings = classes.get(str(_select(cfg, f"{group}._target_")[1]))
+        for key, rule in (rules_of(settings).items() if settings else ()):  # config.data, config.objective
+            present, v = _select(cfg, f"{group}.{key}")
+            if present:
+                rule.check(f"{group}.{key}", v)
     present, evaluation = _select(cfg, "eval")
     app = applications.of_target(_select(cfg, "data._target_")[1])
     if present and app is not None:

@@ -213,3 +213,26 @@ class Maybe(Rule):
 
 TEXT = Text()
 SWITCH = Switch()
+
+
+@dataclass(frozen=True)
+class Coordinates(Rule):
+    """A point: `n` finite numbers."""
+
+    n: int = 2
+
+    @property
+    def allowed(self) -> str:
+        return f"[x, y{', z' if self.n == 3 else ''}]: {self.n} finite numbers"
+
+    def ok(self, v) -> bool:
+        items = list(v) if isinstance(v, Sequence) and not isinstance(v, str) else None
+        return items is not None and len(items) == self.n and all(is_number(x) for x in items)
+
+
+# Counts: samples, steps, units, layers, codes, cells (at least one).
+COUNT = Count(1)
+# Counts where 0 means "none" or "off" (Lightning: a refresh rate or checkpoint interval of 0 disables it).
+COUNT0 = Count(0)
+# Shares in [0, 1) of the samples drawn near Σ or Γ: all of them would leave the rest of U unsampled.
+SHARE = Number(low=0, below=1, why="0: uniform sampling")

@@ -14,12 +14,12 @@ from dataclasses import dataclass
 from deepcurrents.choices import ACTIVATIONS, FRAMES, GRAD_MODES, MATMUL_PRECISIONS, PRECISIONS
 from deepcurrents.config.mesh import MeshSettings
 from deepcurrents.config.rules import (
+    COUNT,
+    COUNT0,
     FINITE,
     FRACTION,
-    INTERVAL,
     NON_NEGATIVE,
     POSITIVE,
-    POSITIVE_RANGE,
     SWITCH,
     TEXT,
     Choice,
@@ -96,49 +96,32 @@ def run_defaults() -> dict:
 # Adam moves each weight by about lr per step: beyond this every step is noise, and near 3e37 its first step
 # overflows fp32.
 MAX_LEARNING_RATE = 1e3
-# Counts: samples, steps, units, layers, codes, cells (at least one).
-_COUNT = Count(1)
-# Counts where 0 means "none" or "off" (Lightning: a refresh rate or checkpoint interval of 0 disables it).
-_COUNT0 = Count(0)
-# Shares in [0, 1) of the samples drawn near Σ or Γ: all of them would leave the rest of U unsampled.
-_SHARE = Number(low=0, below=1, why="0: uniform sampling")
-
 # What each value inside the instantiated groups may be, by its dotted key (a key a config does not have is
 # skipped: another application's, a model without that part).
 GROUP_RULES: dict[str, Rule] = {
-    # data: every application's datamodule (conf/data/*.yaml)
-    "data.points_per_step": _COUNT, "data.surface_points_per_step": _COUNT, "data.points_per_shape": _COUNT,
-    "data.surface_points_per_shape": _COUNT, "data.shapes_per_batch": _COUNT, "data.num_shapes": _COUNT,
-    "data.num_loops": _COUNT, "data.num_workers": _COUNT0, "data.index": _COUNT0, "data.interpolant_points": _COUNT0,
-    "data.interpolant_start_step": _COUNT0,
-    "data.boundary_sigma": POSITIVE, "data.near_surface_radius": POSITIVE, "data.near_boundary_radius": POSITIVE,
-    "data.shift": NON_NEGATIVE, "data.rotation_deg": NON_NEGATIVE,
-    "data.boundary_weighted_fraction": FRACTION, "data.near_surface_fraction": _SHARE,
-    "data.near_boundary_fraction": _SHARE, "data.surface_bend_fraction": _SHARE,
-    "data.augment": SWITCH, "data.fit_to_box": SWITCH, "data.domain": INTERVAL, "data.mesh_bounds": INTERVAL,
-    "data.surface_eps": POSITIVE_RANGE, "data.loop_scale": POSITIVE_RANGE,
+    # data: the datamodules' own settings are checked by their class (config.data); the prepared loop count
+    "data.num_loops": COUNT,
     # model: f_θ and the shape space's auto-decoder (conf/model/*.yaml)
-    "model.width": _COUNT, "model.hidden_layers": _COUNT, "model.latent_dim": _COUNT,
-    "model.boundary_channels": _COUNT, "model.num_shapes": _COUNT, "model.num_loops": _COUNT,
+    "model.width": COUNT, "model.hidden_layers": COUNT, "model.latent_dim": COUNT,
+    "model.boundary_channels": COUNT, "model.num_shapes": COUNT, "model.num_loops": COUNT,
     "model.code_std": POSITIVE, "model.code_lr_scale": POSITIVE, "model.compile": SWITCH,
     "model.activation": Choice(ACTIVATIONS), "model.frame": Choice(FRAMES), "model.precision": Choice(PRECISIONS),
     "model.grad": Choice(GRAD_MODES),
     # model.encoding: the RFF and the grid (conf/model/encoding/*.yaml)
-    "model.encoding.num_frequencies": _COUNT, "model.encoding.levels": _COUNT,
-    "model.encoding.features_per_level": _COUNT, "model.encoding.base_resolution": _COUNT,
-    "model.encoding.max_resolution": _COUNT, "model.encoding.log2_table_size": _COUNT,
+    "model.encoding.num_frequencies": COUNT, "model.encoding.levels": COUNT,
+    "model.encoding.features_per_level": COUNT, "model.encoding.base_resolution": COUNT,
+    "model.encoding.max_resolution": COUNT, "model.encoding.log2_table_size": COUNT,
     "model.encoding.sigma": POSITIVE, "model.encoding.lr_scale": POSITIVE, "model.encoding.include_input": SWITCH,
     # boundary: the named curves (conf/boundary/*.yaml)
     "boundary.n": Count(3, why="vertices per loop"), "boundary.radius": POSITIVE, "boundary.half_height": POSITIVE,
     "boundary.z": FINITE,
-    # objective, optimizer, scheduler
-    "objective.surface_loss": SWITCH, "objective.code_penalty": SWITCH,
+    # optimizer, scheduler (the objectives' own settings: config.objective)
     "optimizer.lr": Number(low=0, above=True, high=MAX_LEARNING_RATE), "optimizer.weight_decay": NON_NEGATIVE,
-    "scheduler.step_size": _COUNT, "scheduler.warmup_steps": _COUNT0, "scheduler.final_fraction": FRACTION,
+    "scheduler.step_size": COUNT, "scheduler.warmup_steps": COUNT0, "scheduler.final_fraction": FRACTION,
     "scheduler.gamma": FRACTION,
     # callbacks
-    "callbacks.surface.every_n_steps": _COUNT0, "callbacks.checkpoint.every_n_train_steps": _COUNT0,
-    "callbacks.progress_bar.refresh_rate": _COUNT0,
+    "callbacks.surface.every_n_steps": COUNT0, "callbacks.checkpoint.every_n_train_steps": COUNT0,
+    "callbacks.progress_bar.refresh_rate": COUNT0,
 }
 # The identity encoding (the no-RFF ablation) takes null for the RFF's settings.
 IDENTITY_ENCODING = "deepcurrents.models.fourier.IdentityEncoding"

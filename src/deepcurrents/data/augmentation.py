@@ -23,16 +23,9 @@ from dataclasses import dataclass
 
 import torch
 
+from deepcurrents.config.data import DEFAULT_MAX_EXTENT, PAPER_LOOP_SCALE, PAPER_ROTATION_DEG, PAPER_SHIFT
 from deepcurrents.geometry.loops import scale_loop
 from deepcurrents.geometry.rotations import euler_rotation
-
-# §5.3's ranges.
-PAPER_ROTATION_DEG = 10.0
-PAPER_LOOP_SCALE = (0.85, 1.15)
-PAPER_SHIFT = 0.05
-# The augmented mesh must stay within |x|∞ ≤ this: the evaluation box of data.mesh_bounds (0.6) keeps a
-# margin to U = [-1, 1]³ so that the surface and the samples around it stay inside the sampled domain.
-DEFAULT_MAX_EXTENT = 0.6
 
 
 @dataclass

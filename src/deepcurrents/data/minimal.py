@@ -6,9 +6,13 @@ import pytorch_lightning as pl
 import torch
 from torch.utils.data import DataLoader
 
+from deepcurrents.config.data import MinimalData
 from deepcurrents.data.importance import NearSurfaceSampler
 from deepcurrents.data.sampling import STEP_SEED_STRIDE, StepStream, step_generator, uniform_box  # noqa: F401 (step_generator re-exported)
 from deepcurrents.geometry.curves import Boundary, check_inside_domain
+
+# The defaults of a minimal surface's data (config.data: each written there once).
+_D = MinimalData()
 
 
 class UniformBoxStream(StepStream):
@@ -44,8 +48,9 @@ class MinimalSurfaceData(pl.LightningDataModule):
             estimate of E_U|ω| (`deepcurrents.data.importance`); 0 (the default) is the paper's uniform sampling.
     """
 
-    def __init__(self, boundary: dict, points_per_step: int = 4096, domain=(-1.0, 1.0), seed: int = 0,
-                 near_boundary_fraction: float = 0.0, near_boundary_radius: float = 0.05):
+    def __init__(self, boundary: dict, points_per_step: int = _D.points_per_step, domain=_D.domain, seed: int = 0,
+                 near_boundary_fraction: float = _D.near_boundary_fraction,
+                 near_boundary_radius: float = _D.near_boundary_radius):
         super().__init__()
         self.boundary_cfg = dict(boundary)
         self.boundary = Boundary.from_config(**self.boundary_cfg)

@@ -19,11 +19,16 @@ import pytorch_lightning as pl
 import torch
 from torch.utils.data import DataLoader
 
+from deepcurrents.config.data import PlanarData
 from deepcurrents.data.sampling import StepStream
 from deepcurrents.errors import ConfigError
 
 # Points of each target curve used to measure distances to it.
 TARGET_CURVE_POINTS = 2001
+
+
+# The defaults of the planar pair's data (config.data: each written there once).
+_D = PlanarData()
 
 
 class UniformSquareStream(StepStream):
@@ -62,7 +67,7 @@ class PlanarPairData(pl.LightningDataModule):
         seed: seed of the sample stream.
     """
 
-    def __init__(self, start=(-0.4, 0.0), end=(0.4, 0.0), points_per_step: int = 4096, domain=(-1.0, 1.0),
+    def __init__(self, start=_D.start, end=_D.end, points_per_step: int = _D.points_per_step, domain=_D.domain,
                  seed: int = 0):
         super().__init__()
         self.start, self.end = torch.tensor(start, dtype=torch.float32), torch.tensor(end, dtype=torch.float32)

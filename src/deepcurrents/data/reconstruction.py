@@ -24,27 +24,23 @@ import pytorch_lightning as pl
 import torch
 from torch.utils.data import DataLoader
 
+from deepcurrents.config.data import BodyPartData as BodyPartSettings
+from deepcurrents.config.data import ReconstructionData as ReconstructionSettings
 from deepcurrents.data.importance import BendSurfaceSampler, NearSurfaceSampler
 from deepcurrents.data.prepared import PreparedCategory
 from deepcurrents.data.sampling import StepStream, uniform_box
 from deepcurrents.errors import DeepCurrentsError
 from deepcurrents.geometry.biot_savart import loops_to_segments
 from deepcurrents.geometry.mesh_ops import face_areas_torch, face_normals, manifold_problem
-from deepcurrents.objectives import PAPER_SURFACE_EPS_RANGE
-from deepcurrents.riemannian_metric import (
-    PAPER_BOUNDARY_SIGMA,
-    PAPER_BOUNDARY_WEIGHTED_FRACTION,
-    metric_normals,
-    sample_weights,
-)
+from deepcurrents.riemannian_metric import metric_normals, sample_weights
 
+# The defaults of a reconstruction's data (config.data: each written there once).
+_D = ReconstructionSettings()
+_B = BodyPartSettings()
 # Targets live in [-0.5, 0.5]³ (§5.2); a mesh outside it is an error (or rescaled with fit_to_box).
 TARGET_HALF_EXTENT = 0.5
 # Half extent a mesh is rescaled to with fit_to_box (as data_prep does: a margin inside the box).
 FIT_HALF_EXTENT = 0.49
-# Marching-cubes box: the target box plus a margin, so that a reconstruction overshooting the target by up to
-# 0.1 is meshed, not clipped, and the voxels are 2.2/1.1 ≈ 1.8× finer than over U = [-1, 1]³.
-DEFAULT_MESH_BOUNDS = (-0.6, 0.6)
 
 
 
@@ -176,11 +172,13 @@ class ReconstructionStream(StepStream):
     start + i, start + i + W, ...; the DataLoader interleaves workers in turn, which keeps the step order.
     """
 
-    def __init__(self, target: TargetSurface, points_per_step: int = 4000, surface_points_per_step: int = 4000,
-                 domain=(-1.0, 1.0), boundary_weighted_fraction: float = PAPER_BOUNDARY_WEIGHTED_FRACTION,
-                 boundary_sigma: float = PAPER_BOUNDARY_SIGMA, surface_eps=PAPER_SURFACE_EPS_RANGE, seed: int = 0,
-                 start: int = 0, near_surface_fraction: float = 0.0, near_surface_radius: float = 0.05,
-                 near_surface_occupancy: str = "distance", surface_bend_fraction: float = 0.0):
+    def __init__(self, target: TargetSurface, points_per_step: int = _D.points_per_step,
+                 surface_points_per_step: int = _D.surface_points_per_step, domain=_D.domain,
+                 boundary_weighted_fraction: float = _D.boundary_weighted_fraction,
+                 boundary_sigma: float = _D.boundary_sigma, surface_eps=_D.surface_eps, seed: int = 0,
+                 start: int = 0, near_surface_fraction: float = _D.near_surface_fraction,
+                 near_surface_radius: float = _D.near_surface_radius, near_surface_occupancy: str = "distance",
+                 surface_bend_fraction: float = _D.surface_bend_fraction):
         self.target = target
         self.segments = target.segments()
         self.n, self.m = points_per_step, surface_points_per_step
@@ -254,14 +252,14 @@ class ReconstructionData(pl.LightningDataModule):
             its points is drawn on faces in proportion to area × bend angle, reweighted; 0 (default): area sampling.
     """
 
-    def __init__(self, root: str = "data/prepared", category: str | None = "hands", index: int = 0,
-                 mesh_path: str | None = None, fit_to_box: bool = False, points_per_step: int = 4000,
-                 surface_points_per_step: int = 4000, domain=(-1.0, 1.0),
-                 boundary_weighted_fraction: float = PAPER_BOUNDARY_WEIGHTED_FRACTION,
-                 boundary_sigma: float = PAPER_BOUNDARY_SIGMA, surface_eps=PAPER_SURFACE_EPS_RANGE,
-                 mesh_bounds=DEFAULT_MESH_BOUNDS, seed: int = 0, num_workers: int = 0,
-                 near_surface_fraction: float = 0.0, near_surface_radius: float = 0.05,
-                 surface_bend_fraction: float = 0.0):
+    def __init__(self, root: str = "data/prepared", category: str | None = _D.category, index: int = _D.index,
+                 mesh_path: str | None = _D.mesh_path, fit_to_box: bool = _D.fit_to_box,
+                 points_per_step: int = _D.points_per_step, surface_points_per_step: int = _D.surface_points_per_step,
+                 domain=_D.domain, boundary_weighted_fraction: float = _D.boundary_weighted_fraction,
+                 boundary_sigma: float = _D.boundary_sigma, surface_eps=_D.surface_eps, mesh_bounds=_D.mesh_bounds,
+                 seed: int = 0, num_workers: int = _D.num_workers, near_surface_fraction: float = _D.near_surface_fraction,
+                 near_surface_radius: float = _D.near_surface_radius,
+                 surface_bend_fraction: float = _D.surface_bend_fraction):
         super().__init__()
         self.target = load_target(root, category, index, mesh_path, fit_to_box)
         self.domain, self.mesh_bounds = tuple(domain), tuple(mesh_bounds)
@@ -287,11 +285,12 @@ class BodyPartData(ReconstructionData):
     ``category`` (e.g. ``hands_L``) under ``root``; every other argument as `ReconstructionData`. ``index``, when
     given, must equal ``body`` (it is the same number: the stitching sweep names it ``data.body``)."""
 
-    def __init__(self, body: int = 0, index: int | None = None, **kwargs):
+    def __init__(self, body: int = _B.body, index: int | None = None, category: str | None = _B.category,
+                 **kwargs):
         if isinstance(body, bool) or not isinstance(body, int) or body < 0:
             raise ReconstructionDataError(f"data.body={body!r}: a body is a mesh index, an integer >= 0")
         if index is not None and index != body:
             raise ReconstructionDataError(f"data.index={index} and data.body={body} name different bodies; set "
                                           "data.body only")
         self.body = body
-        super().__init__(index=body, **kwargs)
+        super().__init__(index=body, category=category, **kwargs)

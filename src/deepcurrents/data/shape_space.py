@@ -31,29 +31,19 @@ import pytorch_lightning as pl
 import torch
 from torch.utils.data import DataLoader
 
-from deepcurrents.data.augmentation import (
-    DEFAULT_MAX_EXTENT,
-    PAPER_LOOP_SCALE,
-    PAPER_ROTATION_DEG,
-    PAPER_SHIFT,
-    AugmentParams,
-    augment_vertices,
-    draw_params,
-)
+from deepcurrents.config.data import DEFAULT_MAX_EXTENT
+from deepcurrents.config.data import ShapeSpaceData as ShapeSpaceSettings
+from deepcurrents.data.augmentation import AugmentParams, augment_vertices, draw_params
 from deepcurrents.data.prepared import PreparedCategory
-from deepcurrents.data.reconstruction import (
-    DEFAULT_MESH_BOUNDS,
-    ReconstructionStream,
-    TargetSurface,
-)
+from deepcurrents.data.reconstruction import ReconstructionStream, TargetSurface
 from deepcurrents.data.sampling import StepStream, step_generator, uniform_box
 from deepcurrents.errors import ConfigError
 from deepcurrents.geometry.biot_savart import pad_segments
 from deepcurrents.geometry.mesh_ops import face_normals
-from deepcurrents.objectives import PAPER_SURFACE_EPS_RANGE
-from deepcurrents.riemannian_metric import PAPER_BOUNDARY_SIGMA, PAPER_BOUNDARY_WEIGHTED_FRACTION
 
 log = logging.getLogger(__name__)
+# The defaults of a shape space's data (config.data: each written there once).
+_D = ShapeSpaceSettings()
 
 
 class ShapeSpaceDataError(ConfigError):
@@ -157,16 +147,16 @@ class ShapeSpaceData(pl.LightningDataModule):
             wins and every shape collapses onto the minimal surface of its loops, measured on hands).
     """
 
-    def __init__(self, root: str = "data/prepared", category: str = "hands", num_shapes: int = 100,
-                 num_loops: int = 1, shapes_per_batch: int = 8, points_per_shape: int = 4000,
-                 surface_points_per_shape: int = 4000, domain=(-1.0, 1.0),
-                 boundary_weighted_fraction: float = PAPER_BOUNDARY_WEIGHTED_FRACTION,
-                 boundary_sigma: float = PAPER_BOUNDARY_SIGMA, surface_eps=PAPER_SURFACE_EPS_RANGE,
-                 augment: bool = True, rotation_deg: float = PAPER_ROTATION_DEG, loop_scale=PAPER_LOOP_SCALE,
-                 shift: float = PAPER_SHIFT, max_extent: float = DEFAULT_MAX_EXTENT,
-                 mesh_bounds=DEFAULT_MESH_BOUNDS, seed: int = 0, num_workers: int = 0,
-                 near_surface_fraction: float = 0.0, near_surface_radius: float = 0.05, interpolant_points: int = 0,
-                 interpolant_start_step: int = 0):
+    def __init__(self, root: str = "data/prepared", category: str = _D.category, num_shapes: int = _D.num_shapes,
+                 num_loops: int = 1, shapes_per_batch: int = _D.shapes_per_batch,
+                 points_per_shape: int = _D.points_per_shape, surface_points_per_shape: int = _D.surface_points_per_shape,
+                 domain=_D.domain, boundary_weighted_fraction: float = _D.boundary_weighted_fraction,
+                 boundary_sigma: float = _D.boundary_sigma, surface_eps=_D.surface_eps, augment: bool = _D.augment,
+                 rotation_deg: float = _D.rotation_deg, loop_scale=_D.loop_scale, shift: float = _D.shift,
+                 max_extent: float = _D.max_extent, mesh_bounds=_D.mesh_bounds, seed: int = 0,
+                 num_workers: int = _D.num_workers, near_surface_fraction: float = _D.near_surface_fraction,
+                 near_surface_radius: float = _D.near_surface_radius, interpolant_points: int = _D.interpolant_points,
+                 interpolant_start_step: int = _D.interpolant_start_step):
         super().__init__()
         self.category = PreparedCategory(root, category, in_memory=False)
         if not 1 <= num_shapes <= len(self.category):
