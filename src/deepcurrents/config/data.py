@@ -4,6 +4,8 @@
     ReconstructionData  `data=reconstruction`  one target mesh, samples of U and of Σ (§5.2)
     BodyPartData        `data=body_part`       one part of one prepared body (stitching)
     ShapeSpaceData      `data=shape_space`     augmented meshes of a prepared category (§5.3)
+    (the reconstruction, body-part and shape-space data share `TargetSamples`: U, the boundary weighting, ε,
+    the meshing box, sampling near Σ)
     PlanarData          `data=planar`          Figure 1's signed point pair in the plane
 
 Each field carries its default, its rule and what it does. The ConfigStore holds the defaults as
@@ -68,16 +70,9 @@ class MinimalData:
 
 
 @dataclass(frozen=True)
-class ReconstructionData:
-    """One target surface and its samples (`data.reconstruction.ReconstructionData`)."""
+class TargetSamples:
+    """What a reconstruction and a shape space sample alike around their target meshes (§5.2's metric and losses)."""
 
-    category: str | None = setting("hands", Maybe(TEXT), "hands | heads | feet | torsos | arms | forearms")
-    index: int = setting(0, COUNT0, "which mesh of the category")
-    mesh_path: str | None = setting(None, Maybe(TEXT), "any mesh file instead of a prepared mesh (must lie in "
-                                                       "[-0.5, 0.5]³ unless fit_to_box)")
-    fit_to_box: bool = setting(False, SWITCH, "rescale mesh_path into [-0.49, 0.49]³ instead of refusing it")
-    points_per_step: int = setting(4000, COUNT, "uniform samples of U per step for the current loss (paper: 4000)")
-    surface_points_per_step: int = setting(4000, COUNT, "samples on Σ per step for the surface loss (paper: 4000)")
     domain: tuple = setting(DEFAULT_DOMAIN, INTERVAL, "U = [lo, hi]³ (paper: [-1, 1]³)")
     boundary_weighted_fraction: float = setting(PAPER_BOUNDARY_WEIGHTED_FRACTION, FRACTION,
                                                 "share of U samples weighted by exp(-d_Γ²/2σ²) (paper: half; 0: off)")
@@ -89,6 +84,19 @@ class ReconstructionData:
     near_surface_fraction: float = setting(0.0, SHARE, "importance sampling (not the paper's): share of U samples "
                                                        "drawn near Σ, reweighted to keep the loss unbiased")
     near_surface_radius: float = setting(DEFAULT_NEAR_RADIUS, POSITIVE, "the band near Σ those samples come from")
+
+
+@dataclass(frozen=True)
+class ReconstructionData(TargetSamples):
+    """One target surface and its samples (`data.reconstruction.ReconstructionData`)."""
+
+    category: str | None = setting("hands", Maybe(TEXT), "hands | heads | feet | torsos | arms | forearms")
+    index: int = setting(0, COUNT0, "which mesh of the category")
+    mesh_path: str | None = setting(None, Maybe(TEXT), "any mesh file instead of a prepared mesh (must lie in "
+                                                       "[-0.5, 0.5]³ unless fit_to_box)")
+    fit_to_box: bool = setting(False, SWITCH, "rescale mesh_path into [-0.49, 0.49]³ instead of refusing it")
+    points_per_step: int = setting(4000, COUNT, "uniform samples of U per step for the current loss (paper: 4000)")
+    surface_points_per_step: int = setting(4000, COUNT, "samples on Σ per step for the surface loss (paper: 4000)")
     num_workers: int = setting(0, COUNT0, "DataLoader workers computing closest points (0: the main process)")
     surface_bend_fraction: float = setting(0.0, SHARE, "importance sampling of the surface loss (not the paper's): "
                                                        "share of its points drawn where Σ bends, reweighted")
@@ -104,7 +112,7 @@ class BodyPartData(ReconstructionData):
 
 
 @dataclass(frozen=True)
-class ShapeSpaceData:
+class ShapeSpaceData(TargetSamples):
     """Augmented meshes of one prepared category (`data.shape_space.ShapeSpaceData`)."""
 
     category: str = setting("hands", TEXT, "hands | heads | feet | torsos | arms | forearms")
@@ -112,12 +120,6 @@ class ShapeSpaceData:
     shapes_per_batch: int = setting(8, COUNT, "meshes per step (paper: 8)")
     points_per_shape: int = setting(4000, COUNT, "uniform samples of U per mesh for the current loss (paper: 4000)")
     surface_points_per_shape: int = setting(4000, COUNT, "samples on each augmented Σ for the surface loss")
-    domain: tuple = setting(DEFAULT_DOMAIN, INTERVAL, "U = [lo, hi]³")
-    boundary_weighted_fraction: float = setting(PAPER_BOUNDARY_WEIGHTED_FRACTION, FRACTION,
-                                                "share of U samples weighted by exp(-d_Γ²/2σ²) (eq. 23)")
-    boundary_sigma: float = setting(PAPER_BOUNDARY_SIGMA, POSITIVE, "σ of eq. 23")
-    surface_eps: tuple = setting(PAPER_SURFACE_EPS_RANGE, POSITIVE_RANGE, "ε ~ U[lo, hi] of the surface loss "
-                                                                          "(eq. 24)")
     augment: bool = setting(True, SWITCH, "the §5.3 augmentation (false: the meshes as prepared)")
     rotation_deg: float = setting(PAPER_ROTATION_DEG, NON_NEGATIVE, "Euler angles ~ U[-r, r]° each")
     loop_scale: tuple = setting(PAPER_LOOP_SCALE, POSITIVE_RANGE, "each loop rescaled by U[lo, hi] along each of "
@@ -125,12 +127,7 @@ class ShapeSpaceData:
     shift: float = setting(PAPER_SHIFT, NON_NEGATIVE, "offset ~ U[-s, s]³")
     max_extent: float = setting(DEFAULT_MAX_EXTENT, POSITIVE, "keep the augmented mesh inside |x|∞ <= this "
                                                               "(clamps the shift)")
-    mesh_bounds: tuple = setting(DEFAULT_MESH_BOUNDS, INTERVAL, "marching-cubes box for evaluation (the evaluation "
-                                                                "itself: eval.*)")
     num_workers: int = setting(0, COUNT0, "DataLoader workers running the augmentation (0: the main process)")
-    near_surface_fraction: float = setting(0.0, SHARE, "share of the current-loss points drawn near each augmented "
-                                                       "mesh (0: the paper's uniform)")
-    near_surface_radius: float = setting(DEFAULT_NEAR_RADIUS, POSITIVE, "the band those points are drawn from")
     interpolant_points: int = setting(0, COUNT0, "P > 0: per mesh, a random code/loop mixture and P points for its "
                                                  "Euclidean mass (0: off)")
     interpolant_start_step: int = setting(0, COUNT0, "the first step with interpolants (let the data terms form "
