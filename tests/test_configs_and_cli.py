@@ -141,7 +141,7 @@ def test_a_budgeted_run_counts_its_bar_in_training_seconds_with_the_step_beside(
     train(cfg)
     shown = capsys.readouterr()
     text = shown.out + shown.err
-    assert "train seconds (max -1 or 2 s of training, whichever first)" in text, text[-500:]
+    assert "train seconds (2 s of training)" in text, text[-500:]  # no step limit: the budget alone
     last = text.replace("\r", "\n").strip().splitlines()[-1]
     assert "2.0/2 [" in last and "step=" in last, last  # the bar ends full, at the budget, naming the step
 

@@ -62,8 +62,9 @@ class StepProgressBar(pl.callbacks.TQDMProgressBar):
     def on_train_epoch_start(self, trainer, *args) -> None:
         super().on_train_epoch_start(trainer, *args)
         clock = self._budget_clock(trainer)
-        limit = f"max {trainer.max_steps}" + ("" if clock is None else
-                                               f" or {clock.budget:g} s of training, whichever first")
+        steps = f"max {trainer.max_steps}" if trainer.max_steps and trainer.max_steps > 0 else ""
+        seconds = "" if clock is None else f"{clock.budget:g} s of training"
+        limit = f"{steps} or {seconds}, whichever first" if steps and seconds else (steps or seconds or "no limit")
         bar = self.train_progress_bar
         if clock is not None:
             bar.set_description(f"train seconds ({limit})")
