@@ -56,8 +56,10 @@ class Application:
         return _load(self.evaluator)
 
     def eval_settings(self, node=None):
-        """Its `eval:` settings from a config mapping (None: the defaults); None for an application without any,
-        which refuses a non-empty `eval:` in one line."""
+        """Its `eval:` settings from a config mapping or an instance (None: the defaults); None for an application
+        without any, which refuses a non-empty `eval:` in one line."""
+        if self.evaluation is not None and isinstance(node, self.evaluation):
+            return node
         if self.evaluation is None:
             if node:
                 key = next(iter(node))

@@ -11,12 +11,11 @@ The shape indices are checked against the data when the run is built (`ShapeSpac
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass, replace
 
 from deepcurrents.choices import FIT_INITS
-from deepcurrents.config.rules import POSITIVE, Choice, Count, Rule, is_int
-from deepcurrents.config.settings import check_fields, check_instance, setting
+from deepcurrents.config.rules import POSITIVE, Choice, Count, Rule, as_list, is_int
+from deepcurrents.config.settings import TypedSettings, setting
 from deepcurrents.errors import ConfigError
 
 PREFIX = "eval."
@@ -39,18 +38,13 @@ DEFAULT_SHARPNESS_SAMPLES = 2**15
 ALL = "all"
 
 
-def _items(v) -> list | None:
-    """A config list (a ListConfig is a Sequence) as a list; None for anything else."""
-    return list(v) if isinstance(v, Sequence) and not isinstance(v, str) else None
-
-
 class Shapes(Rule):
     """`all`, or a list of mesh indices (non-negative integers)."""
 
     allowed = f"{ALL} or a list of mesh indices (non-negative integers)"
 
     def ok(self, v) -> bool:
-        items = _items(v)
+        items = as_list(v)
         return v == ALL or (items is not None and all(is_int(i) and i >= 0 for i in items))
 
 
@@ -60,46 +54,21 @@ class ShapePairs(Rule):
     allowed = "a list of pairs [a, b] of two different mesh indices"
 
     def ok(self, v) -> bool:
-        items = _items(v)
-        pairs = [_items(p) for p in items] if items is not None else None
+        items = as_list(v)
+        pairs = [as_list(p) for p in items] if items is not None else None
         return pairs is not None and all(p is not None and len(p) == 2 and all(is_int(i) and i >= 0 for i in p)
                                          and p[0] != p[1] for p in pairs)
 
 
-def _as_tuple(v):
-    """A list value (or a ListConfig, or nested lists) as tuples, so that the frozen settings hash and compare."""
-    items = _items(v)
-    return v if items is None else tuple(_as_tuple(i) for i in items)
-
-
-class _EvalSettings:
-    """What both applications' settings share: built from a config mapping, checked, copied."""
-
-    @classmethod
-    def from_config(cls, node=None, **overrides):
-        """From an `eval:` mapping (missing keys: the defaults), then `overrides` (None values ignored)."""
-        given = {**dict(node or {}), **{k: v for k, v in overrides.items() if v is not None}}
-        check_fields(cls, PREFIX, given)
-        return cls(**{k: _as_tuple(v) for k, v in given.items()})
-
-    def with_(self, **changes):
-        """A copy with `changes` (None values ignored)."""
-        return replace(self, **{k: _as_tuple(v) for k, v in changes.items() if v is not None})
-
-    def as_dict(self) -> dict:
-        return asdict(self)
-
-
 @dataclass(frozen=True)
-class ReconstructionEval(_EvalSettings):
+class ReconstructionEval(TypedSettings):
     """A reconstruction against its target mesh (`evaluation.reconstruction`)."""
+
+    prefix = PREFIX
 
     samples: int = setting(RECONSTRUCTION_SAMPLES, Count(1), "points per mesh for Chamfer / F-score / normal "
                                                               "consistency")
     fscore_tau: float = setting(DEFAULT_FSCORE_TAU, POSITIVE, "F-score threshold")
-
-    def __post_init__(self):
-        check_instance(self, PREFIX)
 
     def checked(self, datamodule) -> ReconstructionEval:
         """The settings for this data (nothing in them depends on it)."""
@@ -107,8 +76,10 @@ class ReconstructionEval(_EvalSettings):
 
 
 @dataclass(frozen=True)
-class ShapeSpaceEval(_EvalSettings):
+class ShapeSpaceEval(TypedSettings):
     """A shape space at the end of training (`evaluation.shape_space`)."""
+
+    prefix = PREFIX
 
     samples: int = setting(SHAPE_SPACE_SAMPLES, Count(1), "points per mesh for Chamfer / F-score")
     fscore_tau: float = setting(DEFAULT_FSCORE_TAU, POSITIVE, "F-score threshold")
@@ -125,9 +96,6 @@ class ShapeSpaceEval(_EvalSettings):
                                      "points of each sharpness estimate")
     sharpness_radius: float = setting(DEFAULT_SHARPNESS_RADIUS, POSITIVE, "|ω| mass within this distance of the "
                                                                           "mesh counts as on the sheet")
-
-    def __post_init__(self):
-        check_instance(self, PREFIX)
 
     def checked(self, datamodule) -> ShapeSpaceEval:
         """A copy with `all` expanded and every index checked against the data (`datamodule.num_shapes` training

@@ -7,10 +7,10 @@ rules, and `meshing.extract_surface` takes its keyword defaults from `DEFAULT_ME
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass
 
 from deepcurrents.config.rules import NON_NEGATIVE, SWITCH, Choice, Count, Number
-from deepcurrents.config.settings import check_fields, check_instance, setting
+from deepcurrents.config.settings import TypedSettings, setting
 
 # The paper's pruning threshold δ on |ω| (§5.2).
 PAPER_PRUNE_DELTA = 5e-3
@@ -31,8 +31,10 @@ PREFIX = "mesh."
 
 
 @dataclass(frozen=True)
-class MeshSettings:
+class MeshSettings(TypedSettings):
     """The meshing of an evaluation (each field: its default, its rule, what it does)."""
+
+    prefix = PREFIX
 
     resolution: int = setting(DEFAULT_RESOLUTION, Count(MIN_MESH_RESOLUTION), "marching-cubes grid per axis")
     prune_delta: float = setting(PAPER_PRUNE_DELTA, NON_NEGATIVE, "δ: drop vertices with |ω| < δ (paper §5.2)")
@@ -47,23 +49,6 @@ class MeshSettings:
                                             "of a dense 128³)")
     level: str = setting("boundary", Choice(LEVEL_RULES), "where f is averaged for the level s: over Γ "
                                                           "(paper) or over the target's area samples")
-
-    def __post_init__(self):
-        check_instance(self, PREFIX)
-
-    @classmethod
-    def from_config(cls, mesh=None, **overrides) -> MeshSettings:
-        """From a `mesh:` mapping (missing keys: the defaults above), then `overrides` (None values ignored)."""
-        given = {**dict(mesh or {}), **{k: v for k, v in overrides.items() if v is not None}}
-        check_fields(cls, PREFIX, given)
-        return cls(**given)
-
-    def with_(self, **changes) -> MeshSettings:
-        """A copy with `changes` (None values ignored)."""
-        return replace(self, **{k: v for k, v in changes.items() if v is not None})
-
-    def as_dict(self) -> dict:
-        return asdict(self)
 
 
 # The paper's meshing (frozen: one shared default).

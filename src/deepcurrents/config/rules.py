@@ -27,6 +27,11 @@ def is_number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
+def as_list(v) -> list | None:
+    """A config list (a ListConfig or a tuple is a Sequence) as a list; None for anything else (a text too)."""
+    return list(v) if isinstance(v, Sequence) and not isinstance(v, str) else None
+
+
 def _number(text: str, cast):
     try:
         v = cast(text)
@@ -160,7 +165,7 @@ class Pair(Rule):
         return "[lo, hi] with 0 < lo <= hi" if self.positive_range else "[lo, hi] with lo < hi"
 
     def ok(self, v) -> bool:
-        pair = list(v) if isinstance(v, Sequence) and not isinstance(v, str) else None  # ListConfig is one
+        pair = as_list(v)
         if pair is None or len(pair) != 2 or not all(is_number(x) for x in pair):
             return False
         return 0 < pair[0] <= pair[1] if self.positive_range else pair[0] < pair[1]
@@ -226,7 +231,7 @@ class Coordinates(Rule):
         return f"[x, y{', z' if self.n == 3 else ''}]: {self.n} finite numbers"
 
     def ok(self, v) -> bool:
-        items = list(v) if isinstance(v, Sequence) and not isinstance(v, str) else None
+        items = as_list(v)
         return items is not None and len(items) == self.n and all(is_number(x) for x in items)
 
 

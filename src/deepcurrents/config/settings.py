@@ -9,9 +9,10 @@ that the Hydra ConfigStore composes (`deepcurrents.config.store`).
 from __future__ import annotations
 
 import difflib
-from dataclasses import asdict, field, fields
+from dataclasses import asdict, field, fields, replace
+from typing import ClassVar
 
-from deepcurrents.config.rules import Rule
+from deepcurrents.config.rules import Rule, as_list
 from deepcurrents.errors import ConfigError
 
 
@@ -59,3 +60,34 @@ def check_instance(obj, prefix: str = "") -> None:
     """Check a settings instance built in code (its `__post_init__`): each field against its rule."""
     for name, rule in rules_of(type(obj)).items():
         rule.check(prefix + name, getattr(obj, name))
+
+
+def as_tuple(v):
+    """A list value (or a ListConfig, or nested lists) as tuples, so that frozen settings hash and compare."""
+    items = as_list(v)
+    return v if items is None else tuple(as_tuple(i) for i in items)
+
+
+class TypedSettings:
+    """What a frozen settings dataclass of one config group shares (`MeshSettings`, the `eval:` classes): checked
+    when built, read from a config mapping, copied with changes. `prefix`: the group's dotted path with its dot."""
+
+    prefix: ClassVar[str] = ""
+
+    def __post_init__(self):
+        check_instance(self, self.prefix)
+
+    @classmethod
+    def from_config(cls, node=None, **overrides):
+        """From the group's mapping (missing keys: the defaults), then `overrides` (None values ignored); an
+        unknown key or a value its rule refuses is one `ConfigError`."""
+        given = {**dict(node or {}), **{k: v for k, v in overrides.items() if v is not None}}
+        check_fields(cls, cls.prefix, given)
+        return cls(**{k: as_tuple(v) for k, v in given.items()})
+
+    def with_(self, **changes):
+        """A copy with `changes` (None values ignored)."""
+        return replace(self, **{k: as_tuple(v) for k, v in changes.items() if v is not None})
+
+    def as_dict(self) -> dict:
+        return asdict(self)

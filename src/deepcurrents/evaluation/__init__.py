@@ -36,22 +36,23 @@ def checked_settings(datamodule, mesh: MeshSettings = DEFAULT_MESH, evaluation=N
     or None for the defaults), checked against the data; the one-line `ConfigError` of a setting that does not
     fit it. Also refuses a non-zero `mesh.prune_relative` where the evaluator does not read it. Training calls
     this before anything is written."""
-    app = applications.of_datamodule(datamodule)
+    return _checked(applications.of_datamodule(datamodule), datamodule, mesh, evaluation)
+
+
+def _checked(app: applications.Application, datamodule, mesh: MeshSettings, evaluation):
     if mesh.prune_relative and not app.reads_prune_relative:
         raise ConfigError(f"mesh.prune_relative={mesh.prune_relative:g}: the relative threshold is read by the "
                           f"reconstruction evaluator only, and this is a {type(datamodule).__name__} run; use 0")
-    if app.evaluation is not None and isinstance(evaluation, app.evaluation):
-        settings = evaluation
-    else:
-        settings = app.eval_settings(evaluation)
+    settings = app.eval_settings(evaluation)
     return None if settings is None else settings.checked(datamodule)
 
 
 def evaluate_run(datamodule, field, out_dir=None, title: str = "", mesh: MeshSettings = DEFAULT_MESH,
                  evaluation=None) -> dict:
     """Evaluate `field` with the evaluator of `datamodule`'s application (see the module docstring)."""
-    settings = checked_settings(datamodule, mesh, evaluation)
-    return applications.of_datamodule(datamodule).load_evaluator()(datamodule, field, out_dir, title, mesh, settings)
+    app = applications.of_datamodule(datamodule)
+    settings = _checked(app, datamodule, mesh, evaluation)
+    return app.load_evaluator()(datamodule, field, out_dir, title, mesh, settings)
 
 
 __all__ = ["DEFAULT_MESH", "MeshSettings", "checked_settings", "evaluate_run", "evaluator_for"]
