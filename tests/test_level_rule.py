@@ -68,3 +68,33 @@ def test_the_training_callbacks_mesh_with_every_setting_of_the_run(make_config):
         group = OmegaConf.to_container(cfg.callbacks[name], resolve=True)
         assert set(MeshSettings.__dataclass_fields__) <= set(group["mesh"]), name
         assert hydra.utils.instantiate(cfg.callbacks[name]).mesh == expected, name
+
+
+SIGMA = 0.05  # the blend radius of the test: ≪ R, so the disk's centre is meshed at the level s alone
+
+
+@pytest.mark.parametrize("blend", [0.0, SIGMA])
+def test_the_blended_level_passes_through_the_curve_and_is_the_data_level_away_from_it(blend):
+    """With mesh.level=surface, s = cR²/2 and f = cR² on Γ: one level crosses z = 0 at ρ² = R²/2 and runs cR²/2
+    above Γ; the blended level follows f along Γ there (f(c(x)) − s = cR²/2), so its level set passes through Γ,
+    and is s (z = −cR²/2) at the centre, R = 6σ from Γ."""
+    from deepcurrents.geometry.biot_savart import loops_to_segments
+    from deepcurrents.meshing import extract_surface
+
+    target = target_of(*disk_fan(R, 256), name="disk")
+    at = torch.tensor([[R * 0.5**0.5, 0.0, 0.0]])  # f there is cR²/2 = s: the surface rule's level, exactly
+    surf = extract_surface(ParaboloidField(), loops_to_segments([target.vertices[lp] for lp in target.loops]),
+                           RESOLUTION, (-0.6, 0.6), prune_delta=0.0, trim_outside_boundary=False, level_points=at,
+                           level_blend_radius=blend)
+    v = surf.mesh.vertices
+    rho = (v[:, 0] ** 2 + v[:, 1] ** 2) ** 0.5
+    at_curve, centre = abs(rho - R) < 0.005, rho < 0.02
+    assert surf.level == pytest.approx(C * R**2 / 2, rel=1e-6)
+    assert v[centre, 2].mean() == pytest.approx(-C * R**2 / 2, abs=1e-4)
+    expected_at_curve = 0.0 if blend else C * R**2 / 2  # the paraboloid's slope moves ρ by < 0.005: z to 3e-4
+    assert v[at_curve, 2].mean() == pytest.approx(expected_at_curve, abs=4e-4)
+
+
+def test_a_negative_blend_radius_is_refused_in_one_line():
+    with pytest.raises(ConfigError, match=r"^mesh.level_blend_radius=-0.1: must be a non-negative finite number$"):
+        MeshSettings(level_blend_radius=-0.1)

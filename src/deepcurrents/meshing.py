@@ -43,7 +43,8 @@ class MeshingError(DeepCurrentsError, RuntimeError):
 class ExtractedSurface:
     """The extracted open surface and what it was cut from.
 
-    mesh: the pruned surface. level: s. omega_norm: |ω| at the pruned mesh's vertices.
+    mesh: the pruned surface. level: s. omega_norm: |ω| at the pruned mesh's vertices. cell: the spacing of the
+    grid marching cubes ran on (the finest, with `adaptive`).
     removed: with `keep_removed`, the rest of the level set (trimmed outside Γ, then pruned at |ω| < δ or the
     relative threshold), cut along the same curves, so that mesh and removed together are the level set; else None.
     """
@@ -52,6 +53,7 @@ class ExtractedSurface:
     level: float
     omega_norm: np.ndarray
     level_set_faces: int
+    cell: float
     removed: trimesh.Trimesh | None = None
 
 
@@ -84,6 +86,13 @@ def adaptive_resolution(resolution: int, coarsening: int = ADAPTIVE_COARSENING) 
     """The fine resolution an adaptive extraction uses for `resolution`: the next r ≥ resolution with
     (r − 1) divisible by the coarsening, so that every coarse vertex is a fine vertex."""
     return coarsening * math.ceil((resolution - 1) / coarsening) + 1
+
+
+def grid_spacing(bounds: tuple[float, float], resolution: int, adaptive: bool = False) -> float:
+    """The spacing of the grid marching cubes runs on for `resolution` over `bounds`³ (the fine grid's, with
+    `adaptive`)."""
+    lo, hi = bounds
+    return (hi - lo) / ((adaptive_resolution(resolution) if adaptive else resolution) - 1)
 
 
 @torch.no_grad()
@@ -191,13 +200,39 @@ def faint_components(faces: np.ndarray, omega_norm: np.ndarray, relative: float)
     return used & np.isin(label, faint_label)
 
 
+# Beyond this many σ from Γ the blended level's shift (a Gaussian) is below 1e-4 of f − s on Γ: not computed.
+BLEND_CUTOFF_SIGMAS = 4.3
+
+
+def boundary_blended_shift(x: torch.Tensor, segments: torch.Tensor, on_curve: torch.Tensor, sigma: float
+                           ) -> torch.Tensor:
+    """(f(c(x)) − s)·exp(−d(x)²/2σ²) at points x (n, 3): c(x) the closest point of Γ's segments (S, 2, 3),
+    d(x) the distance to it, f(c) − s interpolated linearly along the segment from `on_curve` (2S,) (its values
+    at the segments' starts, then at their ends). Zero beyond BLEND_CUTOFF_SIGMAS·σ of Γ's bounding box. (n,)."""
+    out = torch.zeros(len(x), dtype=x.dtype, device=x.device)
+    reach = BLEND_CUTOFF_SIGMAS * sigma
+    flat = segments.reshape(-1, 3)
+    near = ((x >= flat.min(0).values - reach) & (x <= flat.max(0).values + reach)).all(-1)
+    if not near.any():
+        return out
+    xn = x[near]
+    dist, point, k = closest_point_on_segments(xn, segments)
+    a, b = segments[k, 0], segments[k, 1]
+    t = ((point - a).norm(dim=-1) / (b - a).norm(dim=-1).clamp_min(1e-30)).clamp(0, 1)
+    start, end = on_curve[: len(segments)], on_curve[len(segments):]
+    value = (1 - t) * start[k] + t * end[k]
+    out[near] = value.to(x.dtype) * torch.exp(-0.5 * (dist / sigma) ** 2)
+    return out
+
+
 def extract_surface(field, segments: torch.Tensor, resolution: int = DEFAULT_MESH.resolution,
                     bounds: tuple[float, float] = (-1, 1), prune_delta: float = DEFAULT_MESH.prune_delta,
                     trim_outside_boundary: bool = DEFAULT_MESH.trim_outside_boundary,
                     trim_radius: float = DEFAULT_TRIM_RADIUS, condition: torch.Tensor | None = None,
                     level_points: torch.Tensor | None = None, chunk: int = DEFAULT_CHUNK,
                     adaptive: bool = DEFAULT_MESH.adaptive, keep_removed: bool = False,
-                    prune_relative: float = DEFAULT_MESH.prune_relative) -> ExtractedSurface:
+                    prune_relative: float = DEFAULT_MESH.prune_relative,
+                    level_blend_radius: float = DEFAULT_MESH.level_blend_radius) -> ExtractedSurface:
     """Mesh the surface a current ∇f + α_Γ represents.
 
     Args:
@@ -217,6 +252,11 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = DEFAULT_MES
             residue of ∇f ≠ −α inside a closed part, say) |ω| is a fraction of a sheet's. Whole pieces, so a
             weak spot inside the sheet is not punched out (a departure from the paper's absolute δ, used by the
             reconstruction presets; 0: δ only).
+        level_blend_radius: σ > 0 lets the level follow f along Γ near the curve: the level set is that of
+            f(x) − (f(c(x)) − s)·exp(−d(x)²/2σ²) at s, with c(x) the closest point of Γ and d(x) the distance to
+            it (`boundary_blended_shift`). Where f is mid-jump drifts along Σ (on a head, about half the unit
+            jump below s within 0.05 of the neck loop), one level leaves the sheet near Γ and folds inside; this
+            level passes through Γ and is s away from it. 0: one level s.
     Returns:
         `ExtractedSurface`; raises `MeshingError` when f has no level set at s inside the box.
     """
@@ -226,8 +266,10 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = DEFAULT_MES
 
     fn = point_field(field, condition)
 
-    def f_only(p):
+    def f_value(p):
         return fn(p.to(dtype), condition)
+
+    f_only = f_value
 
     def current(p):
         return current_at(field, p, segments, condition, chunk)
@@ -239,6 +281,11 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = DEFAULT_MES
     at = segments[:, 0] if level_points is None else level_points.to(device, dtype)
     with torch.no_grad():
         level = float(f_only(at).mean())
+        if level_blend_radius > 0:
+            on_curve = f_value(torch.cat([segments[:, 0], segments[:, 1]])) - level  # f − s at both ends
+
+            def f_only(p):
+                return f_value(p) - boundary_blended_shift(p.to(dtype), segments, on_curve, level_blend_radius)
     lo, hi = bounds
     if adaptive:
         grid = evaluate_near_level(f_only, resolution, level, lo, hi, chunk, device)
@@ -247,7 +294,7 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = DEFAULT_MES
     if not (grid.min() < level < grid.max()):
         raise MeshingError(f"the level s = {level:.4g} (mean f over its points) is outside the range of f on the grid "
                            f"[{grid.min():.4g}, {grid.max():.4g}]: the current has no surface here")
-    spacing = (hi - lo) / (resolution - 1)
+    spacing = grid_spacing(bounds, resolution)  # resolution is the fine one already, with adaptive
     verts, faces, _, _ = marching_cubes(grid, level, spacing=(spacing,) * 3)
     verts = verts + lo
     n_level_set_faces = len(faces)
@@ -280,4 +327,4 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = DEFAULT_MES
         rest = trimesh.Trimesh(np.concatenate([rv for rv, _ in removed]) if removed else np.zeros((0, 3)),
                                np.concatenate([rf + o for (_, rf), o in zip(removed, offsets)]) if removed
                                else np.zeros((0, 3), np.int64), process=False)
-    return ExtractedSurface(mesh, level, omega_np, n_level_set_faces, rest)
+    return ExtractedSurface(mesh, level, omega_np, n_level_set_faces, spacing, rest)

@@ -54,7 +54,7 @@ def evaluate_checkpoints(ckpt_dir: Path, resolution: int = 128, out: Path | None
                              (out / f"step{_step_of(ck)}") if out else None, resolution=resolution,
                              title=f"{cfg.boundary.name}, step {_step_of(ck)}")
         rows.append({"step": _step_of(ck), "eval_s": time.perf_counter() - t0,
-                     **{k: float(v) for k, v in m.items()}})
+                     **{k: float(v) for k, v in m.items() if isinstance(v, (int, float))}})
         print(json.dumps(rows[-1]), flush=True)
     return rows
 

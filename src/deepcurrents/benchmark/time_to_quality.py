@@ -14,7 +14,7 @@ one thread each (the same load on every run); the thread count is written with t
 configuration on one plot per metric) to `--out`, and keeps every run folder (meshes, pictures, configs) under
 `<runs>/ttq_<case>_<time>/<config>/` (`--runs`, default outputs/ttq).
 
-Cases: hand0 / head0 (reconstruction, `recon_*`: Chamfer Σ→Σ*, symmetric Chamfer, boundary error), disk and
+Cases: hand0 / head0 / head2 (reconstruction, `recon_*`: Chamfer Σ→Σ*, symmetric Chamfer, boundary error), disk and
 catenoid (minimal surfaces: mesh-area error, mass-derived area error, mean distance to the exact surface).
 """
 
@@ -38,12 +38,14 @@ CASES = {
               "metrics": ["chamfer_target_to_recon", "chamfer_symmetric", "boundary_error"]},
     "head0": {"overrides": ["exp=recon_head", "data.index=0"],
               "metrics": ["chamfer_target_to_recon", "chamfer_symmetric", "boundary_error"]},
+    "head2": {"overrides": ["exp=recon_head", "data.index=2"],  # the head whose level set can close inside
+              "metrics": ["chamfer_target_to_recon", "chamfer_symmetric", "boundary_error"]},
     "disk": {"overrides": ["boundary=circle"],
              "metrics": ["mesh_area_rel_error", "mass_area_rel_error", "mean_distance"]},
     "catenoid": {"overrides": ["boundary=coaxial_circles"],
                  "metrics": ["mesh_area_rel_error", "mass_area_rel_error", "mean_distance"]},
 }
-RECONSTRUCTION_CASES = ("hand0", "head0")
+RECONSTRUCTION_CASES = ("hand0", "head0", "head2")
 
 # Named configurations: overrides on top of the case. The paper's configuration is the case itself.
 # `fast` is the case's fast preset (`exp=recon_<part>_fast` / `exp=minimal_fast`).
@@ -54,7 +56,7 @@ CONFIGS = {
     "grid": ["model=grid"],
     "grid_bf16": ["model=grid", "model.precision=bf16"],
 }
-FAST_PRESETS = {"hand0": "exp=recon_hand_fast", "head0": "exp=recon_head_fast", "disk": "exp=minimal_fast",
+FAST_PRESETS = {"hand0": "exp=recon_hand_fast", "head0": "exp=recon_head_fast", "head2": "exp=recon_head_fast", "disk": "exp=minimal_fast",
                 "catenoid": "exp=minimal_fast"}
 # Every benchmark run: no wandb, no bars, no intermediate checkpoints (last.ckpt stays), no second final export
 # (the clock's last evaluation is the final one), no sweep metric.

@@ -49,6 +49,9 @@ class MeshSettings(TypedSettings):
                                             "of a dense 128³)")
     level: str = setting("boundary", Choice(LEVEL_RULES), "where f is averaged for the level s: over Γ "
                                                           "(paper) or over the target's area samples")
+    level_blend_radius: float = setting(0.0, NON_NEGATIVE, "σ > 0: near Γ the level follows f along Γ, blended "
+                                                           "into s as exp(−d²/2σ²) of the distance d to Γ (0: "
+                                                           "one level s, the paper's)")
 
 
 # The paper's meshing (frozen: one shared default).

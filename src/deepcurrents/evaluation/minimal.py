@@ -21,6 +21,7 @@ from deepcurrents.geometry.biot_savart import BIOT_SAVART_SCALE, biot_savart
 from deepcurrents.geometry.exact import exact_surface_for
 from deepcurrents.meshing import extract_surface
 from deepcurrents.render import render_surface
+from deepcurrents.surface_rims import rim_caption, rim_metrics
 from deepcurrents.utils.atomic import export_mesh_atomic, write_metrics_json
 from deepcurrents.utils.modes import evaluates
 
@@ -85,11 +86,13 @@ def evaluate_surface(field, boundary, domain=(-1.0, 1.0), exact=None, out_dir: s
                      resolution: int = DEFAULT_MESH.resolution, prune_delta: float = DEFAULT_MESH.prune_delta,
                      trim_outside_boundary: bool = DEFAULT_MESH.trim_outside_boundary,
                      mass_samples: int = DEFAULT_MESH.mass_samples, title: str = "", scale: float = BIOT_SAVART_SCALE,
-                     adaptive: bool = DEFAULT_MESH.adaptive) -> dict:
+                     adaptive: bool = DEFAULT_MESH.adaptive,
+                     level_blend_radius: float = DEFAULT_MESH.level_blend_radius) -> dict:
     """Metrics of a current with boundary `boundary`; writes mesh.ply, surface.png, metrics.json to out_dir.
 
-    Returns a dict: mass_area (vol(U)·E|ω|/(4π·scale)), mesh_area, level_set_faces, mesh_faces, and with an
-    exact surface: exact_area, mesh_area_rel_error, mass_area_rel_error, mean/max distance to it.
+    Returns a dict: mass_area (vol(U)·E|ω|/(4π·scale)), mesh_area, level_set_faces, mesh_faces, the rim check of
+    every loop and the closed pieces (`deepcurrents.surface_rims`, with its ``surface_warnings`` lines), and with
+    an exact surface: exact_area, mesh_area_rel_error, mass_area_rel_error, mean/max distance to it.
     """
     seg = boundary.segments()
     lo, hi = domain
@@ -99,10 +102,13 @@ def evaluate_surface(field, boundary, domain=(-1.0, 1.0), exact=None, out_dir: s
         e = estimate_mean_density(field, lambda x: biot_savart(x, seg_d), domain, mass_samples)
         metrics["mean_density"] = e
         metrics["mass_area"] = mass_to_area(e, (hi - lo) ** 3, scale)
-    surf = extract_surface(field, seg, resolution, domain, prune_delta, trim_outside_boundary, adaptive=adaptive)
+    surf = extract_surface(field, seg, resolution, domain, prune_delta, trim_outside_boundary, adaptive=adaptive,
+                           level_blend_radius=level_blend_radius)
     mesh = surf.mesh
     metrics.update(level=surf.level, level_set_faces=surf.level_set_faces, mesh_faces=len(mesh.faces),
                    mesh_area=float(mesh.area), **wall_contact(mesh, domain, resolution))
+    metrics.update(rim_metrics(mesh.vertices, mesh.faces, [lp.numpy() for lp in boundary.loops], surf.cell,
+                               f"the surface ({title})" if title else "the surface"))
     if metrics["border_on_walls_fraction"] > WALL_BORDER_WARNING:
         import logging
 
@@ -132,6 +138,7 @@ def evaluate_surface(field, boundary, domain=(-1.0, 1.0), exact=None, out_dir: s
         if "mesh_area" in metrics:
             caption += f"  (area {metrics['mesh_area']:.4f}"
             caption += f", exact {exact.area:.4f})" if exact is not None else ")"
+        caption += rim_caption(metrics)
         render_surface(out / "surface.png", mesh.vertices, mesh.faces, loops, caption)
         write_metrics_json(out / "metrics.json", metrics)
     return metrics

@@ -18,8 +18,9 @@ from deepcurrents.data.reconstruction import ReconstructionData, TargetSurface
 from deepcurrents.geometry.biot_savart import biot_savart
 from deepcurrents.geometry.mesh_ops import closest_points_on_mesh, face_cross
 from deepcurrents.mesh_comparison import boundary_error, compare_meshes, mesh_area, sample_surface
-from deepcurrents.meshing import MeshingError, extract_surface
+from deepcurrents.meshing import MeshingError, extract_surface, grid_spacing
 from deepcurrents.render import render_comparison
+from deepcurrents.surface_rims import rim_caption, rim_metrics
 from deepcurrents.utils.atomic import atomic_path, export_mesh_atomic, write_metrics_json
 from deepcurrents.utils.modes import evaluates
 
@@ -100,17 +101,21 @@ def compare_with_target(field, target: TargetSurface, mesh_bounds, eval_samples:
     """The metrics of a current against a target mesh, and the oriented reconstruction (vertices (V, 3), faces (F, 3)).
 
     Writes to out_dir: mesh.ply (the reconstruction), comparison.png (target beside reconstruction),
-    metrics.json and metrics.csv. `mesh.mass_samples` is unused (the area of a reconstruction is measured on its
-    mesh). A current without a level set in the box gives an empty mesh and infinite distances, not an exception.
+    metrics.json and metrics.csv. The metrics include the rim check of every loop of the target and the closed
+    pieces (`deepcurrents.surface_rims`); its warnings are logged, listed under ``surface_warnings`` (the one
+    value that is not a number) and named in the picture's caption. `mesh.mass_samples` is unused (the area of a
+    reconstruction is measured on its mesh). A current without a level set in the box gives an empty mesh and infinite distances, not an exception.
     """
 
     t = target
     seg = t.segments()
-    metrics: dict = {}  # numbers only: SurfaceExport logs every value
+    metrics: dict = {}  # numbers, and the list of surface_warnings
+    cell = grid_spacing(tuple(mesh_bounds), mesh.resolution, mesh.adaptive)
     try:
         surf = extract_surface(field, seg, mesh.resolution, tuple(mesh_bounds), mesh.prune_delta,
                                mesh.trim_outside_boundary, level_points=level_points(mesh, t.vertices, t.faces, t.loops),
-                               adaptive=mesh.adaptive, prune_relative=mesh.prune_relative)
+                               adaptive=mesh.adaptive, prune_relative=mesh.prune_relative,
+                               level_blend_radius=mesh.level_blend_radius)
         rv = np.asarray(surf.mesh.vertices)
         rf = orient_like_current(field, seg, rv, np.asarray(surf.mesh.faces))
         metrics.update(level=surf.level, level_set_faces=surf.level_set_faces)
@@ -125,6 +130,7 @@ def compare_with_target(field, target: TargetSurface, mesh_bounds, eval_samples:
     recon_area = mesh_area(rv, rf)
     metrics.update(mesh_faces=len(rf), mesh_area=recon_area, target_area=float(t.face_areas.sum()))
     metrics["mesh_area_rel_error"] = recon_area / metrics["target_area"] - 1
+    metrics.update(rim_metrics(rv, rf, t.loop_points(), cell, t.name))
     if out_dir is not None:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
@@ -135,10 +141,12 @@ def compare_with_target(field, target: TargetSurface, mesh_bounds, eval_samples:
         caption = (f"{t.name}  {title}  Chamfer Σ→Σ* {metrics['chamfer_target_to_recon']:.4f}, "
                    f"Σ*→Σ {metrics['chamfer_recon_to_target']:.4f}, F@{fscore_tau:g} "
                    f"{metrics[f'fscore@{fscore_tau:g}']:.3f}")
+        caption += rim_caption(metrics)
         render_comparison(out / "comparison.png", (tv, tf), (rv, rf), t.loop_points(), caption)
         write_metrics_json(out / "metrics.json", {"target": t.name, **metrics})
+        numbers = {k: v for k, v in metrics.items() if k != "surface_warnings"}
         with atomic_path(out / "metrics.csv") as tmp, open(tmp, "w", newline="") as fh:
-            writer = csv.DictWriter(fh, fieldnames=["target", *metrics])
+            writer = csv.DictWriter(fh, fieldnames=["target", *numbers])
             writer.writeheader()
-            writer.writerow({"target": t.name, **metrics})
+            writer.writerow({"target": t.name, **numbers})
     return metrics, (rv, rf)

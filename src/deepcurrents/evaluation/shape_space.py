@@ -37,9 +37,10 @@ from deepcurrents.data.shape_space import ShapeSpaceData, target_of
 from deepcurrents.evaluation.reconstruction import compare_with_target, orient_like_current
 from deepcurrents.geometry.biot_savart import loops_to_segments
 from deepcurrents.geometry.loops import blend_loops
-from deepcurrents.meshing import MeshingError, extract_surface
+from deepcurrents.meshing import MeshingError, extract_surface, grid_spacing
 from deepcurrents.models.shape_space import FixedCondition
 from deepcurrents.shape_space_measures import code_usage, field_omega, fragments, lookup_baseline, sharpness
+from deepcurrents.surface_rims import rim_metrics
 from deepcurrents.utils.atomic import write_metrics_json
 from deepcurrents.utils.modes import evaluates
 
@@ -47,8 +48,9 @@ log = logging.getLogger(__name__)
 
 # Metrics whose worst value over shapes is the largest (distances, loose area); the rest are scores (worst = smallest).
 DISTANCE_METRICS = ("chamfer_target_to_recon", "chamfer_recon_to_target", "chamfer_symmetric", "boundary_error",
-                    "stray_area_share", "lookup_chamfer_target_to_recon")
-SCORE_METRICS = ("normal_consistency", "oriented_normal_consistency")
+                    "stray_area_share", "lookup_chamfer_target_to_recon", "loops_without_rim", "closed_pieces",
+                    "closed_area_share")
+SCORE_METRICS = ("normal_consistency", "oriented_normal_consistency", "rim_coverage_min")
 SHARPNESS_KEYS = ("mass_to_mesh_area", "mass_near_mesh_share", "stray_area_share")
 # The interpolated cells measured per pair: (code ½, Γ_a), (code a, Γ ½), (code ½, Γ ½).
 INTERPOLANT_CELLS = ("cell_code_half", "cell_boundary_half", "cell_both_half")
@@ -70,7 +72,8 @@ def fixed_shape(field, code: torch.Tensor, loops: list[torch.Tensor]):
 
 
 def decode_surface(field, code: torch.Tensor, loops: list[torch.Tensor], mesh_bounds, resolution: int,
-                   prune_delta: float, trim_outside_boundary: bool = True, adaptive: bool = False):
+                   prune_delta: float, trim_outside_boundary: bool = True, adaptive: bool = False,
+                   level_blend_radius: float = DEFAULT_SHAPE_MESH.level_blend_radius):
     """Mesh the shape decoded from `code` (latent_dim,) at `loops` [(b_i, 3)].
 
     Returns (vertices (V, 3), faces (F, 3) oriented along −ω, the single-shape field, segments (S, 2, 3));
@@ -79,12 +82,21 @@ def decode_surface(field, code: torch.Tensor, loops: list[torch.Tensor], mesh_bo
     one, seg, loops = fixed_shape(field, code, loops)
     try:
         surf = extract_surface(one, seg, resolution, tuple(mesh_bounds), prune_delta, trim_outside_boundary,
-                               level_points=torch.cat(loops), adaptive=adaptive)
+                               level_points=torch.cat(loops), adaptive=adaptive,
+                               level_blend_radius=level_blend_radius)
     except MeshingError as e:
         log.warning("no surface: %s", e)
         return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64), one, seg
     v = np.asarray(surf.mesh.vertices)
     return v, orient_like_current(one, seg, v, np.asarray(surf.mesh.faces)), one, seg
+
+
+def decoded_rims(mesh: tuple, loops: list[torch.Tensor], mesh_bounds, resolution: int, adaptive: bool = False,
+                 what: str = "a decoded shape") -> dict:
+    """`rim_metrics` of a decoded mesh (vertices (V, 3), faces (F, 3)) at its loops [(b_i, 3)], meshed at
+    `resolution` over `mesh_bounds`³: a rim on every loop, no closed piece (warnings logged)."""
+    return rim_metrics(*mesh, [lp.detach().cpu().double().numpy() for lp in loops],
+                       grid_spacing(tuple(mesh_bounds), resolution, adaptive), what)
 
 
 def cell_sharpness(one, seg: torch.Tensor, mesh: tuple, domain, samples: int, radius: float) -> dict:
@@ -157,7 +169,8 @@ def evaluate_shape_space(dm: ShapeSpaceData, field, out_dir=None, title: str = "
     """
     ev = evaluation.checked(dm)
     mesh_kw = {"resolution": mesh.resolution, "prune_delta": mesh.prune_delta,
-               "trim_outside_boundary": mesh.trim_outside_boundary, "adaptive": mesh.adaptive}
+               "trim_outside_boundary": mesh.trim_outside_boundary, "adaptive": mesh.adaptive,
+               "level_blend_radius": mesh.level_blend_radius}
     sharp_n, radius = ev.sharpness_samples, ev.sharpness_radius
     domain = dm.sample_kw["domain"]
     metrics: dict = {}
@@ -168,7 +181,7 @@ def evaluate_shape_space(dm: ShapeSpaceData, field, out_dir=None, title: str = "
         m, decoded[i] = compare_item(dm, field, dm.items[i], cond, f"code {i}", sub, title, mesh, ev)
         m.update(fragments(*decoded[i]))
         train.append(m)
-        metrics.update({f"shape{i}/{k}": v for k, v in m.items()})
+        metrics.update({f"shape{i}/{k}": v for k, v in m.items() if k != "surface_warnings"})
     training = [_mesh_and_loops(it) for it in dm.items] if ev.heldout_shapes else []  # the lookup's table
     for i in ev.heldout_shapes:
         cond, history = fit_item(dm, field, dm.category[i], ev)
@@ -186,9 +199,10 @@ def evaluate_shape_space(dm: ShapeSpaceData, field, out_dir=None, title: str = "
             log.warning("held-out mesh %d: its loops do not correspond to the training meshes' vertex by vertex; "
                         "no lookup baseline", i)
         heldout.append(m)
-        metrics.update({f"heldout{i}/{k}": v for k, v in m.items()})
+        metrics.update({f"heldout{i}/{k}": v for k, v in m.items() if k != "surface_warnings"})
         if lookup is not None:
             metrics[f"heldout{i}/lookup_shape"] = lookup["lookup_shape"]  # an index: kept out of the means
+    metrics["surface_warnings"] = [line for m in train + heldout for line in m["surface_warnings"]]
     _summarise(metrics, train, "", "worst/")
     _summarise(metrics, heldout, "heldout/", "heldout_worst/")
     if metrics.get("heldout/lookup_chamfer_target_to_recon", 0) > 0:
@@ -197,6 +211,7 @@ def evaluate_shape_space(dm: ShapeSpaceData, field, out_dir=None, title: str = "
     usages, sharp = [], {(group, k): [] for group in ("train", "interp") for k in SHARPNESS_KEYS}
     for a, b in ev.code_usage_pairs:
         pm = _pair_measures(field, dm, a, b, decoded, mesh_kw, sharp_n, radius, domain)
+        metrics["surface_warnings"] += pm.pop("surface_warnings")
         metrics.update({f"pair{a}-{b}/{k}": v for k, v in pm.items()})
         usages.append(pm["code_usage"])
         for k in SHARPNESS_KEYS:
@@ -235,7 +250,7 @@ def _pair_measures(field, dm, a: int, b: int, decoded: dict, mesh_kw: dict, shar
     loops = {j: [items[j]["vertices"][lp].to(p) for lp in items[j]["loops"]] for j in (a, b)}
     codes = {j: field.codes.weight.detach()[j] for j in (a, b)}
     bounds = dm.mesh_bounds
-    out: dict = {}
+    out: dict = {"surface_warnings": []}
     own = {}
     for j in (a, b):
         if j in decoded:
@@ -263,4 +278,8 @@ def _pair_measures(field, dm, a: int, b: int, decoded: dict, mesh_kw: dict, shar
             v, f, one, seg = decode_surface(field, code, lps, bounds, **mesh_kw)
             s = cell_sharpness(one, seg, (v, f), domain, sharp_n, radius)
             out.update({f"{name}/{k}": s[k] for k in ("mesh_area", "mass_area", "components", *SHARPNESS_KEYS)})
+            rims = decoded_rims((v, f), lps, bounds, mesh_kw["resolution"], mesh_kw["adaptive"],
+                                f"the interpolant {name} of shapes {a}, {b}")
+            out["surface_warnings"] += rims.pop("surface_warnings")
+            out.update({f"{name}/{k}": val for k, val in rims.items()})
     return out

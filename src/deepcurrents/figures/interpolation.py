@@ -23,10 +23,11 @@ from deepcurrents.config.evaluation import DEFAULT_SHARPNESS_SAMPLES
 from deepcurrents.config.mesh import MeshSettings
 from deepcurrents.data.prepared import PreparedCategory
 from deepcurrents.errors import ConfigError
-from deepcurrents.evaluation.shape_space import SHARPNESS_KEYS, cell_sharpness, decode_surface
+from deepcurrents.evaluation.shape_space import SHARPNESS_KEYS, cell_sharpness, decode_surface, decoded_rims
 from deepcurrents.geometry.loops import blend_loops, scale_loop
 from deepcurrents.mesh_comparison import boundary_error
 from deepcurrents.render import draw_surface
+from deepcurrents.surface_rims import rim_caption
 from deepcurrents.utils.atomic import save_figure_atomic, write_metrics_json
 
 # Figure 5's defaults: a 5 × 5 grid, cells at 64³, the strip's loop scales and the 3-D view (elevation, azimuth).
@@ -36,17 +37,18 @@ DEFAULT_SCALES = (0.8, 0.9, 1.0, 1.1, 1.2)
 DEFAULT_VIEW = (25.0, -60.0)
 
 
-def mesh_cell(field, code, loops, cfg, resolution, sharpness_samples: int = 0):
-    """Mesh one (code, loops) cell: (vertices, faces, metrics): faces, boundary error and, with
-    `sharpness_samples`, the sharpness measures (`deepcurrents.shape_space_measures`). An empty mesh if the
-    current has no surface."""
+def mesh_cell(field, code, loops, cfg, resolution, sharpness_samples: int = 0, what: str = "a cell"):
+    """Mesh one (code, loops) cell: (vertices, faces, metrics): faces, boundary error, the rim check
+    (`decoded_rims`, its warning lines under ``surface_warnings``) and, with `sharpness_samples`, the sharpness
+    measures (`deepcurrents.shape_space_measures`). An empty mesh if the current has no surface."""
     mesh = MeshSettings.from_config(cfg.get("mesh"))
     v, f, one, seg = decode_surface(field, code, loops, cfg.data.mesh_bounds, resolution, mesh.prune_delta,
-                                    mesh.trim_outside_boundary)
+                                    mesh.trim_outside_boundary, level_blend_radius=mesh.level_blend_radius)
     if len(f) == 0:
         print("  no surface")
         return v, f, {"mesh_faces": 0}
-    m = {"mesh_faces": len(f), **boundary_error(v, f, seg.numpy())}
+    m = {"mesh_faces": len(f), **boundary_error(v, f, seg.numpy()),
+         **decoded_rims((v, f), loops, cfg.data.mesh_bounds, resolution, what=what)}
     if sharpness_samples:
         radius = eval_settings_of(cfg).sharpness_radius
         m.update(cell_sharpness(one, seg, (v, f), tuple(cfg.data.domain), sharpness_samples, radius))
@@ -106,7 +108,8 @@ def figure5(field, cfg, out: Path, a: int = 0, b: int = 1, steps: int = DEFAULT_
     centre = 0.5 * (ref.min(0) + ref.max(0))
     lim = 0.4 * float((ref.max(0) - ref.min(0)).max())  # half the extent, tightened: 3-D axes shrink the box
     ts = np.linspace(0.0, 1.0, steps)
-    report = {"ckpt": label, "category": cfg.data.category, "a": a, "b": b, "grid_cells": [], "strip_cells": []}
+    report = {"ckpt": label, "category": cfg.data.category, "a": a, "b": b, "grid_cells": [], "strip_cells": [],
+              "surface_warnings": []}
 
     def draw(ax, v, f, lps, title):
         draw_surface(ax, v - centre if len(v) else v, f, [lp.numpy() - centre for lp in lps], view, lim, title)
@@ -116,10 +119,11 @@ def figure5(field, cfg, out: Path, a: int = 0, b: int = 1, steps: int = DEFAULT_
         code = (1 - s) * codes[0] + s * codes[1]
         for c, t in enumerate(ts):  # columns: boundaries
             lps = blend_loops(*loops, t)
-            v, f, m = mesh_cell(field, code, lps, cfg, resolution, sharp_n)
+            v, f, m = mesh_cell(field, code, lps, cfg, resolution, sharp_n, f"the cell code {s:.2f}, Γ {t:.2f}")
+            report["surface_warnings"] += m.pop("surface_warnings", [])
             report["grid_cells"].append({"code_t": float(s), "boundary_t": float(t), **m})
             ax = fig.add_subplot(steps, steps, r * steps + c + 1, projection="3d")
-            draw(ax, v, f, lps, f"code {s:.2f}, Γ {t:.2f}" + ("" if len(f) else " (empty)"))
+            draw(ax, v, f, lps, f"code {s:.2f}, Γ {t:.2f}" + (rim_caption(m) if len(f) else " (empty)"))
     fig.suptitle(f"{cfg.data.category}: rows interpolate identity codes {a}→{b},\ncolumns boundaries {a}→{b}",
                  fontsize=9 if steps < 4 else 12)
     fig.tight_layout()
@@ -130,9 +134,11 @@ def figure5(field, cfg, out: Path, a: int = 0, b: int = 1, steps: int = DEFAULT_
     for k, sc in enumerate(scales):  # boundary-only edit: shape a's code, loop `which` rescaled
         lps = list(loops[0])
         lps[which] = scale_loop(lps[which], torch.tensor([sc, sc], dtype=torch.float64))
-        v, f, m = mesh_cell(field, codes[0], lps, cfg, resolution)
+        v, f, m = mesh_cell(field, codes[0], lps, cfg, resolution, what=f"the strip cell loop {which} ×{sc:g}")
+        report["surface_warnings"] += m.pop("surface_warnings", [])
         report["strip_cells"].append({"scale": sc, **m})
-        draw(fig.add_subplot(1, len(scales), k + 1, projection="3d"), v, f, lps, f"loop {which} ×{sc:g}")
+        draw(fig.add_subplot(1, len(scales), k + 1, projection="3d"), v, f, lps,
+             f"loop {which} ×{sc:g}" + rim_caption(m))
     fig.suptitle(f"{cfg.data.category} shape {a}: boundary-only edits (same identity code)")
     fig.tight_layout()
     save_figure_atomic(fig, out / "strip.png")

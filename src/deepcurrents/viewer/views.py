@@ -35,6 +35,7 @@ from deepcurrents.geometry.biot_savart import loops_to_segments
 from deepcurrents.geometry.loops import LoopEdit, blend_loops, edit_loop
 from deepcurrents.mesh_comparison import boundary_error
 from deepcurrents.meshing import DEFAULT_CHUNK, MeshingError, current_at, extract_surface
+from deepcurrents.surface_rims import check_rims, rim_warnings
 
 # |ω| colour scale of the slice: log10 from δ/10 (well inside what pruning removes) up to this quantile of the
 # slice, so that the wire's 1/r singularity does not wash out the sheet.
@@ -152,6 +153,7 @@ class CurrentView:
         self.prune_delta = float(mesh.get("prune_delta", PAPER_PRUNE_DELTA))
         self.prune_relative = float(mesh.get("prune_relative", 0.0))  # reconstruction presets (meshing.py)
         self.trim = bool(mesh.get("trim_outside_boundary", True))
+        self.level_blend_radius = float(mesh.get("level_blend_radius", 0.0))  # the run's (meshing.py)
         self.run_metrics = read_run_metrics(self.run_dir)
         self.name = str(cfg.get("task_name", self.ckpt.parent.parent.name))
         self.bounds: tuple[float, float] = (-1.0, 1.0)
@@ -179,7 +181,7 @@ class CurrentView:
         try:
             surf = extract_surface(one, seg, resolution, self.bounds, self.prune_delta, self.trim,
                                    level_points=bverts, adaptive=adaptive, keep_removed=True,
-                                   prune_relative=self.prune_relative)
+                                   prune_relative=self.prune_relative, level_blend_radius=self.level_blend_radius)
         except MeshingError as e:
             return ViewMesh(*empty, *empty, loops, resolution, time.perf_counter() - t0, note=str(e))
         v, f = np.asarray(surf.mesh.vertices), np.asarray(surf.mesh.faces)
@@ -188,6 +190,8 @@ class CurrentView:
         rv, rf = np.asarray(surf.removed.vertices), np.asarray(surf.removed.faces)
         err = boundary_error(v, f, seg.detach().cpu().numpy())["boundary_error"] if len(f) else math.nan
         note = "" if len(f) else f"empty: |ω| below δ = {self.prune_delta:g} (or the relative threshold) everywhere"
+        if len(f):  # a loop without a rim or a closed piece, said under the mesh (not logged at every change)
+            note = "  \n".join(rim_warnings(check_rims(v, f, loops, surf.cell).metrics(), "this surface"))
         return ViewMesh(v, f, rv, rf, loops, resolution, time.perf_counter() - t0, err, note)
 
     def slice(self, state: ViewState, axis: int, offset: float, n: int) -> SliceImage:
