@@ -102,6 +102,8 @@ def evaluate_shape_space(argv: list[str]) -> dict:
     for k in HEADLINE:
         if k in metrics:
             print(f"  {k}: {metrics[k]:.6g}")
+    for line in metrics.get("surface_warnings", []):  # a decoded shape without a rim on a loop, or closed
+        print(f"  warning: {line}")
     return metrics
 
 

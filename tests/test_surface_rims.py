@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import torch
 import trimesh
+from test_trim import PlaneField
 
 from deepcurrents.geometry.biot_savart import loops_to_segments
 from deepcurrents.geometry.curves import circle
@@ -114,17 +115,7 @@ def test_bad_cell_and_an_empty_mesh():
 
 
 # ---------------------------------------------------------------- through the extraction of known fields
-
-class PlaneField(torch.nn.Module):
-    """f = −z: its level set through a circle in z = 0 is the plane, trimmed outside the circle near it."""
-
-    def __init__(self):
-        super().__init__()
-        self.w = torch.nn.Parameter(torch.tensor(-1.0))
-
-    def forward(self, x, condition=None):
-        return self.w * x[..., 2]
-
+# PlaneField (test_trim): f = −z, whose level set through a circle in z = 0 is the plane, trimmed outside it.
 
 CENTRE, RHO = torch.tensor([0.0, 0.0, 0.45]), 0.2  # a sphere above the disk, 0.25 from the plane at its lowest
 

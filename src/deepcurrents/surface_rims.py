@@ -33,6 +33,8 @@ RIM_TOLERANCE_CELLS = 4.0
 RIM_MIN_COVERAGE = 0.9
 # Sample points along each loop per tolerance length: the coverage is a length share to about 1/(4 × samples).
 LOOP_SAMPLES_PER_TOLERANCE = 4
+# ... and at least this many on a loop shorter than a few tolerances.
+MIN_LOOP_SAMPLES = 32
 
 
 @dataclass(frozen=True)
@@ -76,19 +78,24 @@ def _border_edges(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _coverage(loop: np.ndarray, border: np.ndarray, tolerance: float) -> float:
-    """Share of the closed polygon `loop` (n, 3) within `tolerance` of the border segments (E, 2, 3)."""
-    seg = closed_polyline_segments(loop)
+    """Share of the closed polygon `loop` (n, 3) within `tolerance` of the border segments (E, 2, 3), from points
+    spaced evenly by arc length, `LOOP_SAMPLES_PER_TOLERANCE` per tolerance (at least `MIN_LOOP_SAMPLES`): the
+    count follows the loop's length, not its vertex count (a loop of millions of vertices costs the same)."""
     if len(border) == 0:
         return 0.0
+    seg = closed_polyline_segments(loop)
     lengths = np.linalg.norm(seg[:, 1] - seg[:, 0], axis=1)
-    per = np.maximum(1, np.ceil(lengths * LOOP_SAMPLES_PER_TOLERANCE / tolerance)).astype(int)
-    # Midpoints of `per` equal parts of each segment, each weighted by its part's length.
-    t = np.concatenate([(np.arange(k) + 0.5) / k for k in per])
-    which = np.repeat(np.arange(len(seg)), per)
-    pts = seg[which, 0] + t[:, None] * (seg[which, 1] - seg[which, 0])
-    weight = (lengths / per)[which]
+    ends = np.cumsum(lengths)
+    total = float(ends[-1])
+    if total == 0:
+        return 0.0
+    m = max(MIN_LOOP_SAMPLES, int(np.ceil(total * LOOP_SAMPLES_PER_TOLERANCE / tolerance)))
+    at = (np.arange(m) + 0.5) * (total / m)  # midpoints of m equal arcs
+    k = np.minimum(np.searchsorted(ends, at, side="right"), len(seg) - 1)  # the segment holding each point
+    t = (at - (ends[k] - lengths[k])) / np.maximum(lengths[k], 1e-300)
+    pts = seg[k, 0] + np.clip(t, 0, 1)[:, None] * (seg[k, 1] - seg[k, 0])
     dist, _, _ = closest_point_on_segments(torch.from_numpy(pts), torch.from_numpy(border))
-    return float(weight[dist.numpy() <= tolerance].sum() / weight.sum())
+    return float((dist.numpy() <= tolerance).mean())
 
 
 def check_rims(vertices: np.ndarray, faces: np.ndarray, loops: list[np.ndarray], cell: float) -> RimReport:
