@@ -9,8 +9,8 @@
 # With the CPU fast preset instead (a documented departure: the multiresolution grid instead of the RFF
 # network, 1000 + 1000 points, warm-up + cosine over 15k steps):
 #   python src/train.py -m --config-dir sweeps --config-name table1_recon exp=recon_hand_fast task_name=recon_table1_fast
-# or for a time per shape: add budget.train_seconds=480 trainer.max_steps=-1 (as docs/results.md § Table 1 with
-# the grid ran it).
+# or for a time per shape: add budget.train_seconds=300 trainer.max_steps=-1 num_threads=2 (as docs/results.md
+# § Table 1 ran it, one run at a time).
 # Then the table per run and per category (mean ± std [min, max]):
 #   python src/collect_results.py multirun/recon_table1/<time> --group-by data.category --pictures \
 #       --metrics chamfer_target_to_recon,chamfer_recon_to_target,chamfer_symmetric,normal_consistency,fscore@0.01,boundary_error

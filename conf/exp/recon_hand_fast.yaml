@@ -25,6 +25,7 @@ mesh:
   resolution: 256               # a jump sharper than a 128³ cell would leave marching cubes off the surface
   adaptive: true                # 256³ only near the level set (the cost of ~128³ dense)
   prune_relative: 0.5           # drop pieces with median |ω| under half the whole's: faint closed bubbles δ alone keeps
+  level_blend_radius: 0.05      # near Γ the level follows f along the curve: one level s leaves the sheet there
 model:
   precision: auto
 optimizer:
