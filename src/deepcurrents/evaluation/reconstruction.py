@@ -104,7 +104,8 @@ def compare_with_target(field, target: TargetSurface, mesh_bounds, eval_samples:
     metrics.json and metrics.csv. The metrics include the rim check of every loop of the target and the closed
     pieces (`deepcurrents.surface_rims`); its warnings are logged, listed under ``surface_warnings`` (the one
     value that is not a number) and named in the picture's caption. `mesh.mass_samples` is unused (the area of a
-    reconstruction is measured on its mesh). A current without a level set in the box gives an empty mesh and infinite distances, not an exception.
+    reconstruction is measured on its mesh). A current without a level set in the box gives an empty mesh and
+    infinite distances, not an exception.
     """
 
     t = target
