@@ -9,7 +9,9 @@ override its eval.* settings for this evaluation only.
 Options (key=value): shapes (training shapes to decode: all, or e.g. 0,3; default all), heldout (held-out
 meshes to fit: all, none, or e.g. 8,9; default: the run's eval.heldout_shapes), pairs (code-usage pairs, e.g.
 0:3,1:5, or none; default: the run's), fit_steps (the run's), fit_init (where each fitted code starts: mean or
-best_training; the run's), fit_points (points per fitting step for the current loss and for the surface loss
+best_training; the run's), fit_starts (starts of each fit within its steps; the run's), noisy_fits (the first this
+many held-out meshes fitted again from a copy with vertex noise of std noise_sigma and scored against the clean
+mesh: the prior's strength; the run's), fit_points (points per fitting step for the current loss and for the surface loss
 each: the run's data.points_per_shape and data.surface_points_per_shape; set it to compare runs trained on
 other batch compositions with the same fits), sharpness_samples (the run's; 0 skips sharpness), resolution
 (the run's mesh.resolution), level (the run's mesh.level: boundary, the paper's mean of f over Γ, or surface,
@@ -28,14 +30,16 @@ from deepcurrents.config.rules import TEXT, Count
 from deepcurrents.config.settings import argument_rules
 from deepcurrents.errors import ConfigError
 
+# The run's eval.* settings an option of the same name overrides.
+EVAL_KEYS = ("fit_steps", "fit_init", "fit_starts", "noisy_fits", "noise_sigma", "sharpness_samples")
 KEYS = {"ckpt": TEXT, "shapes": TEXT, "heldout": TEXT, "pairs": TEXT,
-        **argument_rules(ShapeSpaceEval, "fit_steps", "fit_init", "sharpness_samples"), "fit_points": Count(1),
+        **argument_rules(ShapeSpaceEval, *EVAL_KEYS), "fit_points": Count(1),
         **argument_rules(MeshSettings, "resolution", "level"), "out": TEXT}
 USAGE = "python src/evaluate_shape_space.py ckpt=path/to/last.ckpt [shapes=all heldout=8,9 pairs=0:3]"
 # The summary lines printed at the end (all keys are in summary.json).
 HEADLINE = ("chamfer_target_to_recon", "worst/chamfer_target_to_recon", "heldout/chamfer_target_to_recon",
             "heldout_worst/chamfer_target_to_recon", "heldout/lookup_chamfer_target_to_recon",
-            "heldout/fit_to_lookup", "code_usage", "sharpness/train/mass_near_mesh_share",
+            "heldout/fit_to_lookup", "noisy/chamfer_target_to_recon", "noisy/to_clean_fit", "code_usage", "sharpness/train/mass_near_mesh_share",
             "sharpness/interp/mass_near_mesh_share", "sharpness/train/mass_to_mesh_area",
             "sharpness/interp/mass_to_mesh_area", "sharpness/interp_to_train", "sharpness/train/stray_area_share",
             "sharpness/interp/stray_area_share", "boundary_error")
@@ -85,7 +89,7 @@ def evaluate_shape_space(argv: list[str]) -> dict:
         changes["heldout_shapes"] = _indices("heldout", args["heldout"])
     if "pairs" in args:
         changes["code_usage_pairs"] = _pairs(args["pairs"])
-    changes.update({k: args[k] for k in ("fit_steps", "fit_init", "sharpness_samples") if k in args})
+    changes.update({k: args[k] for k in EVAL_KEYS if k in args})
     over = {"num_workers": 0}
     if "fit_points" in args:  # the fit samples as the training stream does (data.sample_kw), so set both counts
         over["points_per_shape"] = over["surface_points_per_shape"] = args["fit_points"]

@@ -189,7 +189,7 @@ def test_a_fit_starts_at_the_mean_code_or_at_the_training_code_ranked_best():
     """With an objective whose value is |z − t|² (t a training code moved a little), the fit's first loss is
     exactly |mean − t|² from the mean and |δ|² from the best-ranked training code; the network stays frozen."""
     prepared_or_skip()
-    from deepcurrents.code_fitting import fit_code, initial_code
+    from deepcurrents.code_fitting import fit_code, initial_codes
     from deepcurrents.data.prepared import PreparedCategory
     from deepcurrents.data.shape_space import ShapeSpaceStream
 
@@ -204,14 +204,14 @@ def test_a_fit_starts_at_the_mean_code_or_at_the_training_code_ranked_best():
     item = PreparedCategory(REPO / "data" / "prepared", "hands")[9]
     kw = {"points_per_step": 16, "surface_points_per_step": 16}
     stream = ShapeSpaceStream([item], 1, kw, augment=False, seed=0)
-    assert torch.equal(initial_code(field, stream, objective, "best_training")[0], codes[3])
-    assert torch.allclose(initial_code(field, stream, objective, "mean")[0], codes.mean(0))
+    assert torch.equal(initial_codes(field, stream, objective, "best_training")[0][0], codes[3])
+    assert torch.allclose(initial_codes(field, stream, objective, "mean")[0][0], codes.mean(0))
     for init, first in (("mean", (codes.mean(0) - target).pow(2).sum()), ("best_training", delta.pow(2).sum())):
         _, history = fit_code(field, item, kw, steps=2, lr=1e-4, objective=objective, init=init)  # Adam: 1e-4 a step
         assert history[0] == pytest.approx(float(first), rel=1e-9) and history[1] < history[0]
     assert torch.equal(field.codes.weight, codes) and all(p.requires_grad for p in field.parameters())
     with pytest.raises(ValueError, match="fit init='nearest'"):
-        initial_code(field, stream, objective, "nearest")
+        initial_codes(field, stream, objective, "nearest")
 
 
 # ---------------------------------------------------------------- configs and a short run
@@ -278,6 +278,8 @@ def _leaves(cfg, prefix=""):
 # What each preset on the shared 2-core recipe (conf/exp/shape_space_fast.yaml) writes over it, and nothing else.
 RECIPE_OVERRIDES = {
     "hands_fast": {"model.hidden_layers"},
+    "hands_local": {"model.hidden_layers", "model.local_resolution", "model.local_features", "model.local_dropout",
+                    "eval.fit_starts"},
     "heads_fast": {"data.category"},
     "feet_fast": {"data.category"},
     "torsos_fast": {"data.category"},  # its 5 loops: the prepared category's (data.num_loops: ${loops_of:...})

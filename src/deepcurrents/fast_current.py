@@ -136,10 +136,11 @@ def _condition_bias(x: torch.Tensor, condition: torch.Tensor | None, w1: torch.T
 
 
 def _decoder_forward(x: torch.Tensor, B: torch.Tensor, weights: list[torch.Tensor], biases: list[torch.Tensor],
-                     activation: str, condition: torch.Tensor | None, mm: torch.dtype, slopes: bool):
+                     activation: str, condition: torch.Tensor | None, mm: torch.dtype, slopes: bool, local=None):
     """The forward pass shared by `rff_mlp_value` and `rff_mlp_value_and_grad`.
 
-    The condition enters z₁ as a per-item bias W₁ᶜ c (..., 1, W), never expanded to every point.
+    The condition enters z₁ as a per-item bias W₁ᶜ c (..., 1, W), never expanded to every point; local codes
+    (`deepcurrents.models.local_codes.LocalBias`, or None) as a per-point term W_loc l(x).
     Returns f (..., N) in x's dtype, the activations' slopes σ'(z_l) (empty unless `slopes`), and what the
     input gradient reuses: sin p, cos p (..., N, m) and the RFF blocks w_s, w_k (W, m) of W₁ in `mm`.
     """
@@ -154,6 +155,8 @@ def _decoder_forward(x: torch.Tensor, B: torch.Tensor, weights: list[torch.Tenso
     w_s, w_k = w1[:, cdim : cdim + m].to(mm), w1[:, cdim + m :].to(mm)
     z = sin_p @ w_s.t() + cos_p @ w_k.t()
     z = z + _condition_bias(x, condition, w1, biases[0], cdim).to(mm)
+    if local is not None:
+        z = z + local.value(mm)
     saved = []
 
     def activate(z):
@@ -173,13 +176,14 @@ def _decoder_forward(x: torch.Tensor, B: torch.Tensor, weights: list[torch.Tenso
 
 def rff_mlp_value(x: torch.Tensor, B: torch.Tensor, weights: list[torch.Tensor], biases: list[torch.Tensor],
                   activation: str, condition: torch.Tensor | None = None,
-                  mm_dtype: torch.dtype | None = None) -> torch.Tensor:
+                  mm_dtype: torch.dtype | None = None, local=None) -> torch.Tensor:
     """f alone (the surface loss, meshing): as `rff_mlp_value_and_grad` without ∇f. (..., N, 3) → (..., N).
 
     Same function as MLP([condition | sin | cos]); the saving is the condition's per-point product (and,
     while training, its per-point gradient) of the concatenated form.
     """
-    f, *_ = _decoder_forward(x, B, weights, biases, activation, condition, mm_dtype or weights[0].dtype, False)
+    f, *_ = _decoder_forward(x, B, weights, biases, activation, condition, mm_dtype or weights[0].dtype, False,
+                             local)
     return f
 
 
@@ -194,7 +198,7 @@ def first_layer_delta(weights: list[torch.Tensor], slopes: list[torch.Tensor], m
 
 def rff_mlp_value_and_grad(x: torch.Tensor, B: torch.Tensor, weights: list[torch.Tensor],
                            biases: list[torch.Tensor], activation: str, condition: torch.Tensor | None = None,
-                           mm_dtype: torch.dtype | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+                           mm_dtype: torch.dtype | None = None, local=None) -> tuple[torch.Tensor, torch.Tensor]:
     """f and ∇_x f of f(x) = MLP([condition | sin 2πxB | cos 2πxB]).
 
     Args:
@@ -204,13 +208,18 @@ def rff_mlp_value_and_grad(x: torch.Tensor, B: torch.Tensor, weights: list[torch
         activation: name of the hidden activation (see `SUPPORTED_ACTIVATIONS`).
         condition: None, or (Bt, C) codes (x then batched (Bt, N, 3)).
         mm_dtype: dtype of the decoder's matrix products (None: the parameters' dtype).
+        local: None, or local codes' first-layer term (`deepcurrents.models.local_codes.LocalBias`).
     Returns:
         f (..., N) and ∇f (..., N, 3), both in x's dtype, differentiable in the weights and the condition.
     """
     mm = mm_dtype or weights[0].dtype
-    f, slopes, sin_p, cos_p, w_s, w_k = _decoder_forward(x, B, weights, biases, activation, condition, mm, True)
+    f, slopes, sin_p, cos_p, w_s, w_k = _decoder_forward(x, B, weights, biases, activation, condition, mm, True,
+                                                         local)
     # Input gradient, from the output back to the Fourier features, reusing the forward slopes.
-    grad = _RFFInputGrad.apply(first_layer_delta(weights, slopes, mm), w_s, w_k, sin_p, cos_p, B)
+    delta = first_layer_delta(weights, slopes, mm)
+    grad = _RFFInputGrad.apply(delta, w_s, w_k, sin_p, cos_p, B)
+    if local is not None:
+        grad = grad + local.input_grad(delta)
     return f, grad.to(x.dtype)
 
 
@@ -221,13 +230,20 @@ def decoder_layers(field) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
 
 
 def field_value(field, x: torch.Tensor, condition: torch.Tensor | None = None,
-                mm_dtype: torch.dtype | None = None) -> torch.Tensor:
-    """f of a `NeuralField` with an explicit path: its encoding's `mlp_value` (`models.base.ExplicitEncoding`)."""
-    return field.encoding.mlp_value(field, x, condition if field.condition_dim else None, mm_dtype)
+                mm_dtype: torch.dtype | None = None, local=None) -> torch.Tensor:
+    """f of a `NeuralField` with an explicit path: its encoding's `mlp_value` (`models.base.ExplicitEncoding`;
+    `local` is passed only when given, so that an encoding without local-code support keeps working)."""
+    condition = condition if field.condition_dim else None
+    if local is None:
+        return field.encoding.mlp_value(field, x, condition, mm_dtype)
+    return field.encoding.mlp_value(field, x, condition, mm_dtype, local)
 
 
 def field_value_and_grad(field, x: torch.Tensor, condition: torch.Tensor | None = None,
-                         mm_dtype: torch.dtype | None = None) -> tuple[torch.Tensor, torch.Tensor]:
-    """f and ∇f of a `NeuralField` with an explicit path: its encoding's `mlp_value_and_grad`."""
-    return field.encoding.mlp_value_and_grad(field, x, condition if field.condition_dim else None, mm_dtype)
+                         mm_dtype: torch.dtype | None = None, local=None) -> tuple[torch.Tensor, torch.Tensor]:
+    """f and ∇f of a `NeuralField` with an explicit path: its encoding's `mlp_value_and_grad` (`local` as above)."""
+    condition = condition if field.condition_dim else None
+    if local is None:
+        return field.encoding.mlp_value_and_grad(field, x, condition, mm_dtype)
+    return field.encoding.mlp_value_and_grad(field, x, condition, mm_dtype, local)
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from deepcurrents.choices import FIT_INITS
-from deepcurrents.config.rules import POSITIVE, Choice, Count, Rule, as_list, is_int
+from deepcurrents.config.rules import FRACTION, POSITIVE, Choice, Count, Rule, as_list, is_int
 from deepcurrents.config.settings import TypedSettings, setting
 from deepcurrents.errors import ConfigError
 
@@ -28,6 +28,13 @@ DEFAULT_FSCORE_TAU = 0.01
 # Adam on a 256-d code: the codes live at scale 0.1 (N(0, 0.1²) at initialisation), so steps of 1e-2.
 DEFAULT_FIT_LR = 1e-2
 DEFAULT_FIT_STEPS = 300
+# With local codes, the share of a fit's steps that move the global code alone before both move: the identity
+# is placed first, so the local codes refine a shape near the right one instead of carrying it.
+DEFAULT_FIT_GLOBAL_SHARE = 0.5
+# The prior-strength probe: Gaussian vertex noise of this std (box units; the prepared box is [-0.5, 0.5]³) on a
+# held-out mesh, about a quarter of the distance between neighbouring fingers. A space that merely reconstructs
+# reproduces it; one with a prior fits nearer the clean mesh.
+DEFAULT_NOISE_SIGMA = 0.005
 # Half-width r of the band counted as "on the mesh": the surface loss's offset ε (0.02) — a current whose jump
 # is narrower than the surface loss's probe is as sharp as training asks it to be.
 DEFAULT_SHARPNESS_RADIUS = 0.02
@@ -90,6 +97,13 @@ class ShapeSpaceEval(TypedSettings):
     fit_lr: float = setting(DEFAULT_FIT_LR, POSITIVE, "the fit's learning rate (codes live at scale 0.1)")
     fit_init: str = setting("mean", Choice(FIT_INITS), "where a fitted code starts: the mean training code, or "
                                                        "the training code of lowest loss on the mesh")
+    fit_starts: int = setting(1, Count(1), "starts of a held-out fit within its steps: the first by fit_init, then "
+                                           "the best-fitting training codes; the best after a probe goes on")
+    fit_global_share: float = setting(DEFAULT_FIT_GLOBAL_SHARE, FRACTION, "with local codes: the share of a "
+                                      "fit's steps that move only the global code")
+    noisy_fits: int = setting(0, Count(0, why="0: none"), "the first this many held-out meshes are fitted again "
+                                                          "from noisy vertices and scored against the clean mesh")
+    noise_sigma: float = setting(DEFAULT_NOISE_SIGMA, POSITIVE, "std of the noisy fits' vertex noise")
     code_usage_pairs: tuple = setting(((0, 1),), ShapePairs(), "pairs of training shapes: code usage and "
                                                                 "interpolant sharpness")
     sharpness_samples: int = setting(DEFAULT_SHARPNESS_SAMPLES, Count(0, why="0 skips the sharpness measures"),
@@ -114,7 +128,20 @@ class ShapeSpaceEval(TypedSettings):
         if bad:
             raise ConfigError(f"{PREFIX}code_usage_pairs {bad}: each pair must be two different training shapes "
                               f"(0..{n - 1})")
+        if self.noisy_fits > len(held):
+            raise ConfigError(f"{PREFIX}noisy_fits={self.noisy_fits}: more than the {len(held)} held-out meshes of "
+                              f"{PREFIX}heldout_shapes")
+        starts = n + (self.fit_init == "mean")
+        if self.fit_starts > starts:
+            raise ConfigError(f"{PREFIX}fit_starts={self.fit_starts}: at most {starts} with {n} training codes and "
+                              f"{PREFIX}fit_init={self.fit_init}")
         return replace(self, train_shapes=train, heldout_shapes=held)
+
+    @property
+    def fit_kw(self) -> dict:
+        """The held-out fit's settings as `code_fitting.fit_code`'s keyword arguments."""
+        return {"steps": self.fit_steps, "lr": self.fit_lr, "init": self.fit_init, "starts": self.fit_starts,
+                "global_share": self.fit_global_share}
 
 
 # The `eval:` settings of each data option (conf/data/<option>.yaml) that has any.

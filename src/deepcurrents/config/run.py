@@ -18,6 +18,7 @@ from deepcurrents.config.rules import (
     COUNT0,
     FINITE,
     FRACTION,
+    INTERVAL,
     NON_NEGATIVE,
     POSITIVE,
     SWITCH,
@@ -93,6 +94,9 @@ def run_defaults() -> dict:
     return defaults(RunSettings)
 
 
+# Local codes are coarse, part-sized cells (4³–8³); beyond 32³ cells × 16 features a shape's lattice holds 575k
+# numbers that every held-out fit optimises, and a fine lattice is the feature grid's job (model=grid).
+MAX_LOCAL_CELLS = 32
 # Adam moves each weight by about lr per step: beyond this every step is noise, and near 3e37 its first step
 # overflows fp32.
 MAX_LEARNING_RATE = 1e3
@@ -107,6 +111,11 @@ GROUP_RULES: dict[str, Rule] = {
     "model.code_std": POSITIVE, "model.code_lr_scale": POSITIVE, "model.compile": SWITCH,
     "model.activation": Choice(ACTIVATIONS), "model.frame": Choice(FRAMES), "model.precision": Choice(PRECISIONS),
     "model.grad": Choice(GRAD_MODES),
+    # model.local_*: the shape space's local codes (models.local_codes; 0 cells: none, the paper)
+    "model.local_resolution": Count(0, MAX_LOCAL_CELLS, why="cells per axis; 0: no local codes"),
+    "model.local_features": COUNT, "model.local_std": NON_NEGATIVE,
+    "model.local_dropout": Number(low=0, below=1, why="the share of local-code vertices dropped in training"),
+    "model.local_bounds": INTERVAL,
     # model.encoding: the RFF and the grid (conf/model/encoding/*.yaml)
     "model.encoding.num_frequencies": COUNT, "model.encoding.levels": COUNT,
     "model.encoding.features_per_level": COUNT, "model.encoding.base_resolution": COUNT,

@@ -9,6 +9,9 @@ For a `ShapeSpaceData` datamodule, its field and the run's `eval:` settings (`co
   ``heldout/`` and worst under ``heldout_worst/``, beside its lookup baseline (the nearest training mesh moved
   onto its loops, `deepcurrents.shape_space_measures.lookup_baseline`) under ``heldout/lookup_…`` and the
   ratio ``heldout/fit_to_lookup`` of the two means (below 1: the fits beat every training mesh);
+- **prior strength**: the first `eval.noisy_fits` held-out meshes fitted again from a copy with vertex noise
+  (σ = `eval.noise_sigma`) and scored against the clean mesh, under ``noisy/`` with ``noisy/to_clean_fit`` (the
+  noisy fit's distance over the clean fit's: near 1, the prior ignores the noise);
 - for every pair (a, b) of `eval.code_usage_pairs`: **code usage** (`deepcurrents.shape_space_measures.code_usage`,
   at Γ_a and at Γ_b) and the **sharpness of interpolants** — the cells (code ½, Γ_a), (code a, Γ ½) and
   (code ½, Γ ½) of the a → b grid — beside the sharpness of the training shapes a and b themselves.
@@ -49,7 +52,7 @@ log = logging.getLogger(__name__)
 # Metrics whose worst value over shapes is the largest (distances, loose area); the rest are scores (worst = smallest).
 DISTANCE_METRICS = ("chamfer_target_to_recon", "chamfer_recon_to_target", "chamfer_symmetric", "boundary_error",
                     "stray_area_share", "lookup_chamfer_target_to_recon", "loops_without_rim", "closed_pieces",
-                    "closed_area_share")
+                    "closed_area_share", "to_clean_fit")
 SCORE_METRICS = ("normal_consistency", "oriented_normal_consistency", "rim_coverage_min")
 SHARPNESS_KEYS = ("mass_to_mesh_area", "mass_near_mesh_share", "stray_area_share")
 # The interpolated cells measured per pair: (code ½, Γ_a), (code a, Γ ½), (code ½, Γ ½).
@@ -152,9 +155,31 @@ def _mesh_and_loops(item: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def fit_item(dm: ShapeSpaceData, field, item: dict, evaluation: ShapeSpaceEval = DEFAULT_EVAL):
     """(condition (1, C), loss history) of a mesh item (prepared, or `deepcurrents.user_mesh`'s with its
     ``encoder_loops``) fitted by code optimisation with the network frozen: `dm`'s samples, the `evaluation`'s
-    fit settings (steps, learning rate, start)."""
-    return fit_condition(field, item, dict(dm.sample_kw), evaluation.fit_steps, evaluation.fit_lr, seed=dm.seed,
-                         init=evaluation.fit_init)
+    fit settings (steps, learning rate, starts)."""
+    return fit_condition(field, item, dict(dm.sample_kw), seed=dm.seed, **evaluation.fit_kw)
+
+
+def noisy_item(item: dict, sigma: float, seed: int = 0) -> dict:
+    """A copy of mesh `item` whose vertices off its loops carry N(0, σ²) noise (a noisy scan; the loops are the
+    user's handle, given exactly), without its augmentation data, so that a fit samples the noisy mesh as given."""
+    g = torch.Generator().manual_seed(seed)
+    v = item["vertices"]
+    noise = sigma * torch.randn(v.shape, generator=g, dtype=torch.float64).to(v.dtype)
+    noise[torch.cat([lp.long() for lp in item["loops"]])] = 0
+    return {"vertices": v + noise, "faces": item["faces"], "loops": item["loops"], "name": f"{item['name']} noisy"}
+
+
+def noisy_fit(dm: ShapeSpaceData, field, i: int, evaluation: ShapeSpaceEval, out_dir=None, title: str = "",
+              mesh: MeshSettings = DEFAULT_SHAPE_MESH) -> dict:
+    """Held-out mesh i fitted from its noisy copy (`noisy_item`, σ = eval.noise_sigma) and scored against the
+    clean mesh: the prior's strength (a space that merely reconstructs reproduces the noise)."""
+    cond, history = fit_item(dm, field, noisy_item(dm.category[i], evaluation.noise_sigma, dm.seed), evaluation)
+    m, fitted = compare_item(dm, field, dm.category[i], cond, f"fitted to a copy with noise σ = "
+                             f"{evaluation.noise_sigma:g}, scored against the clean mesh", out_dir, title, mesh,
+                             evaluation)
+    m.update(fragments(*fitted))
+    m["fit_loss_first"], m["fit_loss_last"] = history[0], history[-1]
+    return m
 
 
 @evaluates("field")
@@ -162,7 +187,7 @@ def evaluate_shape_space(dm: ShapeSpaceData, field, out_dir=None, title: str = "
                          mesh: MeshSettings = DEFAULT_SHAPE_MESH, evaluation: ShapeSpaceEval = DEFAULT_EVAL) -> dict:
     """The measures of the module docstring.
 
-    Writes <out_dir>/shape<i>/ and heldout<i>/ {mesh.ply, comparison.png, metrics.json} and summary.json;
+    Writes <out_dir>/shape<i>/, heldout<i>/ and noisy<i>/ {mesh.ply, comparison.png, metrics.json} and summary.json;
     returns per-shape metrics as ``shape<i>/<name>`` and ``heldout<i>/<name>``, per pair as ``pair<a>-<b>/…``,
     plus the summary keys. `mesh.mass_samples` is unused (sharpness has its own count). `evaluation` is
     checked against `dm` here (`ShapeSpaceEval.checked`: "all" expanded, indices in range).
@@ -202,9 +227,17 @@ def evaluate_shape_space(dm: ShapeSpaceData, field, out_dir=None, title: str = "
         metrics.update({f"heldout{i}/{k}": v for k, v in m.items() if k != "surface_warnings"})
         if lookup is not None:
             metrics[f"heldout{i}/lookup_shape"] = lookup["lookup_shape"]  # an index: kept out of the means
-    metrics["surface_warnings"] = [line for m in train + heldout for line in m["surface_warnings"]]
+    noisy = []
+    for i, clean in zip(ev.heldout_shapes[:ev.noisy_fits], heldout):
+        sub = None if out_dir is None else Path(out_dir) / f"noisy{i}"
+        m = noisy_fit(dm, field, i, ev, sub, title, mesh)
+        m["to_clean_fit"] = m["chamfer_target_to_recon"] / clean["chamfer_target_to_recon"]
+        noisy.append(m)
+        metrics.update({f"noisy{i}/{k}": v for k, v in m.items() if k != "surface_warnings"})
+    metrics["surface_warnings"] = [line for m in train + heldout + noisy for line in m["surface_warnings"]]
     _summarise(metrics, train, "", "worst/")
     _summarise(metrics, heldout, "heldout/", "heldout_worst/")
+    _summarise(metrics, noisy, "noisy/", "noisy_worst/")
     if metrics.get("heldout/lookup_chamfer_target_to_recon", 0) > 0:
         metrics["heldout/fit_to_lookup"] = (metrics["heldout/chamfer_target_to_recon"]
                                             / metrics["heldout/lookup_chamfer_target_to_recon"])

@@ -62,12 +62,13 @@ class Encoding(Protocol):
 class ExplicitEncoding(Encoding, Protocol):
     """An encoding with closed-form f and ∇f of `field` = MLP([condition | γ(x)]) (`field.decoder` an `MLP`).
 
-    mlp_value(field, x, condition, mm_dtype) -> f (..., N); mlp_value_and_grad(...) -> (f, ∇f (..., N, d)),
+    mlp_value(field, x, condition, mm_dtype, local) -> f (..., N); mlp_value_and_grad(...) -> (f, ∇f (..., N, d)),
     both differentiable in the parameters (and the condition); mm_dtype: the decoder's matmul dtype (None: the
-    parameters')."""
+    parameters'); local (optional: passed only to an encoding that serves a field with local codes): a per-point
+    first-layer term with its own input gradient (`deepcurrents.models.local_codes.LocalBias`)."""
 
     def mlp_value(self, field, x: torch.Tensor, condition: torch.Tensor | None = None,
-                  mm_dtype: torch.dtype | None = None) -> torch.Tensor: ...
+                  mm_dtype: torch.dtype | None = None, local=None) -> torch.Tensor: ...
 
     def mlp_value_and_grad(self, field, x: torch.Tensor, condition: torch.Tensor | None = None,
-                           mm_dtype: torch.dtype | None = None) -> tuple[torch.Tensor, torch.Tensor]: ...
+                           mm_dtype: torch.dtype | None = None, local=None) -> tuple[torch.Tensor, torch.Tensor]: ...

@@ -79,20 +79,21 @@ class NeuralField(nn.Module):
         self.encoding, self.decoder, self.condition_dim = encoding, decoder, condition_dim
         self.grad_mode, self.precision, self.compile_kernels = grad, precision, bool(compile)
 
-    def forward(self, x: torch.Tensor, condition: torch.Tensor | None = None) -> torch.Tensor:
+    def forward(self, x: torch.Tensor, condition: torch.Tensor | None = None, local=None) -> torch.Tensor:
+        """f (..., N); local: None, or local codes' first-layer term (`models.local_codes.LocalBias`)."""
         if self.has_explicit_grad and not x.requires_grad:
             # Same function, with the condition as a per-item bias of the first layer instead of a
             # per-point concatenation; in the parameters' dtype whatever `precision` says (f enters the
             # surface loss through small differences).
             # Points that require grad (an autograd ∇f) take the concatenated form below.
-            return fast_current.field_value(self, x, condition)
+            return fast_current.field_value(self, x, condition, local=local)
         h = self.encoding(x)
         if self.condition_dim:
             if condition is None or condition.shape[-1] != self.condition_dim:
                 raise ValueError(f"this field needs a condition of size {self.condition_dim}")
             cond = condition[:, None, :].expand(*h.shape[:-1], self.condition_dim)
             h = torch.cat([cond, h], dim=-1)
-        return self.decoder(h).squeeze(-1)
+        return self.decoder(h, None if local is None else local.value(h.dtype)).squeeze(-1)
 
     @property
     def has_explicit_grad(self) -> bool:
@@ -102,7 +103,7 @@ class NeuralField(nn.Module):
                 and isinstance(self.decoder, MLP) and self.decoder.activation in fast_current.SUPPORTED_ACTIVATIONS)
 
     def value_and_input_grad(self, x: torch.Tensor, condition: torch.Tensor | None = None,
-                             create_graph: bool = True) -> tuple[torch.Tensor, torch.Tensor]:
+                             create_graph: bool = True, local=None) -> tuple[torch.Tensor, torch.Tensor]:
         """f(x) and ∇_x f(x) without a double backward (`deepcurrents.fast_current`).
 
         With create_graph both are differentiable in the parameters (and the condition) in a first-order
@@ -111,11 +112,11 @@ class NeuralField(nn.Module):
         """
         if not create_graph:
             with torch.no_grad():
-                return fast_current.field_value_and_grad(self, x, condition, None)
+                return fast_current.field_value_and_grad(self, x, condition, None, local)
         if self.compile_kernels:
             fast_current.set_compile(True)
         mm = resolve_precision(self.precision, x.device)
-        return fast_current.field_value_and_grad(self, x, condition, mm)
+        return fast_current.field_value_and_grad(self, x, condition, mm, local)
 
 
 def build_field(encoding: nn.Module, width: int, hidden_layers: int, activation: str,

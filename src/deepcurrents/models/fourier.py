@@ -39,13 +39,14 @@ class RandomFourierFeatures(nn.Module):
     # An explicit encoding (`deepcurrents.models.base.ExplicitEncoding`): f and ∇f of MLP([c | γ(x)]) written out.
 
     def mlp_value(self, field, x: torch.Tensor, condition: torch.Tensor | None = None,
-                  mm_dtype: torch.dtype | None = None) -> torch.Tensor:
-        return rff_mlp_value(x, self.B, *decoder_layers(field), field.decoder.activation, condition, mm_dtype)
+                  mm_dtype: torch.dtype | None = None, local=None) -> torch.Tensor:
+        return rff_mlp_value(x, self.B, *decoder_layers(field), field.decoder.activation, condition, mm_dtype,
+                             local)
 
     def mlp_value_and_grad(self, field, x: torch.Tensor, condition: torch.Tensor | None = None,
-                           mm_dtype: torch.dtype | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+                           mm_dtype: torch.dtype | None = None, local=None) -> tuple[torch.Tensor, torch.Tensor]:
         return rff_mlp_value_and_grad(x, self.B, *decoder_layers(field), field.decoder.activation, condition,
-                                      mm_dtype)
+                                      mm_dtype, local)
 
 
 class IdentityEncoding(nn.Module):

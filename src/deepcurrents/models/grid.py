@@ -167,12 +167,12 @@ class MultiResolutionGrid(nn.Module):
     # contracted with the grid's Jacobian.
 
     def mlp_value(self, field, x: torch.Tensor, condition: torch.Tensor | None = None,
-                  mm_dtype: torch.dtype | None = None) -> torch.Tensor:
-        return grid_mlp_value(field, x, condition)  # in the parameters' dtype (f enters the surface loss)
+                  mm_dtype: torch.dtype | None = None, local=None) -> torch.Tensor:
+        return grid_mlp_value(field, x, condition, local)  # in the parameters' dtype (f enters the surface loss)
 
     def mlp_value_and_grad(self, field, x: torch.Tensor, condition: torch.Tensor | None = None,
-                           mm_dtype: torch.dtype | None = None) -> tuple[torch.Tensor, torch.Tensor]:
-        return grid_mlp_value_and_grad(field, x, condition, mm_dtype)
+                           mm_dtype: torch.dtype | None = None, local=None) -> tuple[torch.Tensor, torch.Tensor]:
+        return grid_mlp_value_and_grad(field, x, condition, mm_dtype, local)
 
     def _encode(self, x: torch.Tensor, jacobian: bool):
         rows, w, dw = self._weights(x, jacobian)
@@ -190,11 +190,12 @@ class MultiResolutionGrid(nn.Module):
 
 
 def grid_mlp_value_and_grad(field, x: torch.Tensor, condition: torch.Tensor | None = None,
-                            mm_dtype: torch.dtype | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+                            mm_dtype: torch.dtype | None = None, local=None) -> tuple[torch.Tensor, torch.Tensor]:
     """f and ∇_x f of f(x) = MLP([condition | γ(x)]) for an encoding with `forward_with_jacobian`.
 
     The MLP's input gradient is written out (δ_L = w ⊙ σ'(z_L), δ_{l−1} = (W_lᵀ δ_l) ⊙ σ'(z_{l−1}),
-    ∂f/∂γ = W₁ᵀ δ₁) and contracted with the encoding's Jacobian; the condition enters z₁ as a per-item bias.
+    ∂f/∂γ = W₁ᵀ δ₁) and contracted with the encoding's Jacobian; the condition enters z₁ as a per-item bias, local
+    codes (`deepcurrents.models.local_codes.LocalBias`, or None) as a per-point term.
     Shapes: x (N, 3) or (Bt, N, 3); condition None or (Bt, C) / (1, C) → f (..., N), ∇f (..., N, 3).
     """
     enc = field.encoding
@@ -206,6 +207,8 @@ def grid_mlp_value_and_grad(field, x: torch.Tensor, condition: torch.Tensor | No
     w1 = weights[0]
     w_h = w1[:, cdim:]
     z = h.to(mm) @ w_h.to(mm).t() + _condition_bias(x, condition, w1, biases[0], cdim).to(mm)
+    if local is not None:
+        z = z + local.value(mm)
     slopes = []
     for w, b in zip(weights[1:-1], biases[1:-1]):
         a, s = _act_and_slope(z, field.decoder.activation)
@@ -214,21 +217,27 @@ def grid_mlp_value_and_grad(field, x: torch.Tensor, condition: torch.Tensor | No
     a, s = _act_and_slope(z, field.decoder.activation)
     slopes.append(s)
     f = (a.to(x.dtype) @ weights[-1].t()).squeeze(-1) + biases[-1]
-    g_h = (first_layer_delta(weights, slopes, mm) @ w_h.to(mm)).to(x.dtype)  # ∂f/∂γ (..., N, E)
+    delta = first_layer_delta(weights, slopes, mm)
+    g_h = (delta @ w_h.to(mm)).to(x.dtype)  # ∂f/∂γ (..., N, E)
     k = 3 if enc.include_input else 0
     grad = torch.einsum("...e,...ed->...d", g_h[..., k:], jac)
     if k:
         grad = grad + g_h[..., :3]
+    if local is not None:
+        grad = grad + local.input_grad(delta).to(x.dtype)
     return f, grad
 
 
-def grid_mlp_value(field, x: torch.Tensor, condition: torch.Tensor | None = None) -> torch.Tensor:
-    """f alone for such a field (meshing, the surface loss), the condition as a first-layer bias."""
+def grid_mlp_value(field, x: torch.Tensor, condition: torch.Tensor | None = None, local=None) -> torch.Tensor:
+    """f alone for such a field (meshing, the surface loss), the condition as a first-layer bias (and local
+    codes as a per-point one)."""
     h = field.encoding(x)
     linears = field.decoder.linears
     cdim = field.condition_dim
     w1 = linears[0].weight
     z = h @ w1[:, cdim:].t() + _condition_bias(x, condition, w1, linears[0].bias, cdim)
+    if local is not None:
+        z = z + local.value(z.dtype)
     for lin in linears[1:]:
         z = lin(_act(z, field.decoder.activation))
     return z.squeeze(-1)

@@ -41,8 +41,11 @@ class MLP(nn.Module):
         self.net = nn.Sequential(*layers)
         self.activation = activation
 
-    def forward(self, x):
-        return self.net(x)
+    def forward(self, x, first_bias=None):
+        """(..., in_dim) → (..., out_dim); first_bias (..., W) or None is added to the first layer's output."""
+        if first_bias is None:
+            return self.net(x)
+        return self.net[1:](self.net[0](x) + first_bias)
 
     @property
     def linears(self) -> list[nn.Linear]:

@@ -278,13 +278,12 @@ class ShapeSpaceView(CurrentView):
         return label in self._codes
 
     def code(self, label: str) -> torch.Tensor:
-        """The shape's identity code (latent_dim,); a held-out mesh's is fitted on first use (network frozen,
-        the run's eval.fit_steps) and kept."""
+        """The shape's code (code_dim,); a held-out mesh's is fitted on first use (network frozen, the run's
+        eval.fit_* settings) and kept."""
         if label not in self._codes:
             self.index(label)
-            ev = self.evaluation
-            code, _ = fit_code(self.field, self.item(label), dict(self.dm.sample_kw), ev.fit_steps, ev.fit_lr,
-                               seed=self.dm.seed, init=ev.fit_init)
+            code, _ = fit_code(self.field, self.item(label), dict(self.dm.sample_kw), seed=self.dm.seed,
+                               **self.evaluation.fit_kw)
             self._codes[label] = code.detach()
         return self._codes[label]
 
