@@ -10,7 +10,7 @@ boundary encoders; its distances are also reported in the file's own units.
 Options (key=value): index or mesh (one of them), units (mesh only: the factor from the file's units to the
 category's source units, metres for Anny, e.g. 0.001 for millimetres; default: the mesh's area is matched to the
 mean training mesh), steps (the run's eval.fit_steps), lr (the run's eval.fit_lr), init (where the code starts: mean or best_training; default the
-run's eval.fit_init), out (<ckpt dir>/../fit_<index or file name>), resolution (the
+run's eval.fit_init), starts (how many starts share the steps, the best going on; the run's eval.fit_starts), out (<ckpt dir>/../fit_<index or file name>), resolution (the
 run's mesh.resolution), category (the mesh's category; default and only allowed value: the checkpoint's).
 Writes mesh.ply, comparison.png, metrics.json (and for a file: aligned.ply, the aligned input).
 """
@@ -25,8 +25,8 @@ from deepcurrents.config.rules import POSITIVE, TEXT, Count
 from deepcurrents.config.settings import argument_rules
 from deepcurrents.errors import ConfigError
 
-# steps, lr and init: the fit settings of `eval:` under short names.
-FIT_KEYS = {"steps": "fit_steps", "lr": "fit_lr", "init": "fit_init"}
+# steps, lr, init and starts: the fit settings of `eval:` under short names.
+FIT_KEYS = {"steps": "fit_steps", "lr": "fit_lr", "init": "fit_init", "starts": "fit_starts"}
 KEYS = {"ckpt": TEXT, "category": TEXT, "index": Count(0), "mesh": TEXT, "units": POSITIVE,
         **{k: argument_rules(ShapeSpaceEval)[v] for k, v in FIT_KEYS.items()}, "out": TEXT,
         **argument_rules(MeshSettings, "resolution")}

@@ -146,10 +146,10 @@ def test_a_code_of_the_wrong_size_is_refused_naming_both_sizes():
 @pytest.mark.long
 def test_a_local_code_space_trains_evaluates_with_k_starts_and_a_noisy_fit_and_reloads(tmp_path, one_thread):
     from conftest import compose_config
-    from tests.test_shape_space import REPO, TINY, prepared_or_skip
 
     from deepcurrents.checkpoint import CheckpointError, load_field
     from deepcurrents.training import train
+    from tests.test_shape_space import REPO, TINY, prepared_or_skip
 
     prepared_or_skip()
     overrides = ["exp=hands", f"paths.root_dir={REPO}", *TINY, "model.frame=loops", "model.local_resolution=2",
@@ -161,10 +161,50 @@ def test_a_local_code_space_trains_evaluates_with_k_starts_and_a_noisy_fit_and_r
                                                            / metrics["heldout3/chamfer_target_to_recon"])
     assert (tmp_path / "run" / "surface" / "noisy3" / "comparison.png").is_file()
     ckpt = tmp_path / "run" / "checkpoints" / "last.ckpt"
-    field, saved = load_field(ckpt)
+    field, _ = load_field(ckpt)
     assert field.local is not None and field.codes.weight.shape == (3, 8 + 27 * 2)
     # a global-code run resuming from it is refused, naming the setting that differs
     plain = compose_config([o for o in overrides if not o.startswith("model.local")] + [f"ckpt_path={ckpt}"],
                            tmp_path / "plain")
     with pytest.raises(CheckpointError, match="trained with model.local_.*resuming would continue another problem"):
         train(plain)
+
+
+@pytest.mark.parametrize(("override", "message"), [
+    ("model.local_resolution=-1", ("model.local_resolution=-1: must be an integer in [0, 32] (cells per axis; 0: "
+                                   "no local codes)")),
+    ("model.local_resolution=1000", ("model.local_resolution=1000: must be an integer in [0, 32] (cells per axis; "
+                                     "0: no local codes)")),
+    ("model.local_features=0", "model.local_features=0: must be a positive integer"),
+    ("model.local_dropout=1", ("model.local_dropout=1: must be a number in [0, 1) (the share of local-code "
+                               "vertices dropped in training)")),
+    ("model.local_std=-1", "model.local_std=-1: must be a non-negative finite number"),
+    ("eval.fit_starts=0", "eval.fit_starts=0: must be a positive integer"),
+    ("eval.noisy_fits=-1", "eval.noisy_fits=-1: must be a non-negative integer (0: none)"),
+])
+def test_bad_local_code_and_fit_values_are_one_line_before_anything_runs(make_config, override, message):
+    from deepcurrents.errors import DeepCurrentsError
+    from deepcurrents.validation import validate_config
+
+    with pytest.raises(DeepCurrentsError) as e:
+        validate_config(make_config(["exp=hands_local", override]))
+    assert str(e.value) == message
+
+
+@pytest.mark.parametrize(("override", "message"), [
+    ("eval.fit_starts=5", "eval.fit_starts=5: at most 3 with 3 training codes and eval.fit_init=best_training"),
+    ("eval.noisy_fits=2", "eval.noisy_fits=2: more than the 1 held-out meshes of eval.heldout_shapes"),
+])
+def test_fit_counts_the_data_cannot_meet_are_refused_before_training(tmp_path, override, message):
+    from conftest import compose_config
+
+    from deepcurrents.errors import ConfigError
+    from deepcurrents.training import train
+    from tests.test_shape_space import REPO, TINY, prepared_or_skip
+
+    prepared_or_skip()
+    cfg = compose_config(["exp=hands", f"paths.root_dir={REPO}", *TINY, "eval.fit_init=best_training", override],
+                         tmp_path / "run")
+    with pytest.raises(ConfigError, match=f"^{message}$"):
+        train(cfg)
+    assert not (tmp_path / "run" / "checkpoints").exists()

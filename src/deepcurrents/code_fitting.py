@@ -23,6 +23,7 @@ from deepcurrents.choices import FIT_INITS
 from deepcurrents.config.evaluation import DEFAULT_FIT_GLOBAL_SHARE, DEFAULT_FIT_LR, DEFAULT_FIT_STEPS
 from deepcurrents.data.sampling import step_generator
 from deepcurrents.data.shape_space import ShapeSpaceStream
+from deepcurrents.errors import ConfigError
 from deepcurrents.objectives import ReconstructionObjective
 
 # Batches the objective is averaged over when ranking training codes: one batch's spread is 2–7 % of the loss
@@ -61,11 +62,11 @@ def initial_codes(field, stream, objective, init: str = "mean", seed: int = 0, s
     if init not in FIT_INITS:
         raise ValueError(f"fit init={init!r}: must be one of {', '.join(FIT_INITS)}")
     if isinstance(starts, bool) or not isinstance(starts, int) or starts < 1:
-        raise ValueError(f"fit starts={starts!r}: must be a positive integer (1: a single start)")
+        raise ConfigError(f"fit starts={starts!r}: must be a positive integer (1: a single start)")
     codes = field.codes.weight.detach()
     available = codes.shape[0] + (init == "mean")
     if starts > available:
-        raise ValueError(f"fit starts={starts}: this shape space has {codes.shape[0]} training codes, so at most "
+        raise ConfigError(f"fit starts={starts}: this shape space has {codes.shape[0]} training codes, so at most "
                          f"{available} starts with init={init}")
     if init == "mean" and starts == 1:
         return [codes.mean(0, keepdim=True).clone()]
@@ -108,7 +109,7 @@ def fit_code(field, item: dict, sample_kw: dict, steps: int = DEFAULT_FIT_STEPS,
         global_share: with local codes, the share of a start's steps that move only the global code.
     """
     if not 0.0 <= global_share <= 1.0:
-        raise ValueError(f"fit global_share={global_share!r}: must be in [0, 1]")
+        raise ConfigError(f"fit global_share={global_share!r}: must be in [0, 1]")
     objective = objective or ReconstructionObjective()
     params = list(field.parameters())
     was = [p.requires_grad for p in params]

@@ -202,15 +202,17 @@ def interpolant_mass(field, batch: dict, biot_savart_method: str = "fused") -> t
 
 
 class ShapeSpaceObjective(ReconstructionObjective):
-    """The shape-space objective: §5.3's (current loss with the anisotropic metric + surface loss) and two
+    """The shape-space objective: §5.3's (current loss with the anisotropic metric + surface loss) and three
     optional terms, each weighed by `loss_weights`:
     - ``interpolant_mass`` (`interpolant_mass`), present when the batch carries interpolants
       (``data.interpolant_points`` > 0): the Euclidean mass of currents decoded at random convex combinations
       of the batch's codes and loops;
     - ``code_norm`` with `code_penalty`: E_i |z_i|² over the batch's codes (DeepSDF's prior on the codes; the
-      paper has none).
+      paper has none);
+    - ``loop_correspondence``, for a field that has one (a template shape space,
+      `deepcurrents.models.template_field`): its deformation of the batch's loops onto the template's.
 
-    With neither (the defaults), the terms are exactly `ReconstructionObjective`'s.
+    With none of them (the defaults), the terms are exactly `ReconstructionObjective`'s.
     """
 
     def __init__(self, metric=None, surface_loss: bool = _S.surface_loss, margin: float = _S.margin,
@@ -224,6 +226,8 @@ class ShapeSpaceObjective(ReconstructionObjective):
             terms["interpolant_mass"] = interpolant_mass(field, batch, self.biot_savart_method)
         if self.code_penalty and "codes" not in batch:
             terms["code_norm"] = field.codes(batch["shape_index"]).pow(2).sum(-1).mean()
+        if hasattr(field, "loop_correspondence") and "codes" not in batch:
+            terms["loop_correspondence"] = field.loop_correspondence(batch)
         return terms
 
 

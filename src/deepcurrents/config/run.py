@@ -116,6 +116,9 @@ GROUP_RULES: dict[str, Rule] = {
     "model.local_features": COUNT, "model.local_std": NON_NEGATIVE,
     "model.local_dropout": Number(low=0, below=1, why="the share of local-code vertices dropped in training"),
     "model.local_bounds": INTERVAL,
+    # model.deformation_*: the template shape space's deformation network (models.template_field)
+    "model.deformation_frequencies": COUNT, "model.deformation_sigma": POSITIVE, "model.deformation_width": COUNT,
+    "model.deformation_layers": COUNT,
     # model.encoding: the RFF and the grid (conf/model/encoding/*.yaml)
     "model.encoding.num_frequencies": COUNT, "model.encoding.levels": COUNT,
     "model.encoding.features_per_level": COUNT, "model.encoding.base_resolution": COUNT,
