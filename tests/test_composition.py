@@ -103,6 +103,7 @@ def errors():
     return out
 
 
+@pytest.mark.long
 def test_local_codes_fit_two_bumps_closer_than_either_one_bump_training_shape(errors):
     e = errors["local"]
     assert e["train A on A"] < 0.5 * e["train A on AB"]  # the space tells its training shapes apart
