@@ -169,17 +169,27 @@ def noisy_item(item: dict, sigma: float, seed: int = 0) -> dict:
     return {"vertices": v + noise, "faces": item["faces"], "loops": item["loops"], "name": f"{item['name']} noisy"}
 
 
+def fitted_measures(dm: ShapeSpaceData, field, fitted: dict, target: dict, label: str, out_dir=None,
+                    title: str = "", mesh: MeshSettings = DEFAULT_SHAPE_MESH,
+                    evaluation: ShapeSpaceEval = DEFAULT_EVAL) -> tuple[dict, tuple[np.ndarray, np.ndarray]]:
+    """Mesh item `fitted` fitted by code optimisation (`fit_item`), compared with mesh item `target`: its metrics
+    (with `fragments` and the fit's first and last loss) and the decoded mesh. `label` may name {steps}."""
+    cond, history = fit_item(dm, field, fitted, evaluation)
+    m, decoded = compare_item(dm, field, target, cond, label.format(steps=len(history)), out_dir, title, mesh,
+                              evaluation)
+    m.update(fragments(*decoded))
+    m["fit_loss_first"], m["fit_loss_last"] = history[0], history[-1]
+    return m, decoded
+
+
 def noisy_fit(dm: ShapeSpaceData, field, i: int, evaluation: ShapeSpaceEval, out_dir=None, title: str = "",
               mesh: MeshSettings = DEFAULT_SHAPE_MESH) -> dict:
     """Held-out mesh i fitted from its noisy copy (`noisy_item`, σ = eval.noise_sigma) and scored against the
     clean mesh: the prior's strength (a space that merely reconstructs reproduces the noise)."""
-    cond, history = fit_item(dm, field, noisy_item(dm.category[i], evaluation.noise_sigma, dm.seed), evaluation)
-    m, fitted = compare_item(dm, field, dm.category[i], cond, f"fitted to a copy with noise σ = "
-                             f"{evaluation.noise_sigma:g}, scored against the clean mesh", out_dir, title, mesh,
-                             evaluation)
-    m.update(fragments(*fitted))
-    m["fit_loss_first"], m["fit_loss_last"] = history[0], history[-1]
-    return m
+    clean = dm.category[i]
+    label = f"fitted to a copy with noise σ = {evaluation.noise_sigma:g}, scored against the clean mesh"
+    return fitted_measures(dm, field, noisy_item(clean, evaluation.noise_sigma, dm.seed), clean, label, out_dir,
+                           title, mesh, evaluation)[0]
 
 
 @evaluates("field")
@@ -209,12 +219,9 @@ def evaluate_shape_space(dm: ShapeSpaceData, field, out_dir=None, title: str = "
         metrics.update({f"shape{i}/{k}": v for k, v in m.items() if k != "surface_warnings"})
     training = [_mesh_and_loops(it) for it in dm.items] if ev.heldout_shapes else []  # the lookup's table
     for i in ev.heldout_shapes:
-        cond, history = fit_item(dm, field, dm.category[i], ev)
         sub = None if out_dir is None else Path(out_dir) / f"heldout{i}"
-        m, fitted = compare_item(dm, field, dm.category[i], cond, f"held out, code fitted in {len(history)} steps",
-                                 sub, title, mesh, ev)
-        m.update(fragments(*fitted))
-        m["fit_loss_first"], m["fit_loss_last"] = history[0], history[-1]
+        m, _ = fitted_measures(dm, field, dm.category[i], dm.category[i], "held out, code fitted in {steps} steps",
+                               sub, title, mesh, ev)
         tv, tf, target_loops = _mesh_and_loops(dm.category[i])
         lookup = None
         if all(t[2].shape == target_loops.shape for t in training):
