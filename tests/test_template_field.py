@@ -32,7 +32,8 @@ def test_a_zero_deformation_gives_the_template_exactly_and_a_constant_one_shifts
     x = 0.4 * torch.randn(2, 30, 3, dtype=torch.float64)
     two = [lp.expand(2, -1, -1) for lp in loops()]
     c = field.condition(field.codes.weight[:2].detach(), two)  # loops at the template: the frame is the identity
-    template = field.net(x)
+    template = field.net(x)  # T reads points alone: the shape enters through D and e
+    assert field.net.condition_dim == 0 and field.net.decoder.linears[0].in_features == field.net.encoding.out_dim
     # every shape starts as the template (to rounding: the Kabsch frame of the template's own loops is I ± 1e-16)
     assert torch.allclose(field(x, c), template, atol=1e-13, rtol=0)
     shift = torch.tensor([0.03, -0.02, 0.05], dtype=torch.float64)

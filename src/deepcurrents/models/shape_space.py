@@ -107,10 +107,14 @@ class ShapeSpaceField(nn.Module):
         self.boundary_encoders = nn.ModuleList(BoundaryEncoder(boundary_channels, boundary_kernels)
                                                for _ in range(self.num_loops))
         self.condition_dim = self.latent_dim + self.num_loops * boundary_channels
-        self.net = build_field(encoding, width, hidden_layers, activation, self.condition_dim, grad, precision,
-                               compile)
+        self.net = build_field(encoding, width, hidden_layers, activation, self.decoder_condition_dim(), grad,
+                               precision, compile)
         # W_loc: the decoder's first-layer columns of the local codes (`models.local_codes.LocalBias`).
         self.local_proj = nn.Linear(local_features, width, bias=False) if self.local else None
+
+    def decoder_condition_dim(self) -> int:
+        """How many condition numbers the decoder f_θ reads beside its encoding (all of them here)."""
+        return self.condition_dim
 
     @property
     def needs_frame_template(self) -> bool:

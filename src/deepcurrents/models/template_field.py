@@ -54,18 +54,17 @@ class TemplateShapeSpaceField(ShapeSpaceField):
                        ("deformation_layers", deformation_layers)):
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ConfigError(f"model.{key}={v!r}: must be a positive integer")
-        # The template: the decoder without a condition (the parent built a conditioned one; it is replaced).
-        net = self.net
-        net.decoder = MLP(net.encoding.out_dim, net.decoder.linears[0].out_features, len(net.decoder.linears) - 1, 1,
-                          net.decoder.activation)
-        net.condition_dim = 0
         self.deform_encoding = RandomFourierFeatures(3, deformation_frequencies, deformation_sigma,
                                                      seed=DEFORMATION_SEED)
         self.deform = MLP(self.condition_dim + self.deform_encoding.out_dim, deformation_width, deformation_layers,
-                          DEFORMATION_OUTPUTS, net.decoder.activation)
+                          DEFORMATION_OUTPUTS, self.net.decoder.activation)
         last = self.deform.linears[-1]
         nn.init.zeros_(last.weight)
         nn.init.zeros_(last.bias)
+
+    def decoder_condition_dim(self) -> int:
+        """The template T reads no condition: the shape enters through D and e only."""
+        return 0
 
     @property
     def has_explicit_grad(self) -> bool:
