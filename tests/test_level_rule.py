@@ -73,26 +73,66 @@ def test_the_training_callbacks_mesh_with_every_setting_of_the_run(make_config):
 SIGMA = 0.05  # the blend radius of the test: ≪ R, so the disk's centre is meshed at the level s alone
 
 
+def blend_weight(rho):
+    """w = exp(−d²/2σ²) at radius ρ of the disk (d = R − ρ, the distance to Γ)."""
+    return torch.exp(-0.5 * ((R - rho) / SIGMA) ** 2)
+
+
+def blended_level_of_disk(weight_mean: float) -> float:
+    """s with E[f − (f(c) − s)·w] = s over points of z = 0 where E f = cR²/2 (area samples, or the single point
+    ρ² = R²/2) and f(c) = cR² on Γ: s = cR²(½ − E w) / (1 − E w)."""
+    return C * R**2 * (0.5 - weight_mean) / (1 - weight_mean)
+
+
 @pytest.mark.parametrize("blend", [0.0, SIGMA])
 def test_the_blended_level_passes_through_the_curve_and_is_the_data_level_away_from_it(blend):
-    """With mesh.level=surface, s = cR²/2 and f = cR² on Γ: one level crosses z = 0 at ρ² = R²/2 and runs cR²/2
-    above Γ; the blended level follows f along Γ there (f(c(x)) − s = cR²/2), so its level set passes through Γ,
-    and is s (z = −cR²/2) at the centre, R = 6σ from Γ."""
+    """With mesh.level=surface at the one point ρ² = R²/2 (f = cR²/2 there) and f = cR² on Γ: one level s = cR²/2
+    crosses z = 0 at ρ² = R²/2 and runs cR²/2 above Γ; the blended level follows f along Γ (its level set passes
+    through Γ) and is s at the centre, R = 6σ from Γ, with s such that the blended field at the level point is s:
+    cR²(½ − w) / (1 − w), w the blend's weight there (1.76σ from Γ)."""
     from deepcurrents.geometry.biot_savart import loops_to_segments
     from deepcurrents.meshing import extract_surface
 
     target = target_of(*disk_fan(R, 256), name="disk")
-    at = torch.tensor([[R * 0.5**0.5, 0.0, 0.0]])  # f there is cR²/2 = s: the surface rule's level, exactly
+    rho = R * 0.5**0.5
+    at = torch.tensor([[rho, 0.0, 0.0]])
     surf = extract_surface(ParaboloidField(), loops_to_segments([target.vertices[lp] for lp in target.loops]),
                            RESOLUTION, (-0.6, 0.6), prune_delta=0.0, trim_outside_boundary=False, level_points=at,
                            level_blend_radius=blend)
+    level = blended_level_of_disk(float(blend_weight(torch.tensor(rho)))) if blend else C * R**2 / 2
     v = surf.mesh.vertices
-    rho = (v[:, 0] ** 2 + v[:, 1] ** 2) ** 0.5
-    at_curve, centre = abs(rho - R) < 0.005, rho < 0.02
-    assert surf.level == pytest.approx(C * R**2 / 2, rel=1e-6)
-    assert v[centre, 2].mean() == pytest.approx(-C * R**2 / 2, abs=1e-4)
+    rho_v = (v[:, 0] ** 2 + v[:, 1] ** 2) ** 0.5
+    at_curve, centre = abs(rho_v - R) < 0.005, rho_v < 0.02
+    # the 256-gon's vertices lie on Γ, its segments' points within R(1 − cos(π/256)) = 2e-5 inside: f(c) to 1e-6
+    assert surf.level == pytest.approx(level, abs=2e-6)
+    assert v[centre, 2].mean() == pytest.approx(-level, abs=1e-4)
     expected_at_curve = 0.0 if blend else C * R**2 / 2  # the paraboloid's slope moves ρ by < 0.005: z to 3e-4
     assert v[at_curve, 2].mean() == pytest.approx(expected_at_curve, abs=4e-4)
+
+
+def test_over_area_samples_the_blended_fields_mean_is_its_level():
+    """Uniform area samples of the disk (ρ = R√u): the blended level is cR²(½ − E w) / (1 − E w), E w by quadrature
+    of w(ρ)·2ρ/R² over [0, R]; the uncorrected s = E f = cR²/2 lies cR²·E w / 2(1 − E w) above it. Tolerance: four
+    standard errors of the sample means."""
+    from deepcurrents.geometry.biot_savart import loops_to_segments
+    from deepcurrents.meshing import extract_surface
+
+    target = target_of(*disk_fan(R, 256), name="disk")
+    g = torch.Generator().manual_seed(0)
+    n = 20_000
+    rho, theta = R * torch.rand(n, generator=g).sqrt(), 2 * torch.pi * torch.rand(n, generator=g)
+    points = torch.stack([rho * theta.cos(), rho * theta.sin(), torch.zeros(n)], -1)
+    grid = torch.linspace(0, R, 100_001, dtype=torch.float64)
+    weight_mean = float(torch.trapezoid(blend_weight(grid) * 2 * grid / R**2, grid))
+    surf = extract_surface(ParaboloidField(), loops_to_segments([target.vertices[lp] for lp in target.loops]),
+                           RESOLUTION, (-0.6, 0.6), prune_delta=0.0, trim_outside_boundary=False,
+                           level_points=points, level_blend_radius=SIGMA)
+    f = C * rho**2
+    w = blend_weight(rho)
+    spread = (f - C * R**2 * w).std() + C * R**2 * w.std()  # of the numerator's terms, at one sample
+    tol = 4 * float(spread) / n**0.5 / (1 - weight_mean)
+    assert surf.level == pytest.approx(blended_level_of_disk(weight_mean), abs=tol)
+    assert abs(surf.level - C * R**2 / 2) > 10 * tol  # the correction itself is far above the tolerance
 
 
 def test_a_negative_blend_radius_is_refused_in_one_line():

@@ -225,6 +225,24 @@ def boundary_blended_shift(x: torch.Tensor, segments: torch.Tensor, on_curve: to
     return out
 
 
+# Below this share of weight off Γ (1 − mean w over the level points) the blended field's mean fixes no level (on
+# Γ it equals s for every s): the level stays mean f, as over the paper's boundary points.
+MIN_OFF_CURVE_SHARE = 0.05
+
+
+def blended_level(f_points: torch.Tensor, curve_weighted: torch.Tensor, weight: torch.Tensor, mean_f: float
+                  ) -> float:
+    """The level s whose blended field g = f − (f(c) − s)·w averages to s over the level points:
+    s = (E f − E f(c)·w) / (1 − E w), from f there (P,), f(c)·w (P,) with c their closest points of Γ, and
+    w = exp(−d²/2σ²) (P,). With s = E f the blended field's mean over the data is not s (near Γ it follows f along
+    the curve), and the level set sits off the data on average by the curve's drift; this s restores the level
+    rule's meaning. `mean_f` (E f) where the level points carry under MIN_OFF_CURVE_SHARE of their weight off Γ."""
+    off = 1.0 - float(weight.mean())
+    if off < MIN_OFF_CURVE_SHARE:
+        return mean_f
+    return (float(f_points.mean()) - float(curve_weighted.mean())) / off
+
+
 def extract_surface(field, segments: torch.Tensor, resolution: int = DEFAULT_MESH.resolution,
                     bounds: tuple[float, float] = (-1, 1), prune_delta: float = DEFAULT_MESH.prune_delta,
                     trim_outside_boundary: bool = DEFAULT_MESH.trim_outside_boundary,
@@ -256,7 +274,8 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = DEFAULT_MES
             f(x) − (f(c(x)) − s)·exp(−d(x)²/2σ²) at s, with c(x) the closest point of Γ and d(x) the distance to
             it (`boundary_blended_shift`). Where f is mid-jump drifts along Σ (on a head, about half the unit
             jump below s within 0.05 of the neck loop), one level leaves the sheet near Γ and folds inside; this
-            level passes through Γ and is s away from it. 0: one level s.
+            level passes through Γ and is s away from it, with s chosen so that the blended field's mean over the
+            level points is s (`blended_level`). 0: one level s.
     Returns:
         `ExtractedSurface`; raises `MeshingError` when f has no level set at s inside the box.
     """
@@ -280,9 +299,14 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = DEFAULT_MES
                    "lower mesh.resolution")
     at = segments[:, 0] if level_points is None else level_points.to(device, dtype)
     with torch.no_grad():
-        level = float(f_only(at).mean())
+        f_at = f_only(at)
+        level = float(f_at.mean())
         if level_blend_radius > 0:
-            on_curve = f_value(torch.cat([segments[:, 0], segments[:, 1]])) - level  # f − s at both ends
+            f_ends = f_value(torch.cat([segments[:, 0], segments[:, 1]]))  # f on Γ at the segments' ends
+            weight = boundary_blended_shift(at, segments, torch.ones_like(f_ends), level_blend_radius)
+            curve = boundary_blended_shift(at, segments, f_ends, level_blend_radius)  # f(c)·w
+            level = blended_level(f_at, curve, weight, level)
+            on_curve = f_ends - level  # f − s at both ends
 
             def f_only(p):
                 return f_value(p) - boundary_blended_shift(p.to(dtype), segments, on_curve, level_blend_radius)
