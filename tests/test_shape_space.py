@@ -278,8 +278,7 @@ def _leaves(cfg, prefix=""):
 # What each preset on the shared 2-core recipe (conf/exp/shape_space_fast.yaml) writes over it, and nothing else.
 RECIPE_OVERRIDES = {
     "hands_fast": {"model.hidden_layers"},
-    "hands_local": {"model.hidden_layers", "model.local_resolution", "model.local_features", "model.local_dropout",
-                    "eval.fit_starts"},
+    "hands_local": {"model.hidden_layers", "model.local_resolution", "model.local_features", "model.local_dropout"},
     "heads_fast": {"data.category"},
     "feet_fast": {"data.category"},
     "torsos_fast": {"data.category"},  # its 5 loops: the prepared category's (data.num_loops: ${loops_of:...})
