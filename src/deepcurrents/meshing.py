@@ -204,25 +204,34 @@ def faint_components(faces: np.ndarray, omega_norm: np.ndarray, relative: float)
 BLEND_CUTOFF_SIGMAS = 4.3
 
 
-def boundary_blended_shift(x: torch.Tensor, segments: torch.Tensor, on_curve: torch.Tensor, sigma: float
-                           ) -> torch.Tensor:
-    """(f(c(x)) − s)·exp(−d(x)²/2σ²) at points x (n, 3): c(x) the closest point of Γ's segments (S, 2, 3),
-    d(x) the distance to it, f(c) − s interpolated linearly along the segment from `on_curve` (2S,) (its values
-    at the segments' starts, then at their ends). Zero beyond BLEND_CUTOFF_SIGMAS·σ of Γ's bounding box. (n,)."""
-    out = torch.zeros(len(x), dtype=x.dtype, device=x.device)
+def blend_terms(x: torch.Tensor, segments: torch.Tensor, on_curve: torch.Tensor, sigma: float
+                ) -> tuple[torch.Tensor, torch.Tensor]:
+    """The blend's weight w = exp(−d(x)²/2σ²) and the curve's value v(c(x)) at points x (n, 3): c(x) the closest
+    point of Γ's segments (S, 2, 3), d(x) the distance to it, v interpolated linearly along the segment from
+    `on_curve` (2S,) (its values at the segments' starts, then at their ends). Both zero beyond
+    BLEND_CUTOFF_SIGMAS·σ of Γ's bounding box. → (w (n,), v (n,))."""
+    weight = torch.zeros(len(x), dtype=x.dtype, device=x.device)
+    value = torch.zeros_like(weight)
     reach = BLEND_CUTOFF_SIGMAS * sigma
     flat = segments.reshape(-1, 3)
     near = ((x >= flat.min(0).values - reach) & (x <= flat.max(0).values + reach)).all(-1)
     if not near.any():
-        return out
-    xn = x[near]
-    dist, point, k = closest_point_on_segments(xn, segments)
+        return weight, value
+    dist, point, k = closest_point_on_segments(x[near], segments)
     a, b = segments[k, 0], segments[k, 1]
     t = ((point - a).norm(dim=-1) / (b - a).norm(dim=-1).clamp_min(1e-30)).clamp(0, 1)
     start, end = on_curve[: len(segments)], on_curve[len(segments):]
-    value = (1 - t) * start[k] + t * end[k]
-    out[near] = value.to(x.dtype) * torch.exp(-0.5 * (dist / sigma) ** 2)
-    return out
+    value[near] = ((1 - t) * start[k] + t * end[k]).to(x.dtype)
+    weight[near] = torch.exp(-0.5 * (dist / sigma) ** 2)
+    return weight, value
+
+
+def boundary_blended_shift(x: torch.Tensor, segments: torch.Tensor, on_curve: torch.Tensor, sigma: float
+                           ) -> torch.Tensor:
+    """(f(c(x)) − s)·exp(−d(x)²/2σ²) at points x (n, 3), with `on_curve` (2S,) = f − s at the segments' starts,
+    then at their ends (`blend_terms`). (n,)."""
+    weight, value = blend_terms(x, segments, on_curve, sigma)
+    return value * weight
 
 
 # Below this share of weight off Γ (1 − mean w over the level points) the blended field's mean fixes no level (on
@@ -303,9 +312,8 @@ def extract_surface(field, segments: torch.Tensor, resolution: int = DEFAULT_MES
         level = float(f_at.mean())
         if level_blend_radius > 0:
             f_ends = f_value(torch.cat([segments[:, 0], segments[:, 1]]))  # f on Γ at the segments' ends
-            weight = boundary_blended_shift(at, segments, torch.ones_like(f_ends), level_blend_radius)
-            curve = boundary_blended_shift(at, segments, f_ends, level_blend_radius)  # f(c)·w
-            level = blended_level(f_at, curve, weight, level)
+            weight, curve = blend_terms(at, segments, f_ends, level_blend_radius)  # w and f(c) at the level points
+            level = blended_level(f_at, curve * weight, weight, level)
             on_curve = f_ends - level  # f − s at both ends
 
             def f_only(p):
